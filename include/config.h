@@ -1,0 +1,82 @@
+/* config.h: the run configuration, its keys, defaults and validation.
+ *
+ * One table (config.c) lists every key: section, name, type, default,
+ * allowed range and description.  Parsing collects every problem (unknown
+ * key, duplicate, malformed number, out of range) and reports them at once. */
+#ifndef SHEARCELL_CONFIG_H
+#define SHEARCELL_CONFIG_H
+
+#include <stdint.h>
+
+typedef enum { SHEAR_STEADY = 0, SHEAR_OSCILLATORY = 1 } shear_mode;
+typedef enum { SCHEME_OVERDAMPED = 0, SCHEME_LUBRICATION = 1 } integrator_scheme;
+
+typedef struct {
+    /* [system] */
+    int64_t n_discs;
+    double length_x;
+    double polydispersity;
+    int64_t seed;
+    double phi_start; /* 0 = estimate from the reference law at shear.J */
+    /* [contact] */
+    double kn_over_P;
+    double kt_over_kn;
+    double mu_p;
+    /* [fluid] */
+    double phi0;
+    /* [shear] */
+    shear_mode mode;
+    double J;
+    double gamma0;
+    /* [integrator] */
+    integrator_scheme scheme;
+    double dt_over_t0;
+    double skin;
+    /* [run] */
+    double pre_strain;
+    double strain;
+    int64_t samples_per_period;
+    double sample_strain;
+    double progress_seconds;
+    /* [measure] */
+    double bulk_margin;
+    int64_t fabric_bins;
+    /* [safety] */
+    double max_overlap;
+    /* [output] */
+    char dir[1024];
+} sc_config;
+
+/* Error list filled by parsing and validation; each entry is one line. */
+typedef struct {
+    char **lines;
+    int count;
+} config_errors;
+
+void config_set_defaults(sc_config *c);
+/* Parses INI text (may be NULL for "defaults only") then applies overrides
+ * ("section.key=value").  Every problem is appended to errs. */
+void config_parse(sc_config *c, const char *ini_text, const char *source_name,
+                  char **overrides, int n_overrides, config_errors *errs);
+/* Cross-checks that need several keys or the rank count. */
+void config_validate(const sc_config *c, int n_ranks, config_errors *errs);
+/* The configuration as INI text, every key, defaults filled in (malloc'd). */
+char *config_to_ini(const sc_config *c);
+/* Help text listing every key with its default and range (malloc'd). */
+char *config_help(void);
+void config_errors_add(config_errors *errs, const char *fmt, ...)
+    __attribute__((format(printf, 2, 3)));
+void config_errors_free(config_errors *errs);
+
+/* Derived physical constants (units d = P_ext = eta_f = 1). */
+double config_kn(const sc_config *c);
+double config_zeta(const sc_config *c);          /* 3 pi eta_f / (1 - phi0) */
+double config_t0(const sc_config *c);            /* zeta / k_n */
+double config_interaction_range(const sc_config *c); /* max a_i + a_j */
+double config_halo_width(const sc_config *c);    /* range + skin */
+double config_phi_start(const sc_config *c);
+
+#define SHEARCELL_VERSION "0.1.0"
+#define DT_OVER_T0_MAX 0.5
+
+#endif

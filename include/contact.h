@@ -1,0 +1,58 @@
+/* contact.h: the contact force law (MODEL.md "Contacts").
+ *
+ * Harmonic normal spring -k_n delta n on i, tangential spring xi along
+ * t = (-n_y, n_x) incremented by the relative tangential velocity times dt,
+ * capped by Coulomb's k_t |xi| <= mu_p k_n delta (sliding), torque -a k_t xi
+ * on each disc.  Forces on owned discs are summed over their neighbour list
+ * in partner-id order. */
+#ifndef SHEARCELL_CONTACT_H
+#define SHEARCELL_CONTACT_H
+
+#include <stdint.h>
+
+#include "discs.h"
+#include "measure.h"
+#include "neighbor.h"
+
+typedef struct {
+    double kn, kt, mu_p, dt, length_x;
+    int friction;          /* 0: no tangential spring at all */
+    int64_t first_wall_gid, first_top_gid;
+    double max_overlap;    /* overlap beyond this is numerical trouble */
+} contact_params;
+
+#define CONTACT_MAX_FAULTS 8
+
+typedef struct {
+    int64_t wall_force[4]; /* fixed point: bottom fx, fy, top fx, fy (force by discs on walls) */
+    int64_t n_faults;
+    int64_t fault_gid[CONTACT_MAX_FAULTS];
+    double fault_value[CONTACT_MAX_FAULTS];
+    int fault_kind[CONTACT_MAX_FAULTS]; /* 1: overlap, 2: non-finite force */
+    int overflow;
+    double max_overlap;    /* largest overlap seen on this rank */
+} contact_result;
+
+/* One pair, seen from i.  Updates *xi (NULL when frictionless).  Returns 1
+ * when the pair is in contact; f and torque_i are the force and torque on i. */
+typedef struct {
+    double fx, fy, torque_i, torque_j;
+    double delta, nx, ny, fn, ft;
+    int sliding;
+} pair_force;
+
+int contact_pair(const contact_params *p, double dx, double dy, double ai, double aj,
+                 double vxi, double vyi, double wi, double vxj, double vyj, double wj,
+                 double *xi, pair_force *out);
+
+/* Forces and torques on all owned discs (d->fx, fy, tq); wall forces and
+ * faults into res; bulk sums into sample when it is not NULL. */
+void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
+                    sample_accum *sample, contact_result *res);
+
+/* O(N^2) reference for tests: forces on owned discs from every local entry,
+ * without history (fresh springs, xi = v_t dt). */
+void contact_forces_brute_force(const disc_arrays *d, const contact_params *p, double *fx,
+                                double *fy, double *tq);
+
+#endif

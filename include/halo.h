@@ -1,0 +1,33 @@
+/* halo.h: strips, migration and ghost discs (the halo exchange).
+ *
+ * Rank r owns x in [r L/P, (r+1) L/P).  At a rebuild, discs that left the
+ * strip migrate to the neighbour with their contact history, then every
+ * disc within the halo width of an edge is copied to that neighbour as a
+ * ghost, the periodic image shift applied while packing.  Between
+ * rebuilds the same ghosts get their positions and velocities refreshed.
+ * One code path for 1 rank (self-exchange), 2 ranks and more. */
+#ifndef SHEARCELL_HALO_H
+#define SHEARCELL_HALO_H
+
+#include "discs.h"
+#include "neighbor.h"
+#include "parallel.h"
+
+typedef struct {
+    double length_x, x_lo, x_hi, halo_width;
+    int *send_left, *send_right;
+    int n_send_left, n_send_right, cap_send;
+    int n_recv_left, n_recv_right;
+    par_buffer out_left, out_right, in_left, in_right;
+    contact_history scratch; /* history of discs after migration */
+} halo_state;
+
+void halo_init(halo_state *h, double length_x, double halo_width);
+void halo_free(halo_state *h);
+/* Wraps, migrates (with history, in/out of hist) and builds the ghost layer.
+ * Returns the number of discs that jumped further than one strip (escaped). */
+int halo_rebuild(halo_state *h, disc_arrays *d, contact_history *hist);
+/* Refreshes ghost positions and velocities from their owners. */
+void halo_update(halo_state *h, disc_arrays *d);
+
+#endif

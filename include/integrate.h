@@ -1,0 +1,31 @@
+/* integrate.h: scheme 1, overdamped force balance (MODEL.md).
+ *
+ * u_i = u_f(y_i) + F_i/zeta,  w_i = omega_f + T_i/zeta_r,i, then explicit
+ * Euler positions.  u_f = (gdot (y - y_mid), v_c(y)) where v_c is the
+ * affine compaction velocity (zero except while preparing the packing). */
+#ifndef SHEARCELL_INTEGRATE_H
+#define SHEARCELL_INTEGRATE_H
+
+#include "discs.h"
+
+typedef struct {
+    double dt;
+    double gdot;            /* imposed shear rate this step */
+    double y_mid;           /* (y_top + y_bot)/2 */
+    double zeta;            /* 3 pi eta_f/(1 - phi0) */
+    double zeta_r_coeff;    /* zeta_r,i = coeff * a_i^2 = pi d_i^2/(1 - phi0) */
+    double compaction_y0, compaction_v0, compaction_rate; /* v_c = v0 + rate (y - y0) */
+    double y_min, y_max;    /* a disc centre outside has escaped the channel */
+    double max_step;        /* a larger displacement in one step is a runaway */
+} overdamped_params;
+
+typedef struct {
+    double max_displacement; /* largest distance from the last build position */
+    int n_faults;
+    long long fault_gid;
+    int fault_kind;          /* 3: escaped the channel, 4: runaway step */
+} integrate_result;
+
+void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res);
+
+#endif

@@ -1,0 +1,58 @@
+/* parallel.h: the only layer that talks to MPI.
+ *
+ * Physics code sees ranks as strips along x and calls these small wrappers:
+ * reductions that are exact (integer) or order-free (max), a neighbour
+ * exchange for the halo, and broadcasts.  Everything else is MPI-free. */
+#ifndef SHEARCELL_PARALLEL_H
+#define SHEARCELL_PARALLEL_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+void par_init(int *argc, char ***argv);
+void par_finalize(void);
+int par_rank(void);
+int par_size(void);
+int par_left(void);  /* rank owning the strip to the left (periodic)  */
+int par_right(void); /* rank owning the strip to the right (periodic) */
+double par_wtime(void);
+void par_barrier(void);
+/* Ends every rank at once after a fatal error that only some ranks saw. */
+_Noreturn void par_abort(int code);
+
+/* Exact, order-independent sums: integer addition is associative. */
+void par_sum_i64(int64_t *values, int n);
+/* One reduction per time step: n_sum integers summed and one double maxed. */
+void par_step_reduce(int64_t *sums, int n_sum, double *max_value);
+double par_max_double(double v);
+double par_min_double(double v);
+double par_sum_double(double v); /* diagnostics only (timers): order-dependent */
+int64_t par_max_i64(int64_t v);
+
+/* Broadcast a heap string from rank 0 (allocated on the others). */
+void par_bcast_string(char **s);
+void par_bcast_int(int *v);
+
+/* Halo primitive: send one buffer to the left and one to the right
+ * neighbour, receive theirs.  Buffers are resized (realloc) as needed; the
+ * sizes travel first.  Works for 1 rank (self-exchange) and 2 ranks (both
+ * neighbours are the same rank; tags keep the directions apart). */
+typedef struct {
+    char *data;
+    size_t size;     /* bytes used */
+    size_t capacity; /* bytes allocated */
+} par_buffer;
+
+void par_buffer_reserve(par_buffer *b, size_t bytes);
+void par_buffer_free(par_buffer *b);
+void par_exchange(const par_buffer *to_left, const par_buffer *to_right,
+                  par_buffer *from_left, par_buffer *from_right);
+/* Same, when both sides already know the sizes (forward ghost updates). */
+void par_exchange_known(const par_buffer *to_left, const par_buffer *to_right,
+                        par_buffer *from_left, par_buffer *from_right);
+
+/* Gather per-rank byte blocks on rank 0 (used for output and diagnostics). */
+void par_gather_bytes(const void *send, size_t bytes, char **recv_all,
+                      size_t **sizes_out);
+
+#endif

@@ -1,0 +1,68 @@
+/* sim.h: the simulation state and one time step.
+ *
+ * A step: rebuild lists if any disc may have moved half a skin, refresh
+ * wall images, contact forces (optionally sampling the bulk), overdamped
+ * update of the flowing discs, one exact reduction (wall forces, faults,
+ * largest displacement), wall update, ghost refresh. */
+#ifndef SHEARCELL_SIM_H
+#define SHEARCELL_SIM_H
+
+#include <stdint.h>
+
+#include "config.h"
+#include "contact.h"
+#include "discs.h"
+#include "halo.h"
+#include "measure.h"
+#include "neighbor.h"
+#include "shear.h"
+#include "timers.h"
+#include "walls.h"
+
+typedef struct {
+    sc_config cfg;
+    shear_schedule sched;
+    double length_x, halo_width, zeta;
+    disc_arrays d;
+    walls wl;
+    neighbor_list nl;
+    contact_history hist;
+    halo_state halo;
+    contact_params cp;
+    sample_accum sample;
+    int need_rebuild;
+    int64_t n_rebuilds;
+    int64_t step;           /* steps since shear start */
+    double wall_force[4];   /* last step: bottom fx, fy, top fx, fy */
+    double max_overlap;     /* last step, all ranks */
+    timers tm;
+    /* first fault of the last step (valid when sim_step returned non-zero) */
+    char fault_text[512];
+} simulation;
+
+typedef struct {
+    double gdot;
+    int walls_follow_pressure; /* 0: walls move at wall_vy */
+    double wall_vy[2];
+    int compaction;            /* fluid y-velocity interpolates the walls' */
+    int friction;
+    int sample;                /* accumulate a sample into sim->sample */
+} step_controls;
+
+/* Builds the scene, distributes it over the strips and compresses it to
+ * the start packing fraction.  Returns 0 or an exit code (rank-collective). */
+int sim_create(simulation *s, const sc_config *c);
+void sim_free(simulation *s);
+/* One step; returns 0, or EXIT_NUMERICAL on every rank with fault_text set. */
+int sim_step(simulation *s, const step_controls *ctl);
+/* Writes a text dump of this rank's discs next to the output (numerical trouble). */
+void sim_dump(const simulation *s, const char *path);
+/* Bulk region at the current wall positions. */
+void sim_bulk_region(const simulation *s, double *y_lo, double *y_hi);
+/* Adds local discs and sets up walls directly (tests). */
+void sim_setup_direct(simulation *s, const sc_config *c, int64_t n, const double *x,
+                      const double *y, const double *diam, const double *wall_diam_bottom,
+                      int n_bottom, const double *wall_diam_top, int n_top, double y_bottom,
+                      double y_top);
+
+#endif

@@ -1,0 +1,34 @@
+/* timeseries_io.h: the sampled observables in timeseries.h5 (rank 0 only).
+ * Layout and units: docs/hdf5-schema.md. */
+#ifndef SHEARCELL_TIMESERIES_IO_H
+#define SHEARCELL_TIMESERIES_IO_H
+
+#include <stdint.h>
+
+#include "config.h"
+#include "shear.h"
+
+#define TIMESERIES_SCHEMA "shearcell-timeseries"
+#define TIMESERIES_SCHEMA_VERSION 1
+#define TIMESERIES_BLOCK 64 /* rows buffered between writes */
+
+typedef struct {
+    double time, gamma, gdot, strain_abs;
+    int measuring;
+    double sxx, sxy, syx, syy, P, phi, Z, Z_s, n_bulk, H;
+    double wall[4];
+    const double *fabric_count, *fabric_fn, *fabric_ft;
+} timeseries_row;
+
+typedef struct timeseries_writer timeseries_writer;
+
+/* Creates the file (fails if it exists); returns NULL with a message on error. */
+timeseries_writer *timeseries_create(const char *path, const sc_config *c, const shear_schedule *s,
+                                     const char *config_ini);
+int timeseries_append(timeseries_writer *w, const timeseries_row *row);
+int timeseries_flush(timeseries_writer *w);
+int timeseries_close(timeseries_writer *w);
+
+const char *shearcell_revision(void);
+
+#endif

@@ -1,0 +1,355 @@
+/* config.c: key table, INI parsing (inih), overrides and validation. */
+#include "config.h"
+
+#include <errno.h>
+#include <ini.h>
+#include <math.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "error.h"
+
+typedef enum { K_DOUBLE, K_INT, K_MODE, K_SCHEME, K_STRING } key_type;
+
+typedef struct {
+    const char *section, *name;
+    key_type type;
+    size_t offset;
+    const char *default_text;
+    double lo, hi;       /* allowed range for numbers */
+    int lo_open, hi_open; /* 1: bound excluded */
+    const char *units, *description;
+} key_spec;
+
+#define OFF(f) offsetof(sc_config, f)
+#define INF HUGE_VAL
+static const key_spec KEYS[] = {
+    {"system", "n_discs", K_INT, OFF(n_discs), "1000", 2, 1e9, 0, 0, "1", "flowing discs N"},
+    {"system", "length_x", K_DOUBLE, OFF(length_x), "32", 0, 1e7, 1, 0, "d", "channel length L_x (periodic in x)"},
+    {"system", "polydispersity", K_DOUBLE, OFF(polydispersity), "0.2", 0, 1, 0, 1, "1", "diameters uniform in [1-p, 1+p]"},
+    {"system", "seed", K_INT, OFF(seed), "1", 0, 4294967295.0, 0, 0, "1", "random seed (GSL mt19937)"},
+    {"system", "phi_start", K_DOUBLE, OFF(phi_start), "0", 0, 0.9, 0, 0, "1", "packing fraction of the start (0: estimate from MODEL.md's phi(J))"},
+    {"contact", "kn_over_P", K_DOUBLE, OFF(kn_over_P), "3e4", 1e2, 1e8, 0, 0, "1", "normal stiffness k_n / P_ext"},
+    {"contact", "kt_over_kn", K_DOUBLE, OFF(kt_over_kn), "0.5", 0, 1, 1, 0, "1", "tangential over normal stiffness"},
+    {"contact", "mu_p", K_DOUBLE, OFF(mu_p), "0.4", 0, 10, 0, 0, "1", "Coulomb friction between discs (0: frictionless, no tangential spring)"},
+    {"fluid", "phi0", K_DOUBLE, OFF(phi0), "0.76", 0, 1, 0, 1, "1", "typical packing fraction in the drag law"},
+    {"shear", "mode", K_MODE, OFF(mode), "oscillatory", 0, 0, 0, 0, "", "steady | oscillatory"},
+    {"shear", "J", K_DOUBLE, OFF(J), "1e-2", 0, 1, 1, 0, "1", "viscous number eta_f gdot / P_ext (oscillatory: peak value)"},
+    {"shear", "gamma0", K_DOUBLE, OFF(gamma0), "1", 0, 1e4, 1, 0, "1", "oscillation strain amplitude (oscillatory mode)"},
+    {"integrator", "scheme", K_SCHEME, OFF(scheme), "overdamped", 0, 0, 0, 0, "", "overdamped | lubrication"},
+    {"integrator", "dt_over_t0", K_DOUBLE, OFF(dt_over_t0), "0.1", 0, DT_OVER_T0_MAX, 1, 0, "1", "time step over t_0 = zeta/k_n (upper bound)"},
+    {"integrator", "skin", K_DOUBLE, OFF(skin), "0.3", 0, 2, 1, 0, "d", "Verlet-list skin"},
+    {"run", "pre_strain", K_DOUBLE, OFF(pre_strain), "2", 0, INF, 0, 1, "1", "absolute strain sheared before measuring"},
+    {"run", "strain", K_DOUBLE, OFF(strain), "8", 0, INF, 1, 1, "1", "absolute strain measured (oscillatory: rounded up to whole periods)"},
+    {"run", "samples_per_period", K_INT, OFF(samples_per_period), "60", 4, 1e6, 0, 0, "1", "samples per oscillation period"},
+    {"run", "sample_strain", K_DOUBLE, OFF(sample_strain), "0.01", 0, INF, 1, 1, "1", "absolute strain between samples (steady mode)"},
+    {"run", "progress_seconds", K_DOUBLE, OFF(progress_seconds), "10", 0, INF, 0, 1, "s", "wall seconds between progress lines (0: none)"},
+    {"measure", "bulk_margin", K_DOUBLE, OFF(bulk_margin), "5", 0, INF, 0, 1, "d", "layers excluded next to each wall"},
+    {"measure", "fabric_bins", K_INT, OFF(fabric_bins), "36", 1, 3600, 0, 0, "1", "contact-angle bins over [0, pi)"},
+    {"safety", "max_overlap", K_DOUBLE, OFF(max_overlap), "0.1", 0, 1, 1, 1, "d", "overlap that stops the run as numerical trouble"},
+    {"output", "dir", K_STRING, OFF(dir), "shearcell-out", 0, 0, 0, 0, "", "output directory (never overwritten without --force)"},
+};
+#define N_KEYS ((int)(sizeof KEYS / sizeof KEYS[0]))
+
+void config_errors_add(config_errors *errs, const char *fmt, ...)
+{
+    char line[1536];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(line, sizeof line, fmt, ap);
+    va_end(ap);
+    errs->lines = sc_realloc(errs->lines, (size_t)(errs->count + 1) * sizeof *errs->lines);
+    errs->lines[errs->count] = sc_malloc(strlen(line) + 1);
+    strcpy(errs->lines[errs->count], line);
+    errs->count++;
+}
+
+void config_errors_free(config_errors *errs)
+{
+    for (int i = 0; i < errs->count; i++) free(errs->lines[i]);
+    free(errs->lines);
+    errs->lines = NULL;
+    errs->count = 0;
+}
+
+static const key_spec *find_key(const char *section, const char *name)
+{
+    for (int k = 0; k < N_KEYS; k++)
+        if (!strcmp(KEYS[k].section, section) && !strcmp(KEYS[k].name, name)) return &KEYS[k];
+    return NULL;
+}
+
+static void range_text(const key_spec *k, char *out, size_t n)
+{
+    switch (k->type) {
+    case K_MODE: snprintf(out, n, "steady | oscillatory"); return;
+    case K_SCHEME: snprintf(out, n, "overdamped | lubrication"); return;
+    case K_STRING: snprintf(out, n, "a non-empty path"); return;
+    default: break;
+    }
+    char lo[32], hi[32];
+    snprintf(lo, sizeof lo, "%g", k->lo);
+    if (isinf(k->hi)) snprintf(hi, sizeof hi, "inf");
+    else snprintf(hi, sizeof hi, "%g", k->hi);
+    snprintf(out, n, "%s%s, %s%s%s", k->lo_open ? "(" : "[", lo, hi, k->hi_open ? ")" : "]",
+             k->type == K_INT ? " (integer)" : "");
+}
+
+static int in_range(const key_spec *k, double v)
+{
+    if (k->lo_open ? !(v > k->lo) : !(v >= k->lo)) return 0;
+    if (k->hi_open ? !(v < k->hi) : !(v <= k->hi)) return 0;
+    return 1;
+}
+
+/* Sets one key from text; returns 0 and adds an error if the value is bad. */
+static int set_key(sc_config *c, const key_spec *k, const char *value, const char *where,
+                   config_errors *errs)
+{
+    char *base = (char *)c + k->offset;
+    char allowed[96];
+    range_text(k, allowed, sizeof allowed);
+    switch (k->type) {
+    case K_DOUBLE: {
+        char *end;
+        errno = 0;
+        double v = strtod(value, &end);
+        while (*end == ' ' || *end == '\t') end++;
+        if (end == value || *end || errno == ERANGE || !isfinite(v)) {
+            config_errors_add(errs, "%s: %s.%s = '%s' is not a number (allowed: %s)", where,
+                              k->section, k->name, value, allowed);
+            return 0;
+        }
+        if (!in_range(k, v)) {
+            config_errors_add(errs, "%s: %s.%s = %s is out of range (allowed: %s)", where,
+                              k->section, k->name, value, allowed);
+            return 0;
+        }
+        *(double *)base = v;
+        return 1;
+    }
+    case K_INT: {
+        char *end;
+        errno = 0;
+        long long v = strtoll(value, &end, 10);
+        while (*end == ' ' || *end == '\t') end++;
+        if (end == value || *end || errno == ERANGE) {
+            config_errors_add(errs, "%s: %s.%s = '%s' is not an integer (allowed: %s)", where,
+                              k->section, k->name, value, allowed);
+            return 0;
+        }
+        if (!in_range(k, (double)v)) {
+            config_errors_add(errs, "%s: %s.%s = %s is out of range (allowed: %s)", where,
+                              k->section, k->name, value, allowed);
+            return 0;
+        }
+        *(int64_t *)base = v;
+        return 1;
+    }
+    case K_MODE:
+        if (!strcmp(value, "steady")) *(shear_mode *)base = SHEAR_STEADY;
+        else if (!strcmp(value, "oscillatory")) *(shear_mode *)base = SHEAR_OSCILLATORY;
+        else {
+            config_errors_add(errs, "%s: %s.%s = '%s' is not allowed (allowed: %s)", where,
+                              k->section, k->name, value, allowed);
+            return 0;
+        }
+        return 1;
+    case K_SCHEME:
+        if (!strcmp(value, "overdamped")) *(integrator_scheme *)base = SCHEME_OVERDAMPED;
+        else if (!strcmp(value, "lubrication")) *(integrator_scheme *)base = SCHEME_LUBRICATION;
+        else {
+            config_errors_add(errs, "%s: %s.%s = '%s' is not allowed (allowed: %s)", where,
+                              k->section, k->name, value, allowed);
+            return 0;
+        }
+        return 1;
+    case K_STRING:
+        if (!*value || strlen(value) >= sizeof c->dir) {
+            config_errors_add(errs, "%s: %s.%s = '%s' is not allowed (allowed: %s, under %zu characters)",
+                              where, k->section, k->name, value, allowed, sizeof c->dir);
+            return 0;
+        }
+        strcpy(base, value);
+        return 1;
+    }
+    return 0;
+}
+
+void config_set_defaults(sc_config *c)
+{
+    memset(c, 0, sizeof *c);
+    config_errors errs = {0};
+    for (int k = 0; k < N_KEYS; k++) set_key(c, &KEYS[k], KEYS[k].default_text, "default", &errs);
+    SC_CHECK(errs.count == 0, "built-in default is invalid: %s", errs.lines[0]);
+}
+
+typedef struct {
+    sc_config *c;
+    config_errors *errs;
+    const char *source;
+    unsigned char seen[N_KEYS];
+} parse_state;
+
+static int ini_handler_fn(void *user, const char *section, const char *name, const char *value)
+{
+    parse_state *s = user;
+    const key_spec *k = find_key(section, name);
+    if (!k) {
+        config_errors_add(s->errs, "%s: unknown key %s.%s (see shearcell --help for the keys)",
+                          s->source, section, name);
+        return 1;
+    }
+    int idx = (int)(k - KEYS);
+    if (s->seen[idx]) {
+        config_errors_add(s->errs, "%s: duplicate key %s.%s = '%s' (each key may appear once)",
+                          s->source, section, name, value);
+        return 1;
+    }
+    s->seen[idx] = 1;
+    set_key(s->c, k, value, s->source, s->errs);
+    return 1;
+}
+
+void config_parse(sc_config *c, const char *ini_text, const char *source_name, char **overrides,
+                  int n_overrides, config_errors *errs)
+{
+    if (ini_text) {
+        parse_state s = {.c = c, .errs = errs, .source = source_name};
+        int rc = ini_parse_string(ini_text, ini_handler_fn, &s);
+        if (rc > 0)
+            config_errors_add(errs, "%s:%d: malformed line (expected [section] or key = value)",
+                              source_name, rc);
+        else if (rc < 0)
+            config_errors_add(errs, "%s: could not be parsed (out of memory)", source_name);
+    }
+    for (int i = 0; i < n_overrides; i++) {
+        const char *o = overrides[i];
+        const char *dot = strchr(o, '.'), *eq = strchr(o, '=');
+        if (!dot || !eq || dot > eq || dot == o || eq == dot + 1) {
+            config_errors_add(errs, "--set '%s': expected section.key=value", o);
+            continue;
+        }
+        char section[64], name[64];
+        size_t ls = (size_t)(dot - o), ln = (size_t)(eq - dot - 1);
+        if (ls >= sizeof section || ln >= sizeof name) {
+            config_errors_add(errs, "--set '%s': key too long", o);
+            continue;
+        }
+        memcpy(section, o, ls);
+        section[ls] = 0;
+        memcpy(name, dot + 1, ln);
+        name[ln] = 0;
+        const key_spec *k = find_key(section, name);
+        if (!k) {
+            config_errors_add(errs, "--set: unknown key %s.%s (see shearcell --help for the keys)",
+                              section, name);
+            continue;
+        }
+        set_key(c, k, eq + 1, "--set", errs);
+    }
+}
+
+double config_kn(const sc_config *c) { return c->kn_over_P; /* P_ext = 1 */ }
+double config_zeta(const sc_config *c) { return 3.0 * M_PI / (1.0 - c->phi0); }
+double config_t0(const sc_config *c) { return config_zeta(c) / config_kn(c); }
+/* Largest a_i + a_j: two discs of the largest diameter 1 + p (walls too). */
+double config_interaction_range(const sc_config *c) { return 1.0 + c->polydispersity; }
+double config_halo_width(const sc_config *c) { return config_interaction_range(c) + c->skin; }
+
+double config_phi_start(const sc_config *c)
+{
+    if (c->phi_start > 0) return c->phi_start;
+    /* MODEL.md's reference law phi(J) = 0.812 - 0.79 J^0.5, clipped to a
+     * range where the generator's compression stays fast and overlap-free. */
+    double phi = 0.812 - 0.79 * sqrt(c->J);
+    if (phi > 0.80) phi = 0.80;
+    if (phi < 0.60) phi = 0.60;
+    return phi;
+}
+
+void config_validate(const sc_config *c, int n_ranks, config_errors *errs)
+{
+    if (c->scheme == SCHEME_LUBRICATION)
+        config_errors_add(errs, "integrator.scheme = lubrication is not available in this version "
+                                "(allowed: overdamped)");
+    double strip = c->length_x / n_ranks, halo = config_halo_width(c);
+    if (strip < halo)
+        config_errors_add(errs,
+                          "system.length_x = %g over %d ranks gives strips %.3g d wide, narrower than "
+                          "the interaction range plus skin (%.3g d): use at most %d ranks",
+                          c->length_x, n_ranks, strip, halo, (int)floor(c->length_x / halo));
+    if (c->length_x < 2.0 * halo + 1e-12)
+        config_errors_add(errs, "system.length_x = %g is too short (allowed: >= %.3g, twice the "
+                                "interaction range plus skin)", c->length_x, 2.0 * halo);
+    /* The bulk region must exist: estimate H from the start packing. */
+    double p = c->polydispersity;
+    double mean_area = M_PI / 4.0 * (1.0 + p * p / 3.0);
+    double height = (double)c->n_discs * mean_area / (c->length_x * config_phi_start(c));
+    double need = 2.0 * c->bulk_margin + 2.0;
+    if (height < need)
+        config_errors_add(errs, "system.n_discs = %lld is too few for system.length_x = %g: the "
+                                "channel would be %.3g d high, and the bulk region needs more than "
+                                "%.3g d (allowed: n_discs >= %lld)",
+                          (long long)c->n_discs, c->length_x, height, need,
+                          (long long)ceil(need * c->length_x * config_phi_start(c) / mean_area));
+}
+
+char *config_to_ini(const sc_config *c)
+{
+    size_t cap = 8192, len = 0;
+    char *out = sc_malloc(cap);
+    const char *last_section = "";
+    out[0] = 0;
+    for (int i = 0; i < N_KEYS; i++) {
+        const key_spec *k = &KEYS[i];
+        const char *base = (const char *)c + k->offset;
+        char value[1100];
+        switch (k->type) {
+        case K_DOUBLE: snprintf(value, sizeof value, "%.17g", *(const double *)base); break;
+        case K_INT: snprintf(value, sizeof value, "%lld", (long long)*(const int64_t *)base); break;
+        case K_MODE: snprintf(value, sizeof value, "%s", *(const shear_mode *)base == SHEAR_STEADY ? "steady" : "oscillatory"); break;
+        case K_SCHEME: snprintf(value, sizeof value, "%s", *(const integrator_scheme *)base == SCHEME_OVERDAMPED ? "overdamped" : "lubrication"); break;
+        case K_STRING: snprintf(value, sizeof value, "%s", base); break;
+        }
+        char line[1300];
+        int n = 0;
+        if (strcmp(last_section, k->section)) {
+            n = snprintf(line, sizeof line, "%s[%s]\n", len ? "\n" : "", k->section);
+            last_section = k->section;
+        }
+        n += snprintf(line + n, sizeof line - (size_t)n, "%s = %s\n", k->name, value);
+        if (len + (size_t)n + 1 > cap) {
+            cap *= 2;
+            out = sc_realloc(out, cap);
+        }
+        memcpy(out + len, line, (size_t)n + 1);
+        len += (size_t)n;
+    }
+    return out;
+}
+
+char *config_help(void)
+{
+    size_t cap = 16384, len = 0;
+    char *out = sc_malloc(cap);
+    out[0] = 0;
+    for (int i = 0; i < N_KEYS; i++) {
+        const key_spec *k = &KEYS[i];
+        char allowed[96], line[512];
+        range_text(k, allowed, sizeof allowed);
+        int n = snprintf(line, sizeof line, "  %s.%-20s default %-14s %s; allowed %s%s%s\n", k->section,
+                         k->name, k->default_text, k->description, allowed,
+                         *k->units ? "; units " : "", k->units);
+        if (len + (size_t)n + 1 > cap) {
+            cap *= 2;
+            out = sc_realloc(out, cap);
+        }
+        memcpy(out + len, line, (size_t)n + 1);
+        len += (size_t)n;
+    }
+    return out;
+}

@@ -1,0 +1,187 @@
+/* neighbor.c: cell binning, Verlet-list build and history merge. */
+#include "neighbor.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "error.h"
+#include "geometry.h"
+
+void neighbor_init(neighbor_list *nl, int with_history)
+{
+    memset(nl, 0, sizeof *nl);
+    nl->with_history = with_history;
+}
+
+void neighbor_free(neighbor_list *nl)
+{
+    free(nl->start); free(nl->idx); free(nl->xi);
+    free(nl->cell_start); free(nl->cell_items);
+    memset(nl, 0, sizeof *nl);
+}
+
+void history_init(contact_history *h) { memset(h, 0, sizeof *h); }
+
+void history_free(contact_history *h)
+{
+    free(h->start); free(h->gid); free(h->xi);
+    memset(h, 0, sizeof *h);
+}
+
+void history_reserve(contact_history *h, int n_discs, int n_entries)
+{
+    if (n_discs + 1 > h->cap_start) {
+        h->cap_start = n_discs + 1 + n_discs / 2;
+        h->start = sc_realloc(h->start, (size_t)h->cap_start * sizeof *h->start);
+    }
+    if (n_entries > h->cap_entries) {
+        h->cap_entries = n_entries + n_entries / 2 + 16;
+        h->gid = sc_realloc(h->gid, (size_t)h->cap_entries * sizeof *h->gid);
+        h->xi = sc_realloc(h->xi, (size_t)h->cap_entries * sizeof *h->xi);
+    }
+}
+
+static inline double binning_x(const disc_arrays *d, int j, double length_x)
+{
+    return d->x[j] + d->shift[j] * length_x;
+}
+
+typedef struct {
+    int64_t gid;
+    int idx;
+} candidate;
+
+#define MAX_CANDIDATES 256
+
+void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid *g,
+                    const contact_history *hist)
+{
+    const int n_local = discs_n_local(d), n_own = d->n_owned;
+    const double L = g->length_x, skin = g->skin;
+    int ncx = (int)floor((g->x_hi - g->x_lo) / g->cell_size);
+    int ncy = (int)floor((g->y_hi - g->y_lo) / g->cell_size);
+    if (ncx < 1) ncx = 1;
+    if (ncy < 1) ncy = 1;
+    const double csx = (g->x_hi - g->x_lo) / ncx, csy = (g->y_hi - g->y_lo) / ncy;
+    const int n_cells = ncx * ncy;
+
+    if (2 * (n_cells + 1) > nl->cap_cells) { /* offsets, then fill cursors */
+        nl->cap_cells = 2 * (n_cells + 1);
+        nl->cell_start = sc_realloc(nl->cell_start, (size_t)nl->cap_cells * sizeof(int));
+    }
+    if (2 * n_local > nl->cap_items) { /* items, then each entry's cell */
+        nl->cap_items = 2 * n_local + 64;
+        nl->cell_items = sc_realloc(nl->cell_items, (size_t)nl->cap_items * sizeof(int));
+    }
+    int *cell_of = nl->cell_items + n_local;
+    memset(nl->cell_start, 0, (size_t)(n_cells + 1) * sizeof(int));
+    for (int j = 0; j < n_local; j++) {
+        int cx = (int)floor((binning_x(d, j, L) - g->x_lo) / csx);
+        int cy = (int)floor((d->y[j] - g->y_lo) / csy);
+        cx = cx < 0 ? 0 : cx >= ncx ? ncx - 1 : cx;
+        cy = cy < 0 ? 0 : cy >= ncy ? ncy - 1 : cy;
+        cell_of[j] = cy * ncx + cx;
+        nl->cell_start[cell_of[j] + 1]++;
+    }
+    for (int c = 0; c < n_cells; c++) nl->cell_start[c + 1] += nl->cell_start[c];
+    /* counting sort; the fill order within a cell is the local order */
+    {
+        int *fill = nl->cell_start + n_cells + 1;
+        memcpy(fill, nl->cell_start, (size_t)n_cells * sizeof(int));
+        for (int j = 0; j < n_local; j++) nl->cell_items[fill[cell_of[j]]++] = j;
+    }
+
+    if (n_own + 1 > nl->cap_start) {
+        nl->cap_start = n_own + 1 + n_own / 2;
+        nl->start = sc_realloc(nl->start, (size_t)nl->cap_start * sizeof(int));
+    }
+    nl->n_owned = n_own;
+    int n_entries = 0;
+    candidate cand[MAX_CANDIDATES];
+    for (int i = 0; i < n_own; i++) {
+        nl->start[i] = n_entries;
+        int cx = cell_of[i] % ncx, cy = cell_of[i] / ncx, nc = 0;
+        for (int oy = -1; oy <= 1; oy++) {
+            int y = cy + oy;
+            if (y < 0 || y >= ncy) continue;
+            for (int ox = -1; ox <= 1; ox++) {
+                int x = cx + ox;
+                if (x < 0 || x >= ncx) continue;
+                int c = y * ncx + x;
+                for (int p = nl->cell_start[c]; p < nl->cell_start[c + 1]; p++) {
+                    int j = nl->cell_items[p];
+                    if (j == i) continue;
+                    double dx = periodic_dx(d->x[j] - d->x[i], L), dy = d->y[j] - d->y[i];
+                    double cut = d->rad[i] + d->rad[j] + skin;
+                    if (dx * dx + dy * dy >= cut * cut) continue;
+                    SC_CHECK(nc < MAX_CANDIDATES, "disc %lld has more than %d neighbours",
+                             (long long)d->gid[i], MAX_CANDIDATES);
+                    /* insertion by gid keeps the canonical order; same gid
+                     * (two images of one disc) is kept once */
+                    int q = nc;
+                    while (q > 0 && cand[q - 1].gid > d->gid[j]) q--;
+                    if (q > 0 && cand[q - 1].gid == d->gid[j]) continue;
+                    memmove(&cand[q + 1], &cand[q], (size_t)(nc - q) * sizeof *cand);
+                    cand[q].gid = d->gid[j];
+                    cand[q].idx = j;
+                    nc++;
+                }
+            }
+        }
+        if (n_entries + nc > nl->cap_entries) {
+            nl->cap_entries = (n_entries + nc) * 2 + 1024;
+            nl->idx = sc_realloc(nl->idx, (size_t)nl->cap_entries * sizeof(int));
+            if (nl->with_history)
+                nl->xi = sc_realloc(nl->xi, (size_t)nl->cap_entries * sizeof(double));
+        }
+        int h = hist ? hist->start[i] : 0, h_end = hist ? hist->start[i + 1] : 0;
+        for (int q = 0; q < nc; q++) {
+            nl->idx[n_entries + q] = cand[q].idx;
+            if (!nl->with_history) continue;
+            double xi = 0;
+            while (h < h_end && hist->gid[h] < cand[q].gid) h++;
+            if (h < h_end && hist->gid[h] == cand[q].gid) xi = hist->xi[h];
+            nl->xi[n_entries + q] = xi;
+        }
+        n_entries += nc;
+    }
+    nl->start[n_own] = n_entries;
+}
+
+void neighbor_extract_history(const neighbor_list *nl, const disc_arrays *d, contact_history *h)
+{
+    int n_own = nl->n_owned, n_live = 0;
+    if (nl->with_history)
+        for (int k = 0; k < nl->start[n_own]; k++) n_live += nl->xi[k] != 0.0;
+    history_reserve(h, n_own, n_live);
+    h->n_discs = n_own;
+    int m = 0;
+    for (int i = 0; i < n_own; i++) {
+        h->start[i] = m;
+        if (!nl->with_history) continue;
+        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
+            if (nl->xi[k] == 0.0) continue;
+            h->gid[m] = d->gid[nl->idx[k]];
+            h->xi[m] = nl->xi[k];
+            m++;
+        }
+    }
+    h->start[n_own] = m;
+}
+
+int neighbor_brute_force(const disc_arrays *d, int i, double length_x, double skin,
+                         int64_t *out_gid, int max_out)
+{
+    int n = 0, n_local = discs_n_local(d);
+    for (int j = 0; j < n_local; j++) {
+        if (j == i) continue;
+        double dx = periodic_dx(d->x[j] - d->x[i], length_x), dy = d->y[j] - d->y[i];
+        double cut = d->rad[i] + d->rad[j] + skin;
+        if (dx * dx + dy * dy >= cut * cut) continue;
+        int dup = 0;
+        for (int q = 0; q < n; q++) dup |= out_gid[q] == d->gid[j];
+        if (!dup && n < max_out) out_gid[n++] = d->gid[j];
+    }
+    return n;
+}

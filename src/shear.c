@@ -1,0 +1,62 @@
+/* shear.c: gdot(t), gamma(t) and the sampling schedule. */
+#include "shear.h"
+
+#include <math.h>
+
+void shear_schedule_init(shear_schedule *s, const sc_config *c)
+{
+    double dt_max = c->dt_over_t0 * config_t0(c);
+    s->mode = c->mode;
+    s->gdot0 = c->J; /* eta_f = P_ext = 1 */
+    if (c->mode == SHEAR_OSCILLATORY) {
+        s->gamma0 = c->gamma0;
+        s->omega = s->gdot0 / s->gamma0;
+        s->period = 2.0 * M_PI / s->omega;
+        double t_sample = s->period / (double)c->samples_per_period;
+        s->steps_per_sample = (int64_t)ceil(t_sample / dt_max);
+        s->dt = t_sample / (double)s->steps_per_sample;
+        double strain_per_period = 4.0 * s->gamma0;
+        int64_t periods = (int64_t)ceil(c->strain / strain_per_period - 1e-9);
+        if (periods < 1) periods = 1;
+        /* pre-shear: the fewest samples whose absolute strain reaches pre_strain */
+        int64_t pre = 0;
+        while (shear_abs_strain(s, (double)pre * t_sample) < c->pre_strain - 1e-12) pre++;
+        s->n_pre_samples = pre;
+        s->n_samples = pre + periods * c->samples_per_period;
+    } else {
+        s->gamma0 = 0;
+        s->omega = 0;
+        s->period = 0;
+        double t_sample = c->sample_strain / s->gdot0;
+        s->steps_per_sample = (int64_t)ceil(t_sample / dt_max);
+        s->dt = t_sample / (double)s->steps_per_sample;
+        s->n_pre_samples = (int64_t)ceil(c->pre_strain / c->sample_strain - 1e-9);
+        int64_t meas = (int64_t)ceil(c->strain / c->sample_strain - 1e-9);
+        if (meas < 2) meas = 2;
+        s->n_samples = s->n_pre_samples + meas;
+    }
+}
+
+double shear_rate(const shear_schedule *s, double t)
+{
+    return s->mode == SHEAR_OSCILLATORY ? s->gdot0 * cos(s->omega * t) : s->gdot0;
+}
+
+double shear_strain(const shear_schedule *s, double t)
+{
+    return s->mode == SHEAR_OSCILLATORY ? s->gamma0 * sin(s->omega * t) : s->gdot0 * t;
+}
+
+double shear_abs_strain(const shear_schedule *s, double t)
+{
+    if (s->mode != SHEAR_OSCILLATORY) return s->gdot0 * t;
+    /* |gamma0 sin| rises by gamma0 every quarter period */
+    double quarter = s->period / 4.0;
+    double q = floor(t / quarter);
+    double rest = t - q * quarter;
+    int iq = (int)fmod(q, 4.0);
+    /* within quarter iq: even quarters rise from 0 to gamma0 in |sin|, odd fall */
+    double partial = (iq % 2 == 0) ? s->gamma0 * sin(s->omega * rest)
+                                   : s->gamma0 * (1.0 - cos(s->omega * rest));
+    return q * s->gamma0 + partial;
+}

@@ -1,0 +1,308 @@
+/* sim.c: simulation state, one time step, and the preparation of the packing. */
+#include "sim.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "error.h"
+#include "fixedpoint.h"
+#include "geometry.h"
+#include "integrate.h"
+#include "parallel.h"
+#include "scene.h"
+
+/* Preparation (MODEL.md "Reaching steady state": start near the expected
+ * packing fraction): walls approach at PREP_DH_PER_STEP of H per step, the
+ * fluid's y-velocity follows the walls affinely so the discs come along
+ * without drag, friction off; then PREP_RELAX_STEPS with the walls still. */
+#define PREP_DH_PER_STEP 2e-3
+#define PREP_RELAX_STEPS 2000
+
+static void sim_common_init(simulation *s, const sc_config *c)
+{
+    memset(s, 0, sizeof *s);
+    s->cfg = *c;
+    shear_schedule_init(&s->sched, c);
+    s->length_x = c->length_x;
+    s->halo_width = config_halo_width(c);
+    s->zeta = config_zeta(c);
+    discs_init(&s->d);
+    neighbor_init(&s->nl, c->mu_p > 0);
+    history_init(&s->hist);
+    halo_init(&s->halo, c->length_x, s->halo_width);
+    sample_init(&s->sample, (int)c->fabric_bins);
+    s->cp.kn = config_kn(c);
+    s->cp.kt = c->kt_over_kn * s->cp.kn;
+    s->cp.mu_p = c->mu_p;
+    s->cp.dt = s->sched.dt;
+    s->cp.length_x = c->length_x;
+    s->cp.friction = c->mu_p > 0;
+    s->cp.max_overlap = c->max_overlap;
+    s->need_rebuild = 1;
+}
+
+void sim_setup_direct(simulation *s, const sc_config *c, int64_t n, const double *x,
+                      const double *y, const double *diam, const double *wall_diam_bottom,
+                      int n_bottom, const double *wall_diam_top, int n_top, double y_bottom,
+                      double y_top)
+{
+    sim_common_init(s, c);
+    walls_init(&s->wl, wall_diam_bottom, n_bottom, wall_diam_top, n_top, c->length_x, y_bottom,
+               y_top, n, s->zeta);
+    s->cp.first_wall_gid = s->wl.gid0[0];
+    s->cp.first_top_gid = s->wl.gid0[1];
+    const int P = par_size(), me = par_rank();
+    disc_arrays *d = &s->d;
+    for (int64_t i = 0; i < n; i++) {
+        double xw = periodic_wrap(x[i], c->length_x);
+        if (strip_owner(xw, c->length_x, P) != me) continue;
+        discs_reserve(d, d->n_owned + 1);
+        int k = d->n_owned++;
+        d->x[k] = xw;
+        d->y[k] = y[i];
+        d->vx[k] = d->vy[k] = d->w[k] = 0;
+        d->rad[k] = 0.5 * diam[i];
+        d->gid[k] = i;
+        d->shift[k] = 0;
+        d->wall_index[k] = -1;
+    }
+}
+
+void sim_free(simulation *s)
+{
+    discs_free(&s->d);
+    walls_free(&s->wl);
+    neighbor_free(&s->nl);
+    history_free(&s->hist);
+    halo_free(&s->halo);
+    sample_free(&s->sample);
+}
+
+void sim_bulk_region(const simulation *s, double *y_lo, double *y_hi)
+{
+    *y_lo = s->wl.y[0] + s->cfg.bulk_margin;
+    *y_hi = s->wl.y[1] - s->cfg.bulk_margin;
+}
+
+static void rebuild(simulation *s, int *escaped)
+{
+    disc_arrays *d = &s->d;
+    if (s->n_rebuilds) {
+        neighbor_extract_history(&s->nl, d, &s->hist);
+    } else {
+        history_reserve(&s->hist, d->n_owned, 0);
+        memset(s->hist.start, 0, (size_t)(d->n_owned + 1) * sizeof(int));
+        s->hist.n_discs = d->n_owned;
+    }
+    timers_start(&s->tm, TIMER_COMM);
+    *escaped += halo_rebuild(&s->halo, d, &s->hist);
+    timers_stop(&s->tm, TIMER_COMM);
+    timers_start(&s->tm, TIMER_NEIGHBOR);
+    walls_append_images(&s->wl, d, s->halo.x_lo - s->halo_width, s->halo.x_hi + s->halo_width);
+    neighbor_grid g = {
+        .length_x = s->length_x,
+        .x_lo = s->halo.x_lo - s->halo_width,
+        .x_hi = s->halo.x_hi + s->halo_width,
+        .y_lo = s->wl.y[0] - s->halo_width,
+        .y_hi = s->wl.y[1] + s->halo_width,
+        .cell_size = s->halo_width,
+        .skin = s->cfg.skin,
+    };
+    neighbor_build(&s->nl, d, &g, &s->hist);
+    for (int i = 0; i < d->n_owned; i++) {
+        d->x_build[i] = d->x[i];
+        d->y_build[i] = d->y[i];
+    }
+    for (int w = 0; w < 2; w++) {
+        s->wl.y_build[w] = s->wl.y[w];
+        s->wl.X_build[w] = s->wl.X[w];
+    }
+    s->need_rebuild = 0;
+    s->n_rebuilds++;
+    timers_stop(&s->tm, TIMER_NEIGHBOR);
+}
+
+static const char *fault_name(int kind)
+{
+    switch (kind) {
+    case 1: return "overlap beyond safety.max_overlap";
+    case 2: return "non-finite force";
+    case 3: return "disc left the channel";
+    case 4: return "runaway displacement in one step (more than half the skin)";
+    case 5: return "disc jumped further than one strip";
+    case 6: return "sum too large for the fixed-point accumulators";
+    default: return "unknown";
+    }
+}
+
+int sim_step(simulation *s, const step_controls *ctl)
+{
+    disc_arrays *d = &s->d;
+    walls *wl = &s->wl;
+    int escaped = 0;
+    s->cp.friction = ctl->friction && s->cfg.mu_p > 0;
+    if (s->need_rebuild) rebuild(s, &escaped);
+    else walls_update_images(wl, d);
+
+    sample_accum *sample = NULL;
+    if (ctl->sample) {
+        double lo, hi;
+        sim_bulk_region(s, &lo, &hi);
+        sample_clear(&s->sample, lo, hi);
+        sample_add_discs(&s->sample, d);
+        sample = &s->sample;
+    }
+    timers_start(&s->tm, TIMER_FORCE);
+    contact_result cres;
+    contact_forces(d, &s->nl, &s->cp, sample, &cres);
+    timers_stop(&s->tm, TIMER_FORCE);
+
+    timers_start(&s->tm, TIMER_INTEGRATE);
+    const double H = walls_height(wl);
+    overdamped_params op = {
+        .dt = s->sched.dt,
+        .gdot = ctl->gdot,
+        .y_mid = 0.5 * (wl->y[0] + wl->y[1]),
+        .zeta = s->zeta,
+        .zeta_r_coeff = 4.0 * M_PI / (1.0 - s->cfg.phi0),
+        .y_min = wl->y[0],
+        .y_max = wl->y[1],
+        .max_step = 0.5 * s->cfg.skin,
+    };
+    if (ctl->compaction) {
+        op.compaction_y0 = wl->y[0];
+        op.compaction_v0 = ctl->wall_vy[0];
+        op.compaction_rate = (ctl->wall_vy[1] - ctl->wall_vy[0]) / H;
+    }
+    integrate_result ires;
+    integrate_overdamped(d, &op, &ires);
+    timers_stop(&s->tm, TIMER_INTEGRATE);
+
+    /* one exact reduction: wall forces, fault count, largest displacement */
+    timers_start(&s->tm, TIMER_COMM);
+    int overflow = cres.overflow || (sample && sample->overflow);
+    int64_t sums[5] = {cres.wall_force[0], cres.wall_force[1], cres.wall_force[2],
+                       cres.wall_force[3], cres.n_faults + ires.n_faults + escaped + overflow};
+    double dmax = ires.max_displacement;
+    par_step_reduce(sums, 5, &dmax);
+    timers_stop(&s->tm, TIMER_COMM);
+    for (int k = 0; k < 4; k++) s->wall_force[k] = fixed_to_double(sums[k]);
+
+    if (sums[4] > 0) {
+        /* each rank names its own offending discs; all ranks stop together */
+        int kind = 0;
+        long long gid = -1;
+        double value = 0;
+        if (cres.n_faults) {
+            kind = cres.fault_kind[0];
+            gid = (long long)cres.fault_gid[0];
+            value = cres.fault_value[0];
+        } else if (ires.n_faults) {
+            kind = ires.fault_kind;
+            gid = ires.fault_gid;
+        } else if (escaped) {
+            kind = 5;
+        } else if (overflow) {
+            kind = 6;
+        }
+        if (kind)
+            fprintf(stderr, "shearcell: numerical trouble on rank %d: %s (disc %lld, value %.6g); "
+                            "%lld fault(s) on this rank\n",
+                    par_rank(), fault_name(kind), gid, value,
+                    (long long)(cres.n_faults + ires.n_faults + escaped + overflow));
+        for (int k = 1; k < (cres.n_faults < CONTACT_MAX_FAULTS ? cres.n_faults : CONTACT_MAX_FAULTS); k++)
+            fprintf(stderr, "shearcell:   also disc %lld: %s (%.6g)\n", (long long)cres.fault_gid[k],
+                    fault_name(cres.fault_kind[k]), cres.fault_value[k]);
+        snprintf(s->fault_text, sizeof s->fault_text, "%lld fault(s) in all ranks",
+                 (long long)sums[4]);
+        return EXIT_NUMERICAL;
+    }
+
+    /* walls: imposed shear rate, then pressure (or prescribed) in y */
+    wl->vx[WALL_BOTTOM] = -0.5 * ctl->gdot * H;
+    wl->vx[WALL_TOP] = 0.5 * ctl->gdot * H;
+    if (ctl->walls_follow_pressure) {
+        const double load = 1.0 * s->length_x; /* P_ext L_x */
+        wl->vy[WALL_BOTTOM] = (s->wall_force[1] + load) / wl->zeta_w[WALL_BOTTOM];
+        wl->vy[WALL_TOP] = (s->wall_force[3] - load) / wl->zeta_w[WALL_TOP];
+    } else {
+        wl->vy[WALL_BOTTOM] = ctl->wall_vy[0];
+        wl->vy[WALL_TOP] = ctl->wall_vy[1];
+    }
+    for (int w = 0; w < 2; w++) {
+        wl->y[w] += wl->vy[w] * s->sched.dt;
+        wl->X[w] += wl->vx[w] * s->sched.dt;
+    }
+
+    timers_start(&s->tm, TIMER_COMM);
+    halo_update(&s->halo, d);
+    timers_stop(&s->tm, TIMER_COMM);
+
+    double dwall = 0;
+    for (int w = 0; w < 2; w++) {
+        double ex = wl->X[w] - wl->X_build[w], ey = wl->y[w] - wl->y_build[w];
+        double dw = sqrt(ex * ex + ey * ey);
+        if (dw > dwall) dwall = dw;
+    }
+    if (2.0 * dmax >= s->cfg.skin || dmax + dwall >= s->cfg.skin) s->need_rebuild = 1;
+    s->max_overlap = cres.max_overlap;
+    return 0;
+}
+
+void sim_dump(const simulation *s, const char *path)
+{
+    FILE *f = fopen(path, "w");
+    if (!f) {
+        fprintf(stderr, "shearcell: could not write the dump %s\n", path);
+        return;
+    }
+    fprintf(f, "# shearcell fault dump, rank %d of %d, step %lld\n", par_rank(), par_size(),
+            (long long)s->step);
+    fprintf(f, "# walls: y_bottom %.17g y_top %.17g X_bottom %.17g X_top %.17g\n", s->wl.y[0],
+            s->wl.y[1], s->wl.X[0], s->wl.X[1]);
+    fprintf(f, "# gid x y vx vy w radius fx fy torque\n");
+    for (int i = 0; i < s->d.n_owned; i++)
+        fprintf(f, "%lld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
+                (long long)s->d.gid[i], s->d.x[i], s->d.y[i], s->d.vx[i], s->d.vy[i], s->d.w[i],
+                s->d.rad[i], s->d.fx[i], s->d.fy[i], s->d.tq[i]);
+    fclose(f);
+}
+
+int sim_create(simulation *s, const sc_config *c)
+{
+    scene sc;
+    int failed = scene_generate(c, &sc);
+    if (failed) {
+        if (par_rank() == 0)
+            fprintf(stderr, "shearcell: the scene generator could not place %lld discs without "
+                            "overlap\n", (long long)c->n_discs);
+        scene_free(&sc);
+        return EXIT_RUNTIME;
+    }
+    sim_setup_direct(s, c, sc.n, sc.x, sc.y, sc.diam, sc.wall_diam[0], sc.n_wall[0],
+                     sc.wall_diam[1], sc.n_wall[1], sc.y_bottom, sc.y_top);
+    double h_target = sc.height_target;
+    scene_free(&sc);
+
+    /* compress to the start packing fraction, walls approaching symmetrically */
+    double dh = PREP_DH_PER_STEP;
+    double speed = 0.5 * dh / s->sched.dt;
+    step_controls ctl = {.gdot = 0, .walls_follow_pressure = 0, .compaction = 1, .friction = 0};
+    while (walls_height(&s->wl) > h_target) {
+        double remaining = walls_height(&s->wl) - h_target;
+        double v = remaining < dh ? 0.5 * remaining / s->sched.dt : speed;
+        ctl.wall_vy[0] = v;
+        ctl.wall_vy[1] = -v;
+        int rc = sim_step(s, &ctl);
+        if (rc) return rc;
+        if (remaining < dh) break;
+    }
+    step_controls relax = {.gdot = 0, .walls_follow_pressure = 0, .compaction = 0, .friction = 0};
+    for (int k = 0; k < PREP_RELAX_STEPS; k++) {
+        int rc = sim_step(s, &relax);
+        if (rc) return rc;
+    }
+    return 0;
+}

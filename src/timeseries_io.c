@@ -1,0 +1,251 @@
+/* timeseries_io.c: HDF5 writer of the time series (docs/hdf5-schema.md). */
+#include "timeseries_io.h"
+
+#include <hdf5.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "error.h"
+
+#ifndef SHEARCELL_REVISION
+#define SHEARCELL_REVISION "unknown"
+#endif
+
+const char *shearcell_revision(void) { return SHEARCELL_REVISION; }
+
+typedef struct {
+    const char *name, *units, *description;
+} column_spec;
+
+/* Scalar columns in row order (after them: measuring, then the fabric). */
+static const column_spec COLUMNS[] = {
+    {"time", "eta_f/P_ext", "time since shear start (pre-shear included)"},
+    {"gamma", "1", "imposed strain gamma(t)"},
+    {"gdot", "P_ext/eta_f", "imposed shear rate gdot(t)"},
+    {"strain_abs", "1", "absolute strain, integral of |gdot| dt since shear start"},
+    {"sigma_xx", "P_ext", "bulk contact stress xx, tensile positive"},
+    {"sigma_xy", "P_ext", "bulk contact stress xy (force x, branch y), tensile positive"},
+    {"sigma_yx", "P_ext", "bulk contact stress yx (force y, branch x), tensile positive"},
+    {"sigma_yy", "P_ext", "bulk contact stress yy, tensile positive"},
+    {"P", "P_ext", "bulk pressure -sigma_yy"},
+    {"phi", "1", "bulk packing fraction"},
+    {"Z", "1", "contacts per disc with centre in the bulk"},
+    {"Z_s", "1", "sliding contacts per disc with centre in the bulk"},
+    {"n_bulk", "1", "disc centres in the bulk region"},
+    {"H", "d", "wall separation y_top - y_bot"},
+    {"wall_bot_fx", "P_ext d", "x force of the flowing discs on the bottom wall"},
+    {"wall_bot_fy", "P_ext d", "y force of the flowing discs on the bottom wall"},
+    {"wall_top_fx", "P_ext d", "x force of the flowing discs on the top wall"},
+    {"wall_top_fy", "P_ext d", "y force of the flowing discs on the top wall"},
+};
+#define N_COLUMNS ((int)(sizeof COLUMNS / sizeof COLUMNS[0]))
+
+struct timeseries_writer {
+    hid_t file;
+    hid_t columns[N_COLUMNS], measuring, fabric[3];
+    int n_bins;
+    hsize_t n_rows;  /* written to the file */
+    int n_buffered;
+    double *buf;     /* TIMESERIES_BLOCK x N_COLUMNS */
+    signed char *buf_measuring;
+    double *buf_fabric[3]; /* TIMESERIES_BLOCK x n_bins */
+};
+
+static void set_string_attr(hid_t obj, const char *name, const char *value)
+{
+    hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, strlen(value) + 1);
+    H5Tset_strpad(type, H5T_STR_NULLTERM);
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, type, value);
+    H5Aclose(a);
+    H5Sclose(space);
+    H5Tclose(type);
+}
+
+static void set_double_attr(hid_t obj, const char *name, double v)
+{
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
+    H5Aclose(a);
+    H5Sclose(space);
+}
+
+static void set_int_attr(hid_t obj, const char *name, long long v)
+{
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(obj, name, H5T_NATIVE_LLONG, space, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_LLONG, &v);
+    H5Aclose(a);
+    H5Sclose(space);
+}
+
+static hid_t create_growing(hid_t file, const char *name, hid_t type, int n_cols, const char *units,
+                            const char *description)
+{
+    int rank = n_cols > 0 ? 2 : 1;
+    hsize_t dims[2] = {0, (hsize_t)n_cols}, maxdims[2] = {H5S_UNLIMITED, (hsize_t)n_cols};
+    hsize_t chunk[2] = {256, (hsize_t)(n_cols > 0 ? n_cols : 1)};
+    hid_t space = H5Screate_simple(rank, dims, maxdims);
+    hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
+    H5Pset_chunk(plist, rank, chunk);
+    hid_t ds = H5Dcreate2(file, name, type, space, H5P_DEFAULT, plist, H5P_DEFAULT);
+    H5Pclose(plist);
+    H5Sclose(space);
+    if (ds >= 0) {
+        set_string_attr(ds, "units", units);
+        set_string_attr(ds, "description", description);
+    }
+    return ds;
+}
+
+timeseries_writer *timeseries_create(const char *path, const sc_config *c, const shear_schedule *s,
+                                     const char *config_ini)
+{
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    hid_t file = H5Fcreate(path, H5F_ACC_EXCL, H5P_DEFAULT, H5P_DEFAULT);
+    if (file < 0) {
+        fprintf(stderr, "shearcell: cannot create %s (it exists, or the directory is not writable)\n", path);
+        return NULL;
+    }
+    timeseries_writer *w = sc_calloc(1, sizeof *w);
+    w->file = file;
+    w->n_bins = (int)c->fabric_bins;
+    set_string_attr(file, "schema", TIMESERIES_SCHEMA);
+    set_int_attr(file, "schema_version", TIMESERIES_SCHEMA_VERSION);
+    set_string_attr(file, "code_version", SHEARCELL_VERSION);
+    set_string_attr(file, "code_revision", shearcell_revision());
+    set_string_attr(file, "config", config_ini);
+    set_string_attr(file, "mode", c->mode == SHEAR_STEADY ? "steady" : "oscillatory");
+    set_double_attr(file, "J", c->J);
+    set_double_attr(file, "gamma0", s->mode == SHEAR_OSCILLATORY ? s->gamma0 : 0.0);
+    set_double_attr(file, "omega", s->omega);
+    set_double_attr(file, "gdot0", s->gdot0);
+    set_double_attr(file, "mu_p", c->mu_p);
+    set_int_attr(file, "n_discs", (long long)c->n_discs);
+    set_double_attr(file, "length_x", c->length_x);
+    double t_sample = s->dt * (double)s->steps_per_sample;
+    set_double_attr(file, "pre_shear_end_time", t_sample * (double)s->n_pre_samples);
+    set_double_attr(file, "measure_end_time", t_sample * (double)(s->n_samples - 1));
+    set_double_attr(file, "dt", s->dt);
+    set_int_attr(file, "steps_per_sample", (long long)s->steps_per_sample);
+    set_int_attr(file, "samples_per_period", s->mode == SHEAR_OSCILLATORY ? (long long)c->samples_per_period : 0);
+    set_double_attr(file, "sample_strain", s->mode == SHEAR_STEADY ? c->sample_strain : 0.0);
+    set_int_attr(file, "n_fabric_bins", w->n_bins);
+    set_double_attr(file, "bulk_margin", c->bulk_margin);
+
+    for (int k = 0; k < N_COLUMNS; k++)
+        w->columns[k] = create_growing(file, COLUMNS[k].name, H5T_IEEE_F64LE, 0, COLUMNS[k].units,
+                                       COLUMNS[k].description);
+    w->measuring = create_growing(file, "measuring", H5T_STD_I8LE, 0, "1",
+                                  "1 once t >= pre_shear_end_time, else 0");
+    w->fabric[0] = create_growing(file, "fabric_count", H5T_IEEE_F64LE, w->n_bins, "1",
+                                  "contacts (contact point in the bulk) per contact-angle bin");
+    w->fabric[1] = create_growing(file, "fabric_fn", H5T_IEEE_F64LE, w->n_bins, "P_ext d",
+                                  "mean normal force per contact-angle bin (0 where empty)");
+    w->fabric[2] = create_growing(file, "fabric_ft", H5T_IEEE_F64LE, w->n_bins, "P_ext d",
+                                  "mean signed tangential force -k_t xi per contact-angle bin (0 where empty)");
+    {
+        double *edges = sc_malloc((size_t)(w->n_bins + 1) * sizeof *edges);
+        for (int b = 0; b <= w->n_bins; b++) edges[b] = 3.14159265358979323846 * b / w->n_bins;
+        hsize_t dim = (hsize_t)w->n_bins + 1;
+        hid_t space = H5Screate_simple(1, &dim, NULL);
+        hid_t ds = H5Dcreate2(file, "fabric_theta_edges", H5T_IEEE_F64LE, space, H5P_DEFAULT,
+                              H5P_DEFAULT, H5P_DEFAULT);
+        H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, edges);
+        set_string_attr(ds, "units", "rad");
+        set_string_attr(ds, "description", "contact-angle bin edges over [0, pi]");
+        H5Dclose(ds);
+        H5Sclose(space);
+        free(edges);
+    }
+    w->buf = sc_malloc(TIMESERIES_BLOCK * N_COLUMNS * sizeof(double));
+    w->buf_measuring = sc_malloc(TIMESERIES_BLOCK);
+    for (int f = 0; f < 3; f++)
+        w->buf_fabric[f] = sc_malloc((size_t)TIMESERIES_BLOCK * (size_t)w->n_bins * sizeof(double));
+    if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) {
+        fprintf(stderr, "shearcell: cannot write %s\n", path);
+        timeseries_close(w);
+        return NULL;
+    }
+    return w;
+}
+
+static int append_block(hid_t ds, int n_cols, hsize_t row0, int n_rows, hid_t memtype,
+                        const void *data, hsize_t stride, hsize_t col)
+{
+    /* data is n_rows x stride in memory; write column col (n_cols == 0) or
+     * the whole row block (n_cols > 0) */
+    int rank = n_cols > 0 ? 2 : 1;
+    hsize_t dims[2] = {row0 + (hsize_t)n_rows, (hsize_t)n_cols};
+    if (H5Dset_extent(ds, dims) < 0) return -1;
+    hid_t fspace = H5Dget_space(ds);
+    hsize_t start[2] = {row0, 0}, count[2] = {(hsize_t)n_rows, (hsize_t)n_cols};
+    H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, NULL, count, NULL);
+    hid_t mspace;
+    if (n_cols > 0) {
+        mspace = H5Screate_simple(2, count, NULL);
+    } else {
+        hsize_t mdim[2] = {(hsize_t)n_rows, stride}, mstart[2] = {0, col}, mcount[2] = {(hsize_t)n_rows, 1};
+        mspace = H5Screate_simple(2, mdim, NULL);
+        H5Sselect_hyperslab(mspace, H5S_SELECT_SET, mstart, NULL, mcount, NULL);
+    }
+    herr_t rc = H5Dwrite(ds, memtype, mspace, fspace, H5P_DEFAULT, data);
+    H5Sclose(mspace);
+    H5Sclose(fspace);
+    (void)rank;
+    return rc < 0 ? -1 : 0;
+}
+
+int timeseries_flush(timeseries_writer *w)
+{
+    if (!w || w->n_buffered == 0) return 0;
+    int rc = 0, n = w->n_buffered;
+    for (int k = 0; k < N_COLUMNS && !rc; k++)
+        rc = append_block(w->columns[k], 0, w->n_rows, n, H5T_NATIVE_DOUBLE, w->buf, N_COLUMNS, (hsize_t)k);
+    if (!rc) rc = append_block(w->measuring, 0, w->n_rows, n, H5T_NATIVE_SCHAR, w->buf_measuring, 1, 0);
+    for (int f = 0; f < 3 && !rc; f++)
+        rc = append_block(w->fabric[f], w->n_bins, w->n_rows, n, H5T_NATIVE_DOUBLE, w->buf_fabric[f], 0, 0);
+    if (!rc && H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0) rc = -1;
+    if (rc) {
+        fprintf(stderr, "shearcell: writing the time series failed (disk full?)\n");
+        return -1;
+    }
+    w->n_rows += (hsize_t)n;
+    w->n_buffered = 0;
+    return 0;
+}
+
+int timeseries_append(timeseries_writer *w, const timeseries_row *r)
+{
+    double *row = w->buf + (size_t)w->n_buffered * N_COLUMNS;
+    const double values[N_COLUMNS] = {r->time, r->gamma, r->gdot, r->strain_abs, r->sxx, r->sxy,
+                                      r->syx, r->syy, r->P, r->phi, r->Z, r->Z_s, r->n_bulk, r->H,
+                                      r->wall[0], r->wall[1], r->wall[2], r->wall[3]};
+    memcpy(row, values, sizeof values);
+    w->buf_measuring[w->n_buffered] = (signed char)r->measuring;
+    size_t off = (size_t)w->n_buffered * (size_t)w->n_bins;
+    memcpy(w->buf_fabric[0] + off, r->fabric_count, (size_t)w->n_bins * sizeof(double));
+    memcpy(w->buf_fabric[1] + off, r->fabric_fn, (size_t)w->n_bins * sizeof(double));
+    memcpy(w->buf_fabric[2] + off, r->fabric_ft, (size_t)w->n_bins * sizeof(double));
+    w->n_buffered++;
+    return w->n_buffered == TIMESERIES_BLOCK ? timeseries_flush(w) : 0;
+}
+
+int timeseries_close(timeseries_writer *w)
+{
+    if (!w) return 0;
+    int rc = timeseries_flush(w);
+    for (int k = 0; k < N_COLUMNS; k++) H5Dclose(w->columns[k]);
+    H5Dclose(w->measuring);
+    for (int f = 0; f < 3; f++) H5Dclose(w->fabric[f]);
+    if (H5Fclose(w->file) < 0) rc = -1;
+    free(w->buf);
+    free(w->buf_measuring);
+    for (int f = 0; f < 3; f++) free(w->buf_fabric[f]);
+    free(w);
+    return rc;
+}
