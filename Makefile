@@ -4,8 +4,7 @@ CC       := mpicc
 PKGS     := hdf5-openmpi fftw3 gsl inih
 REVISION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
 OPTFLAGS ?= -O3 -march=native
-CFLAGS   := -std=c11 -D_DEFAULT_SOURCE $(OPTFLAGS) -g -Wall -Wextra -Werror -Iinclude \
-            -DSHEARCELL_REVISION='"$(REVISION)"' $(EXTRA_CFLAGS)
+CFLAGS   := -std=c11 -D_DEFAULT_SOURCE $(OPTFLAGS) -g -Wall -Wextra -Werror -Iinclude $(EXTRA_CFLAGS)
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
 PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lm
 BUILD    ?= build
@@ -28,6 +27,13 @@ deps:
 
 $(BUILD)/obj/%.o: src/%.c $(wildcard include/*.h) | $(BUILD)/obj
 	$(CC) $(CFLAGS) $(PKG_CFLAGS) -c $< -o $@
+
+# only the provenance file sees the revision, so a commit does not rebuild everything
+$(BUILD)/obj/timeseries_io.o: EXTRA_CFLAGS += -DSHEARCELL_REVISION='"$(REVISION)"'
+$(BUILD)/obj/timeseries_io.o: $(BUILD)/revision.stamp
+$(BUILD)/revision.stamp: FORCE | $(BUILD)/obj
+	@echo '$(REVISION)' | cmp -s - $@ || echo '$(REVISION)' > $@
+FORCE:
 
 $(BUILD)/libshearcell.a: $(LIB_OBJ)
 	ar rcs $@ $^

@@ -2,9 +2,10 @@
  *
  * Local index ranges: [0, n_owned) discs this rank integrates,
  * [n_owned, n_owned + n_ghost) copies of neighbour strips' discs,
- * then n_wall images of wall discs.  Positions are stored unshifted
- * (x in [0, L_x) at the last rebuild); `shift` is the periodic image
- * (-1, 0, +1) used only to place ghosts and wall images in cells.
+ * then n_wall images of wall discs.  x is never wrapped into [0, L_x)
+ * (its bits then do not depend on the rebuild schedule); cells and strips
+ * use periodic_wrap(x) + shift * L_x, where `shift` (-1, 0, +1) is the
+ * periodic image of a ghost or wall image.
  * Pair geometry always uses the minimum image, so a pair is computed with
  * the same bits whichever rank holds it. */
 #ifndef SHEARCELL_DISCS_H

@@ -24,7 +24,7 @@ typedef struct {
 
 void halo_init(halo_state *h, double length_x, double halo_width);
 void halo_free(halo_state *h);
-/* Wraps, migrates (with history, in/out of hist) and builds the ghost layer.
+/* Migrates (with history, in/out of hist) and builds the ghost layer.
  * Returns the number of discs that jumped further than one strip (escaped). */
 int halo_rebuild(halo_state *h, disc_arrays *d, contact_history *hist);
 /* Refreshes ghost positions and velocities from their owners. */

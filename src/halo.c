@@ -101,14 +101,15 @@ int halo_rebuild(halo_state *h, disc_arrays *d, contact_history *hist)
     const double L = h->length_x;
     int escaped = 0;
 
-    /* 1. wrap and migrate (with the contact history) */
+    /* 1. migrate (with the contact history).  Positions are never wrapped in
+     * place: the ownership and binning use the wrapped value, so the bits of
+     * x do not depend on when rebuilds happen (restarts stay bitwise exact). */
     h->out_left.size = h->out_right.size = 0;
     contact_history *keep = &h->scratch;
     history_reserve(keep, d->n_owned, hist->start[d->n_owned]);
     int n = 0, m = 0;
     for (int i = 0; i < d->n_owned; i++) {
-        d->x[i] = periodic_wrap(d->x[i], L);
-        int owner = strip_owner(d->x[i], L, P);
+        int owner = strip_owner(periodic_wrap(d->x[i], L), L, P);
         if (owner != me) {
             if (owner == par_left()) pack_migrant(&h->out_left, d, i, hist);
             else if (owner == par_right()) pack_migrant(&h->out_right, d, i, hist);
@@ -151,8 +152,9 @@ int halo_rebuild(halo_state *h, disc_arrays *d, contact_history *hist)
     /* image the receiver sees: crossing the seam adds or removes L */
     const int8_t shift_left = me == 0 ? 1 : 0, shift_right = me == P - 1 ? -1 : 0;
     for (int i = 0; i < d->n_owned; i++) {
-        if (d->x[i] - h->x_lo < h->halo_width) h->send_left[h->n_send_left++] = i;
-        if (h->x_hi - d->x[i] <= h->halo_width) h->send_right[h->n_send_right++] = i;
+        double xw = periodic_wrap(d->x[i], L);
+        if (xw - h->x_lo < h->halo_width) h->send_left[h->n_send_left++] = i;
+        if (h->x_hi - xw <= h->halo_width) h->send_right[h->n_send_right++] = i;
     }
     for (int side = 0; side < 2; side++) {
         par_buffer *b = side ? &h->out_right : &h->out_left;

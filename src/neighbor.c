@@ -44,7 +44,7 @@ void history_reserve(contact_history *h, int n_discs, int n_entries)
 
 static inline double binning_x(const disc_arrays *d, int j, double length_x)
 {
-    return d->x[j] + d->shift[j] * length_x;
+    return periodic_wrap(d->x[j], length_x) + d->shift[j] * length_x;
 }
 
 typedef struct {

@@ -3,6 +3,7 @@
 
 #include <stdio.h>
 #include <stdlib.h>
+#include <string.h>
 
 #include "error.h"
 #include "parallel.h"
@@ -23,6 +24,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, run_sta
     const double strain_total = shear_abs_strain(sc, (double)(total_steps - 1) * sc->dt);
     double *fabric = sc_malloc(3 * (size_t)nb * sizeof(double));
     sample_values sv = {.fabric_count = fabric, .fabric_fn = fabric + nb, .fabric_ft = fabric + 2 * nb};
+    memset(&s->tm, 0, sizeof s->tm); /* time the shear loop only */
     const double t0 = par_wtime();
     double last_progress = t0;
     int rc = 0;
