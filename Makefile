@@ -18,6 +18,9 @@ LIB_SRC  := $(filter-out src/main.c,$(wildcard src/*.c))
 LIB_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/obj/%.o)
 UNIT_SRC := $(wildcard tests/unit/test_*.c)
 UNIT_BIN := $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
+MPI_SRC  := $(wildcard tests/mpi/*.c)
+MPI_BIN  := $(MPI_SRC:tests/mpi/%.c=$(BUILD)/tests/%)
+TEST_BIN := $(UNIT_BIN) $(MPI_BIN)
 
 .PHONY: all deps run test test-unit test-mpi test-python clean
 all: bin/shearcell bin/shearcell-post
@@ -48,6 +51,9 @@ bin/shearcell-post: | bin
 $(BUILD)/tests/%: tests/unit/%.c tests/unit/test_support.h $(BUILD)/libshearcell.a | $(BUILD)/tests
 	$(CC) $(CFLAGS) $(PKG_CFLAGS) -Itests/unit -o $@ $< $(BUILD)/libshearcell.a $(PKG_LIBS) -lcmocka
 
+$(BUILD)/tests/mpi_%: tests/mpi/mpi_%.c $(BUILD)/libshearcell.a | $(BUILD)/tests
+	$(CC) $(CFLAGS) $(PKG_CFLAGS) -o $@ $< $(BUILD)/libshearcell.a $(PKG_LIBS)
+
 $(BUILD)/obj $(BUILD)/tests bin:
 	@mkdir -p $@
 
@@ -59,13 +65,13 @@ run: deps all
 	bin/shearcell-post plot $(RUN_DIR) -o $(RUN_DIR)/figures
 
 test: deps
-	@$(MAKE) --no-print-directory all $(UNIT_BIN)
+	@$(MAKE) --no-print-directory all $(TEST_BIN)
 	@bash tests/run_all.sh
 
-test-unit: all $(UNIT_BIN)
+test-unit: all $(TEST_BIN)
 	@bash tests/run_all.sh unit
 
-test-mpi: all
+test-mpi: all $(TEST_BIN)
 	@bash tests/run_all.sh mpi
 
 test-python: all

@@ -20,6 +20,7 @@ typedef struct {
     int n_recv_left, n_recv_right;
     par_buffer out_left, out_right, in_left, in_right;
     contact_history scratch; /* history of discs after migration */
+    long long n_migrated, n_migrated_springs; /* cumulative, this rank (diagnostics, tests) */
 } halo_state;
 
 void halo_init(halo_state *h, double length_x, double halo_width);

@@ -117,7 +117,11 @@ int halo_rebuild(halo_state *h, disc_arrays *d, contact_history *hist)
                 escaped++;
                 owner = me; /* keep it; the caller stops the run */
             }
-            if (owner != me) continue;
+            if (owner != me) {
+                h->n_migrated++;
+                h->n_migrated_springs += hist->start[i + 1] - hist->start[i];
+                continue;
+            }
         }
         /* keep: compact in place (n <= i) */
         int h0 = hist->start[i], h1 = hist->start[i + 1];

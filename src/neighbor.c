@@ -111,7 +111,7 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
                 int c = y * ncx + x;
                 for (int p = nl->cell_start[c]; p < nl->cell_start[c + 1]; p++) {
                     int j = nl->cell_items[p];
-                    if (j == i) continue;
+                    if (d->gid[j] == d->gid[i]) continue; /* itself, or its own periodic image */
                     double dx = periodic_dx(d->x[j] - d->x[i], L), dy = d->y[j] - d->y[i];
                     double cut = d->rad[i] + d->rad[j] + skin;
                     if (dx * dx + dy * dy >= cut * cut) continue;
@@ -175,7 +175,7 @@ int neighbor_brute_force(const disc_arrays *d, int i, double length_x, double sk
 {
     int n = 0, n_local = discs_n_local(d);
     for (int j = 0; j < n_local; j++) {
-        if (j == i) continue;
+        if (j == i || d->gid[j] == d->gid[i]) continue; /* i's own periodic ghost too */
         double dx = periodic_dx(d->x[j] - d->x[i], length_x), dy = d->y[j] - d->y[i];
         double cut = d->rad[i] + d->rad[j] + skin;
         if (dx * dx + dy * dy >= cut * cut) continue;
