@@ -45,6 +45,9 @@ typedef struct {
     double max_overlap;
     /* [output] */
     char dir[1024];
+    double snapshot_strain;   /* absolute strain between snapshots (0: none) */
+    int contacts;             /* snapshots also hold the contact network */
+    double checkpoint_minutes;/* wall minutes between checkpoints (0: only at the end and on signals) */
 } sc_config;
 
 /* Error list filled by parsing and validation; each entry is one line. */

@@ -51,6 +51,17 @@ void par_exchange(const par_buffer *to_left, const par_buffer *to_right,
 void par_exchange_known(const par_buffer *to_left, const par_buffer *to_right,
                         par_buffer *from_left, par_buffer *from_right);
 
+/* Exclusive prefix sum over ranks (rank 0 gets 0): file offsets of each
+ * rank's block in a collective write. */
+int64_t par_exscan_i64(int64_t v);
+/* Sends send_counts[r] bytes (blocks of send, in rank order) to every rank r
+ * and receives theirs, concatenated in rank order, into *recv (malloc'd);
+ * returns the received byte count.  Used to sort output by global id. */
+size_t par_alltoallv_bytes(const char *send, const size_t *send_counts, char **recv);
+/* MPI_COMM_WORLD as an opaque pointer (a const MPI_Comm *) for the parallel
+ * HDF5 layer (H5Pset_fapl_mpio), which is the only other user of MPI types. */
+const void *par_comm_world(void);
+
 /* Gather per-rank byte blocks on rank 0 (used for output and diagnostics). */
 void par_gather_bytes(const void *send, size_t bytes, char **recv_all,
                       size_t **sizes_out);

@@ -5,14 +5,24 @@
 #include "sim.h"
 #include "timeseries_io.h"
 
+#include "snapshot_io.h"
+
 typedef struct {
     double loop_seconds;
     long long steps;
     double particle_steps_per_second;
+    /* output written by the loop (rank 0's wall time of the collective writes) */
+    int n_snapshots, n_checkpoints;
+    double snapshot_bytes, snapshot_seconds, checkpoint_bytes, checkpoint_seconds;
 } run_stats;
 
-/* Shears from t = 0 to the last sample; rank 0 appends rows to tw (others
- * pass NULL).  Returns 0 or an exit code, the same on every rank. */
-int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, run_stats *stats);
+/* Shears from step s->step (0, or a checkpoint's step) to the last sample;
+ * rank 0 appends rows to tw (others pass NULL).  Snapshots every
+ * output.snapshot_strain (listed in cat), checkpoints every
+ * output.checkpoint_minutes, at the end, and on SIGTERM/SIGUSR1 (then
+ * returns EXIT_CHECKPOINTED).  Returns 0 or an exit code, the same on
+ * every rank. */
+int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapshot_catalog *cat,
+              run_stats *stats);
 
 #endif

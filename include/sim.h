@@ -31,6 +31,7 @@ typedef struct {
     contact_params cp;
     sample_accum sample;
     int need_rebuild;
+    int history_valid;      /* restart: hist holds the owned discs' history for the next rebuild */
     int64_t n_rebuilds;
     int64_t step;           /* steps since shear start */
     double wall_force[4];   /* last step: bottom fx, fy, top fx, fy */

@@ -3,6 +3,7 @@
 #ifndef SHEARCELL_TIMESERIES_IO_H
 #define SHEARCELL_TIMESERIES_IO_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "config.h"
@@ -25,6 +26,14 @@ typedef struct timeseries_writer timeseries_writer;
 /* Creates the file (fails if it exists); returns NULL with a message on error. */
 timeseries_writer *timeseries_create(const char *path, const sc_config *c, const shear_schedule *s,
                                      const char *config_ini);
+/* Restart: opens an existing time series (schema checked), keeps its first
+ * n_keep rows, drops any later ones (written after the checkpoint) and
+ * updates the config and measure_end_time attributes.  NULL with msg set. */
+timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, const sc_config *c,
+                                          const shear_schedule *s, const char *config_ini,
+                                          char *msg, size_t msg_len);
+/* The `config` attribute of an existing time series (malloc'd), or NULL. */
+char *timeseries_read_config(const char *path);
 int timeseries_append(timeseries_writer *w, const timeseries_row *row);
 int timeseries_flush(timeseries_writer *w);
 int timeseries_close(timeseries_writer *w);

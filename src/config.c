@@ -12,7 +12,7 @@
 
 #include "error.h"
 
-typedef enum { K_DOUBLE, K_INT, K_MODE, K_SCHEME, K_STRING } key_type;
+typedef enum { K_DOUBLE, K_INT, K_MODE, K_SCHEME, K_STRING, K_BOOL } key_type;
 
 typedef struct {
     const char *section, *name;
@@ -51,6 +51,9 @@ static const key_spec KEYS[] = {
     {"measure", "fabric_bins", K_INT, OFF(fabric_bins), "36", 1, 3600, 0, 0, "1", "contact-angle bins over [0, pi)"},
     {"safety", "max_overlap", K_DOUBLE, OFF(max_overlap), "0.1", 0, 1, 1, 1, "d", "overlap that stops the run as numerical trouble"},
     {"output", "dir", K_STRING, OFF(dir), "shearcell-out", 0, 0, 0, 0, "", "output directory (never overwritten without --force)"},
+    {"output", "snapshot_strain", K_DOUBLE, OFF(snapshot_strain), "0.5", 0, INF, 0, 1, "1", "absolute strain between HDF5 snapshots + XDMF (0: no snapshots)"},
+    {"output", "contacts", K_BOOL, OFF(contacts), "false", 0, 0, 0, 0, "", "snapshots also hold the contact network (pairs, forces, sliding)"},
+    {"output", "checkpoint_minutes", K_DOUBLE, OFF(checkpoint_minutes), "30", 0, INF, 0, 1, "min", "wall minutes between checkpoints (0: only at the end and on SIGTERM/SIGUSR1)"},
 };
 #define N_KEYS ((int)(sizeof KEYS / sizeof KEYS[0]))
 
@@ -88,6 +91,7 @@ static void range_text(const key_spec *k, char *out, size_t n)
     case K_MODE: snprintf(out, n, "steady | oscillatory"); return;
     case K_SCHEME: snprintf(out, n, "overdamped | lubrication"); return;
     case K_STRING: snprintf(out, n, "a non-empty path"); return;
+    case K_BOOL: snprintf(out, n, "true | false"); return;
     default: break;
     }
     char lo[32], hi[32];
@@ -161,6 +165,15 @@ static int set_key(sc_config *c, const key_spec *k, const char *value, const cha
     case K_SCHEME:
         if (!strcmp(value, "overdamped")) *(integrator_scheme *)base = SCHEME_OVERDAMPED;
         else if (!strcmp(value, "lubrication")) *(integrator_scheme *)base = SCHEME_LUBRICATION;
+        else {
+            config_errors_add(errs, "%s: %s.%s = '%s' is not allowed (allowed: %s)", where,
+                              k->section, k->name, value, allowed);
+            return 0;
+        }
+        return 1;
+    case K_BOOL:
+        if (!strcmp(value, "true") || !strcmp(value, "1") || !strcmp(value, "yes")) *(int *)base = 1;
+        else if (!strcmp(value, "false") || !strcmp(value, "0") || !strcmp(value, "no")) *(int *)base = 0;
         else {
             config_errors_add(errs, "%s: %s.%s = '%s' is not allowed (allowed: %s)", where,
                               k->section, k->name, value, allowed);
@@ -314,6 +327,7 @@ char *config_to_ini(const sc_config *c)
         case K_MODE: snprintf(value, sizeof value, "%s", *(const shear_mode *)base == SHEAR_STEADY ? "steady" : "oscillatory"); break;
         case K_SCHEME: snprintf(value, sizeof value, "%s", *(const integrator_scheme *)base == SCHEME_OVERDAMPED ? "overdamped" : "lubrication"); break;
         case K_STRING: snprintf(value, sizeof value, "%s", base); break;
+        case K_BOOL: snprintf(value, sizeof value, "%s", *(const int *)base ? "true" : "false"); break;
         }
         char line[1300];
         int n = 0;

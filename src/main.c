@@ -6,15 +6,19 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include "checkpoint_io.h"
 #include "config.h"
 #include "error.h"
 #include "parallel.h"
 #include "run.h"
+#include "signals.h"
 #include "sim.h"
+#include "snapshot_io.h"
 #include "timeseries_io.h"
 
 static const char *USAGE =
     "usage: shearcell [CONFIG.ini] [--set section.key=value]... [--force] [--print-config]\n"
+    "       shearcell --restart CHECKPOINT [CONFIG.ini] [--set run.strain=S]... \n"
     "       shearcell --help | --version\n"
     "\n"
     "Shears a 2D channel of polydisperse discs between rough walls at imposed pressure\n"
@@ -24,8 +28,15 @@ static const char *USAGE =
     "  --set k=v       override one key (repeatable), after the file\n"
     "  --force         replace the results already in output.dir\n"
     "  --print-config  print the configuration that would be used, then exit\n"
+    "  --restart CKPT  continue the run saved in CKPT (OUTPUT_DIR/checkpoint.h5), appending to its\n"
+    "                  timeseries.h5; only run.strain, run.progress_seconds and output.* may change\n"
+    "                  (a CONFIG.ini given too must match the checkpoint's); see docs/checkpoint.md\n"
     "\n"
-    "exit codes: 0 done, 1 runtime/I-O error, 2 bad input, 3 numerical trouble (dump written)\n"
+    "Snapshots (OUTPUT_DIR/snapshot_*.h5 + snapshots.xdmf for ParaView) every output.snapshot_strain;\n"
+    "a checkpoint at the end, every output.checkpoint_minutes and on SIGTERM/SIGUSR1.\n"
+    "\n"
+    "exit codes: 0 done, 1 runtime/I-O error, 2 bad input, 3 numerical trouble (dump written),\n"
+    "            75 stopped on SIGTERM/SIGUSR1 after writing a checkpoint (restart me)\n"
     "\nkeys:\n";
 
 /* Every rank ends here with the same code; rank 0 has said why. */
@@ -71,11 +82,57 @@ static int file_exists(const char *path)
     return stat(path, &st) == 0;
 }
 
+/* Keys a restart may change: how far to run and what to write. */
+static int key_may_change_on_restart(const char *key)
+{
+    return !strncmp(key, "run.strain=", 11) || !strncmp(key, "run.progress_seconds=", 21) ||
+           !strncmp(key, "output.", 7);
+}
+
+/* First key (other than those a restart may change) whose value differs
+ * between two configurations given as INI text; 0 when they agree. */
+static int config_differs(const char *ini_a, const char *ini_b, char *out, size_t n)
+{
+    sc_config a, b;
+    config_errors errs = {0};
+    config_set_defaults(&a);
+    config_set_defaults(&b);
+    config_parse(&a, ini_a, "a", NULL, 0, &errs);
+    config_parse(&b, ini_b, "b", NULL, 0, &errs);
+    if (errs.count) {
+        snprintf(out, n, "%s", errs.lines[0]);
+        config_errors_free(&errs);
+        return 1;
+    }
+    char *ta = config_to_ini(&a), *tb = config_to_ini(&b);
+    char section[64] = "";
+    int differs = 0;
+    char *sa = NULL, *sb = NULL;
+    for (char *la = strtok_r(ta, "\n", &sa), *lb = strtok_r(tb, "\n", &sb); la && lb && !differs;
+         la = strtok_r(NULL, "\n", &sa), lb = strtok_r(NULL, "\n", &sb)) {
+        if (la[0] == '[') {
+            snprintf(section, sizeof section, "%.*s", (int)strcspn(la + 1, "]"), la + 1);
+            continue;
+        }
+        char key[1400];
+        snprintf(key, sizeof key, "%s.%s", section, la);
+        char *eq = strstr(key, " = ");
+        if (eq) memmove(eq + 1, eq + 3, strlen(eq + 3) + 1), *eq = '=';
+        if (key_may_change_on_restart(key) || !strcmp(la, lb)) continue;
+        snprintf(out, n, "%s.%s vs %s", section, la, lb);
+        differs = 1;
+    }
+    free(ta);
+    free(tb);
+    return differs;
+}
+
 int main(int argc, char **argv)
 {
     par_init(&argc, &argv);
+    signals_install();
     const int root = par_rank() == 0;
-    const char *config_path = NULL;
+    const char *config_path = NULL, *restart_path = NULL;
     char **overrides = sc_malloc((size_t)argc * sizeof *overrides);
     int n_overrides = 0, force = 0, print_config = 0, bad_args = 0;
     for (int i = 1; i < argc; i++) {
@@ -97,6 +154,11 @@ int main(int argc, char **argv)
             } else overrides[n_overrides++] = argv[++i];
         } else if (!strncmp(a, "--set=", 6)) {
             overrides[n_overrides++] = argv[i] + 6;
+        } else if (!strcmp(a, "--restart")) {
+            if (i + 1 >= argc) {
+                if (root) fprintf(stderr, "shearcell: --restart needs the checkpoint file\n");
+                bad_args = 1;
+            } else restart_path = argv[++i];
         } else if (!strcmp(a, "--force")) {
             force = 1;
         } else if (!strcmp(a, "--print-config")) {
@@ -111,6 +173,18 @@ int main(int argc, char **argv)
             bad_args = 1;
         }
     }
+    if (!bad_args && restart_path && force) {
+        if (root) fprintf(stderr, "shearcell: --force and --restart exclude each other\n");
+        bad_args = 1;
+    }
+    for (int k = 0; restart_path && k < n_overrides; k++)
+        if (!key_may_change_on_restart(overrides[k])) {
+            if (root)
+                fprintf(stderr, "shearcell: --set '%s' cannot change on --restart: the checkpoint fixes the "
+                                "physics, scene and schedule (allowed: run.strain, run.progress_seconds, output.*)\n",
+                        overrides[k]);
+            bad_args = 1;
+        }
     if (bad_args) finish(EXIT_USAGE);
 
     /* rank 0 reads, every rank parses the same text: errors are collective */
@@ -127,10 +201,36 @@ int main(int argc, char **argv)
     if (unreadable) finish(EXIT_USAGE);
     if (config_path) par_bcast_string(&text);
 
+    checkpoint_data ckpt;
+    memset(&ckpt, 0, sizeof ckpt);
+    if (restart_path) {
+        char msg[1024] = "";
+        int64_t bad = checkpoint_read(restart_path, &ckpt, msg, sizeof msg);
+        int64_t any = bad;
+        par_sum_i64(&any, 1);
+        if (any) {
+            if (root) fprintf(stderr, "shearcell: %s\n", bad ? msg : "the checkpoint could not be read on every rank");
+            finish(EXIT_USAGE);
+        }
+        if (config_path) {
+            int differs = config_differs(text, ckpt.config_ini, msg, sizeof msg);
+            par_bcast_int(&differs);
+            if (differs) {
+                if (root)
+                    fprintf(stderr, "shearcell: checkpoint '%s' is for another configuration than '%s': %s\n",
+                            restart_path, config_path, msg);
+                finish(EXIT_USAGE);
+            }
+        }
+    }
+
     sc_config cfg;
     config_set_defaults(&cfg);
     config_errors errs = {0};
-    config_parse(&cfg, text, config_path ? config_path : "built-in default", overrides, n_overrides, &errs);
+    if (restart_path)
+        config_parse(&cfg, ckpt.config_ini, restart_path, overrides, n_overrides, &errs);
+    else
+        config_parse(&cfg, text, config_path ? config_path : "built-in default", overrides, n_overrides, &errs);
     if (errs.count == 0) config_validate(&cfg, par_size(), &errs);
     if (errs.count) {
         if (root) {
@@ -148,13 +248,68 @@ int main(int argc, char **argv)
     }
 
     /* the output directory: never overwrite results without --force */
-    char ts_path[1200], ini_path[1200];
+    char ts_path[1200], ini_path[1200], ck_path[1200], xdmf_path[1200];
     snprintf(ts_path, sizeof ts_path, "%s/timeseries.h5", cfg.dir);
     snprintf(ini_path, sizeof ini_path, "%s/run.ini", cfg.dir);
+    snprintf(ck_path, sizeof ck_path, "%s/%s", cfg.dir, CHECKPOINT_NAME);
+    snprintf(xdmf_path, sizeof xdmf_path, "%s/%s", cfg.dir, SNAPSHOT_XDMF_NAME);
     int status = 0;
+    simulation sim;
+    run_stats stats;
+    timeseries_writer *tw = NULL;
+    snapshot_catalog cat;
+    memset(&cat, 0, sizeof cat);
+    if (restart_path) {
+        char msg[4096] = "";
+        status = checkpoint_check_config(&ckpt, &cfg, msg, sizeof msg) ? EXIT_USAGE : 0;
+        shear_schedule sched;
+        shear_schedule_init(&sched, &cfg);
+        const int64_t total_steps = (sched.n_samples - 1) * sched.steps_per_sample + 1;
+        const double ck_strain = shear_abs_strain(&sched, (double)ckpt.step * sched.dt);
+        if (!status && ckpt.step > total_steps) {
+            snprintf(msg, sizeof msg, "run.strain = %g ends before the checkpoint (absolute strain %.6g, step %lld): "
+                     "give a larger --set run.strain", cfg.strain, ck_strain, (long long)ckpt.step);
+            status = EXIT_USAGE;
+        }
+        if (!status && ckpt.step == total_steps) {
+            if (root)
+                fprintf(stderr, "shearcell: checkpoint '%s' is already at the end of the run (absolute strain %.6g); "
+                                "nothing to do (give --set run.strain=S to continue further)\n", restart_path, ck_strain);
+            finish(EXIT_OK);
+        }
+        if (!status && root) {
+            char *ts_ini = timeseries_read_config(ts_path);
+            char why[1024];
+            if (!ts_ini) {
+                snprintf(msg, sizeof msg, "the restart appends to %s, which is missing or unreadable", ts_path);
+                status = EXIT_USAGE;
+            } else if (config_differs(ts_ini, ckpt.config_ini, why, sizeof why)) {
+                snprintf(msg, sizeof msg, "checkpoint '%s' is for another configuration than %s: %s", restart_path,
+                         ts_path, why);
+                status = EXIT_USAGE;
+            } else {
+                tw = timeseries_open_append(ts_path, ckpt.n_rows, &cfg, &sched, ini, msg, sizeof msg);
+                if (!tw) status = EXIT_USAGE;
+            }
+            free(ts_ini);
+        }
+        if (status && root) fprintf(stderr, "shearcell: %s\n", msg);
+        par_bcast_int(&status);
+        if (status) finish(status);
+        checkpoint_restore(&sim, &cfg, &ckpt);
+        cat = ckpt.cat;
+        memset(&ckpt.cat, 0, sizeof ckpt.cat);
+        checkpoint_data_free(&ckpt);
+        if (root)
+            fprintf(stderr, "shearcell %s: restarting from '%s' at step %lld (absolute strain %.6g) on %d rank(s), "
+                            "to absolute strain %.6g\n", SHEARCELL_VERSION, restart_path, (long long)sim.step,
+                    ck_strain, par_size(), shear_abs_strain(&sched, (double)(total_steps - 1) * sched.dt));
+        goto shear;
+    }
     if (root) {
-        if ((file_exists(ts_path) || file_exists(ini_path)) && !force) {
-            fprintf(stderr, "shearcell: output.dir = '%s' already holds results (timeseries.h5 or run.ini); "
+        if ((file_exists(ts_path) || file_exists(ini_path) || file_exists(ck_path) || file_exists(xdmf_path)) && !force) {
+            fprintf(stderr, "shearcell: output.dir = '%s' already holds results (timeseries.h5, run.ini, "
+                            "checkpoint.h5 or snapshots.xdmf); "
                             "choose another output.dir or pass --force to replace them\n", cfg.dir);
             status = EXIT_USAGE;
         } else if (mkdir_p(cfg.dir)) {
@@ -165,7 +320,6 @@ int main(int argc, char **argv)
     par_bcast_int(&status);
     if (status) finish(status);
 
-    simulation sim;
     double t_prep = par_wtime();
     if (root)
         fprintf(stderr, "shearcell %s: %lld discs, L_x %g, %d rank(s), %s shear, J %g%s; preparing the packing\n",
@@ -179,11 +333,12 @@ int main(int argc, char **argv)
                 par_wtime() - t_prep, walls_height(&sim.wl), sim.sched.dt / config_t0(&cfg),
                 (long long)sim.sched.steps_per_sample, (long long)sim.sched.n_samples);
 
-    timeseries_writer *tw = NULL;
     if (root) {
         if (force) {
             remove(ts_path);
             remove(ini_path);
+            remove(ck_path);
+            remove(xdmf_path);
         }
         FILE *f = fopen(ini_path, "w");
         if (!f || fputs(ini, f) < 0 || fclose(f)) {
@@ -197,13 +352,23 @@ int main(int argc, char **argv)
     par_bcast_int(&status);
     if (status) finish(status);
 
-    run_stats stats;
-    status = run_shear(&sim, tw, cfg.dir, &stats);
+shear:
+    status = run_shear(&sim, tw, cfg.dir, &cat, &stats);
     if (root && timeseries_close(tw) && !status) status = EXIT_RUNTIME;
     par_bcast_int(&status);
     if (root) {
         fprintf(stderr, "shearcell: %lld steps in %.2f s, %lld neighbour-list builds\n", stats.steps,
                 stats.loop_seconds, (long long)sim.n_rebuilds);
+        if (stats.n_snapshots)
+            fprintf(stderr, "shearcell: snapshots: %d written, %.3f MB in %.3f s (%.1f MB/s), %.2f%% of the loop\n",
+                    stats.n_snapshots, stats.snapshot_bytes / 1e6, stats.snapshot_seconds,
+                    stats.snapshot_seconds > 0 ? stats.snapshot_bytes / 1e6 / stats.snapshot_seconds : 0,
+                    stats.loop_seconds > 0 ? 100 * stats.snapshot_seconds / stats.loop_seconds : 0);
+        if (stats.n_checkpoints)
+            fprintf(stderr, "shearcell: checkpoints: %d written, %.3f MB in %.3f s (%.1f MB/s), %.2f%% of the loop\n",
+                    stats.n_checkpoints, stats.checkpoint_bytes / 1e6, stats.checkpoint_seconds,
+                    stats.checkpoint_seconds > 0 ? stats.checkpoint_bytes / 1e6 / stats.checkpoint_seconds : 0,
+                    stats.loop_seconds > 0 ? 100 * stats.checkpoint_seconds / stats.loop_seconds : 0);
     }
     timers_report(&sim.tm, stats.loop_seconds);
     if (root) {
@@ -211,6 +376,7 @@ int main(int argc, char **argv)
         if (!status) printf("wrote %s\n", ts_path);
     }
     free(ini);
+    snapshot_catalog_free(&cat);
     sim_free(&sim);
     finish(status);
 }

@@ -211,3 +211,37 @@ void par_gather_bytes(const void *send, size_t bytes, char **recv_all, size_t **
     free(counts);
     free(displs);
 }
+
+int64_t par_exscan_i64(int64_t v)
+{
+    int64_t out = 0;
+    MPI_Exscan(&v, &out, 1, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
+    return g_rank == 0 ? 0 : out; /* MPI leaves rank 0's result undefined */
+}
+
+size_t par_alltoallv_bytes(const char *send, const size_t *send_counts, char **recv)
+{
+    int *sc = sc_malloc(4 * (size_t)g_size * sizeof *sc);
+    int *rc = sc + g_size, *sd = sc + 2 * g_size, *rd = sc + 3 * g_size;
+    size_t off = 0;
+    for (int r = 0; r < g_size; r++) {
+        SC_CHECK(send_counts[r] < (size_t)1 << 31, "message of %zu bytes is too large", send_counts[r]);
+        sc[r] = (int)send_counts[r];
+        sd[r] = (int)off;
+        off += send_counts[r];
+    }
+    MPI_Alltoall(sc, 1, MPI_INT, rc, 1, MPI_INT, MPI_COMM_WORLD);
+    size_t total = 0;
+    for (int r = 0; r < g_size; r++) {
+        rd[r] = (int)total;
+        total += (size_t)rc[r];
+    }
+    SC_CHECK(total < (size_t)1 << 31, "received %zu bytes, too many for one exchange", total);
+    *recv = sc_malloc(total + 1);
+    MPI_Alltoallv(send, sc, sd, MPI_BYTE, *recv, rc, rd, MPI_BYTE, MPI_COMM_WORLD);
+    free(sc);
+    return total;
+}
+
+static MPI_Comm g_world = MPI_COMM_WORLD;
+const void *par_comm_world(void) { return &g_world; }

@@ -5,8 +5,12 @@
 #include <stdlib.h>
 #include <string.h>
 
+#include <math.h>
+
+#include "checkpoint_io.h"
 #include "error.h"
 #include "parallel.h"
+#include "signals.h"
 
 static void format_hms(double seconds, char *out, size_t n)
 {
@@ -15,7 +19,73 @@ static void format_hms(double seconds, char *out, size_t n)
     snprintf(out, n, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
 }
 
-int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, run_stats *stats)
+/* Flushes the time series (rank 0) and writes the checkpoint for the state
+ * after s->step steps, n_rows samples. */
+static int write_checkpoint(simulation *s, timeseries_writer *tw, const char *out_dir, int64_t n_rows,
+                            const snapshot_catalog *cat, run_stats *st)
+{
+    timers_start(&s->tm, TIMER_OUTPUT);
+    const double t0 = par_wtime();
+    int rc = par_rank() == 0 && timeseries_flush(tw) ? EXIT_RUNTIME : 0;
+    par_bcast_int(&rc);
+    double bytes = 0;
+    if (!rc) rc = checkpoint_write(s, out_dir, n_rows, cat, &bytes);
+    st->checkpoint_seconds += par_wtime() - t0;
+    st->checkpoint_bytes += bytes;
+    st->n_checkpoints++;
+    timers_stop(&s->tm, TIMER_OUTPUT);
+    return rc;
+}
+
+/* At the sample boundary after step n: a snapshot when the absolute strain
+ * crossed a multiple of output.snapshot_strain since the previous sample
+ * (so the schedule needs no state and survives a restart), and a
+ * checkpoint when a signal arrived on any rank or rank 0's clock says so. */
+static int sample_boundary_output(simulation *s, timeseries_writer *tw, const char *out_dir, int64_t n,
+                                  snapshot_catalog *cat, run_stats *st, double *last_checkpoint)
+{
+    const shear_schedule *sc = &s->sched;
+    const int64_t sps = sc->steps_per_sample;
+    const double ss = s->cfg.snapshot_strain;
+    int rc = 0;
+    if (ss > 0) {
+        int64_t idx = (int64_t)floor(shear_abs_strain(sc, (double)(n + 1) * sc->dt) / ss + 1e-9);
+        int64_t prev = n >= sps
+            ? (int64_t)floor(shear_abs_strain(sc, (double)(n + 1 - sps) * sc->dt) / ss + 1e-9) : -1;
+        if (idx > prev) {
+            timers_start(&s->tm, TIMER_OUTPUT);
+            const double t0 = par_wtime();
+            double bytes = 0;
+            rc = snapshot_write(s, out_dir, idx, cat, &bytes);
+            st->snapshot_seconds += par_wtime() - t0;
+            st->snapshot_bytes += bytes;
+            st->n_snapshots++;
+            timers_stop(&s->tm, TIMER_OUTPUT);
+            if (rc) return rc;
+        }
+    }
+    int64_t flags[2] = {signals_pending() != 0, 0};
+    if (par_rank() == 0 && s->cfg.checkpoint_minutes > 0 &&
+        par_wtime() - *last_checkpoint >= 60.0 * s->cfg.checkpoint_minutes)
+        flags[1] = 1;
+    par_sum_i64(flags, 2);
+    if (flags[0] || flags[1]) {
+        rc = write_checkpoint(s, tw, out_dir, n / sps + 1, cat, st);
+        *last_checkpoint = par_wtime();
+        if (!rc && flags[0]) {
+            if (par_rank() == 0)
+                fprintf(stderr, "shearcell: signal received: checkpoint written at step %lld (absolute strain %.6g); "
+                                "stopping with exit code %d (restart with --restart %s/%s)\n",
+                        (long long)s->step, shear_abs_strain(sc, (double)s->step * sc->dt), EXIT_CHECKPOINTED,
+                        out_dir, CHECKPOINT_NAME);
+            rc = EXIT_CHECKPOINTED;
+        }
+    }
+    return rc;
+}
+
+int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapshot_catalog *cat,
+              run_stats *stats)
 {
     const shear_schedule *sc = &s->sched;
     const int64_t sps = sc->steps_per_sample;
@@ -25,11 +95,13 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, run_sta
     double *fabric = sc_malloc(3 * (size_t)nb * sizeof(double));
     sample_values sv = {.fabric_count = fabric, .fabric_fn = fabric + nb, .fabric_ft = fabric + 2 * nb};
     memset(&s->tm, 0, sizeof s->tm); /* time the shear loop only */
+    memset(stats, 0, sizeof *stats);
     const double t0 = par_wtime();
-    double last_progress = t0;
+    double last_progress = t0, last_checkpoint = t0;
     int rc = 0;
+    const int64_t n_first = s->step; /* 0, or where a checkpoint stopped */
     int64_t n;
-    for (n = 0; n < total_steps; n++) {
+    for (n = n_first; n < total_steps; n++) {
         const double t = (double)n * sc->dt;
         const int is_sample = n % sps == 0;
         step_controls ctl = {.gdot = shear_rate(sc, t), .walls_follow_pressure = 1,
@@ -58,13 +130,14 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, run_sta
                 timers_stop(&s->tm, TIMER_OUTPUT);
             }
             par_bcast_int(&rc); /* an output failure on rank 0 stops everyone */
+            if (!rc) rc = sample_boundary_output(s, tw, out_dir, n, cat, stats, &last_checkpoint);
             if (rc) break;
         }
         if (par_rank() == 0 && s->cfg.progress_seconds > 0 && (n & 63) == 0) {
             double now = par_wtime();
             if (now - last_progress >= s->cfg.progress_seconds) {
                 double done = shear_abs_strain(sc, t), frac = done / (strain_total > 0 ? strain_total : 1);
-                double rate = (double)n / (now - t0);
+                double rate = (double)(n - n_first) / (now - t0);
                 char eta[32];
                 format_hms((double)(total_steps - n) / (rate > 0 ? rate : 1), eta, sizeof eta);
                 fprintf(stderr, "shearcell: strain %.3f/%.3f (%4.1f%%)  %.3g steps/s  %.3g particle-steps/s  ETA %s  H %.3f\n",
@@ -73,6 +146,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, run_sta
             }
         }
     }
+    if (!rc && n == total_steps) rc = write_checkpoint(s, tw, out_dir, sc->n_samples, cat, stats);
     const double seconds = par_wtime() - t0;
     free(fabric);
     if (rc == EXIT_NUMERICAL) {
@@ -86,7 +160,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, run_sta
                     s->fault_text, out_dir);
     }
     stats->loop_seconds = seconds;
-    stats->steps = (long long)n;
-    stats->particle_steps_per_second = seconds > 0 ? (double)s->cfg.n_discs * (double)n / seconds : 0;
+    stats->steps = (long long)(n - n_first);
+    stats->particle_steps_per_second = seconds > 0 ? (double)s->cfg.n_discs * (double)(n - n_first) / seconds : 0;
     return rc;
 }

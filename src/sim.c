@@ -89,7 +89,9 @@ void sim_bulk_region(const simulation *s, double *y_lo, double *y_hi)
 static void rebuild(simulation *s, int *escaped)
 {
     disc_arrays *d = &s->d;
-    if (s->n_rebuilds) {
+    if (s->history_valid) {
+        s->history_valid = 0; /* restart: hist was loaded from a checkpoint */
+    } else if (s->n_rebuilds) {
         neighbor_extract_history(&s->nl, d, &s->hist);
     } else {
         history_reserve(&s->hist, d->n_owned, 0);

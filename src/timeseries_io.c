@@ -174,6 +174,135 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
     return w;
 }
 
+static void replace_attr_double(hid_t obj, const char *name, double v)
+{
+    H5Adelete(obj, name);
+    set_double_attr(obj, name, v);
+}
+
+char *timeseries_read_config(const char *path)
+{
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
+    if (f < 0) return NULL;
+    char *v = NULL;
+    hid_t a = H5Aopen(f, "config", H5P_DEFAULT);
+    if (a >= 0) {
+        hid_t t = H5Aget_type(a);
+        if (H5Tget_class(t) == H5T_STRING && !H5Tis_variable_str(t)) {
+            v = sc_calloc(H5Tget_size(t) + 1, 1);
+            if (H5Aread(a, t, v) < 0) {
+                free(v);
+                v = NULL;
+            }
+        }
+        H5Tclose(t);
+        H5Aclose(a);
+    }
+    H5Fclose(f);
+    return v;
+}
+
+timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, const sc_config *c,
+                                          const shear_schedule *s, const char *config_ini,
+                                          char *msg, size_t msg_len)
+{
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    hid_t file = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+    if (file < 0) {
+        snprintf(msg, msg_len, "cannot open the time series %s for appending (missing or corrupt)", path);
+        return NULL;
+    }
+    char schema[64] = "";
+    long long version = -1;
+    hid_t a = H5Aopen(file, "schema", H5P_DEFAULT);
+    if (a >= 0) {
+        hid_t t = H5Aget_type(a);
+        if (H5Tget_class(t) == H5T_STRING && H5Tget_size(t) < sizeof schema) H5Aread(a, t, schema);
+        H5Tclose(t);
+        H5Aclose(a);
+    }
+    a = H5Aopen(file, "schema_version", H5P_DEFAULT);
+    if (a >= 0) {
+        H5Aread(a, H5T_NATIVE_LLONG, &version);
+        H5Aclose(a);
+    }
+    if (strcmp(schema, TIMESERIES_SCHEMA) || version != TIMESERIES_SCHEMA_VERSION) {
+        snprintf(msg, msg_len, "%s is not a %s file of schema_version %d", path, TIMESERIES_SCHEMA,
+                 TIMESERIES_SCHEMA_VERSION);
+        H5Fclose(file);
+        return NULL;
+    }
+    timeseries_writer *w = sc_calloc(1, sizeof *w);
+    w->file = file;
+    w->n_bins = (int)c->fabric_bins;
+    hid_t *all[N_COLUMNS + 4];
+    const char *names[N_COLUMNS + 4];
+    for (int k = 0; k < N_COLUMNS; k++) {
+        all[k] = &w->columns[k];
+        names[k] = COLUMNS[k].name;
+    }
+    all[N_COLUMNS] = &w->measuring;
+    names[N_COLUMNS] = "measuring";
+    static const char *fabric[3] = {"fabric_count", "fabric_fn", "fabric_ft"};
+    for (int f = 0; f < 3; f++) {
+        all[N_COLUMNS + 1 + f] = &w->fabric[f];
+        names[N_COLUMNS + 1 + f] = fabric[f];
+    }
+    int bad = 0;
+    for (int k = 0; k < N_COLUMNS + 4; k++) *all[k] = -1;
+    for (int k = 0; k < N_COLUMNS + 4 && !bad; k++) {
+        *all[k] = H5Dopen2(file, names[k], H5P_DEFAULT);
+        hsize_t dims[2] = {0, 0};
+        int nd = -1;
+        if (*all[k] >= 0) {
+            hid_t sp = H5Dget_space(*all[k]);
+            nd = H5Sget_simple_extent_ndims(sp);
+            if (nd >= 1 && nd <= 2) H5Sget_simple_extent_dims(sp, dims, NULL);
+            H5Sclose(sp);
+        }
+        int want_nd = k > N_COLUMNS ? 2 : 1;
+        if (*all[k] < 0 || nd != want_nd || (want_nd == 2 && dims[1] != (hsize_t)w->n_bins)) {
+            snprintf(msg, msg_len, "%s: dataset '%s' is missing or has the wrong shape", path, names[k]);
+            bad = 1;
+        } else if (dims[0] < (hsize_t)n_keep) {
+            snprintf(msg, msg_len, "%s: dataset '%s' has %llu rows, fewer than the checkpoint's %lld samples "
+                                   "(a time series from another run?)", path, names[k],
+                     (unsigned long long)dims[0], (long long)n_keep);
+            bad = 1;
+        } else {
+            dims[0] = (hsize_t)n_keep;
+            if (H5Dset_extent(*all[k], dims) < 0) {
+                snprintf(msg, msg_len, "%s: cannot drop the rows after the checkpoint", path);
+                bad = 1;
+            }
+        }
+    }
+    if (!bad) {
+        double t_sample = s->dt * (double)s->steps_per_sample;
+        replace_attr_double(file, "measure_end_time", t_sample * (double)(s->n_samples - 1));
+        H5Adelete(file, "config");
+        set_string_attr(file, "config", config_ini);
+        if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) {
+            snprintf(msg, msg_len, "%s: cannot write", path);
+            bad = 1;
+        }
+    }
+    if (bad) {
+        for (int k = 0; k < N_COLUMNS + 4; k++)
+            if (*all[k] >= 0) H5Dclose(*all[k]);
+        H5Fclose(file);
+        free(w);
+        return NULL;
+    }
+    w->n_rows = (hsize_t)n_keep;
+    w->buf = sc_malloc(TIMESERIES_BLOCK * N_COLUMNS * sizeof(double));
+    w->buf_measuring = sc_malloc(TIMESERIES_BLOCK);
+    for (int f = 0; f < 3; f++)
+        w->buf_fabric[f] = sc_malloc((size_t)TIMESERIES_BLOCK * (size_t)w->n_bins * sizeof(double));
+    return w;
+}
+
 static int append_block(hid_t ds, int n_cols, hsize_t row0, int n_rows, hid_t memtype,
                         const void *data, hsize_t stride, hsize_t col)
 {

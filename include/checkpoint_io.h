@@ -1,0 +1,45 @@
+/* checkpoint_io.h: the complete state of a run in one HDF5 file, written
+ * atomically (temporary name, fsync, rename) and read back with every
+ * dataset's shape, type, finiteness and checksum verified.
+ * Layout and policy: docs/checkpoint.md. */
+#ifndef SHEARCELL_CHECKPOINT_IO_H
+#define SHEARCELL_CHECKPOINT_IO_H
+
+#include <stddef.h>
+#include <stdint.h>
+
+#include "sim.h"
+#include "snapshot_io.h"
+
+#define CHECKPOINT_SCHEMA "shearcell-checkpoint"
+#define CHECKPOINT_SCHEMA_VERSION 1
+#define CHECKPOINT_NAME "checkpoint.h5"
+
+/* Collective: writes DIR/checkpoint.h5 for the state after s->step steps
+ * (a sample boundary; n_rows samples are in the time series).  The old
+ * checkpoint stays until the new one is complete.  Returns 0 or EXIT_RUNTIME. */
+int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snapshot_catalog *cat,
+                     double *bytes);
+
+typedef struct {
+    char *config_ini;
+    int64_t step, n_rows, n_discs, n_hist;
+    int n_wall[2];
+    double *x, *y, *vx, *vy, *w, *rad;      /* by global id */
+    int64_t *h_owner, *h_partner;           /* sorted by (owner, partner) */
+    double *h_xi;
+    double wall_y[2], wall_X[2], wall_vx[2], wall_vy[2];
+    double *wall_diam[2];
+    snapshot_catalog cat;
+} checkpoint_data;
+
+/* Reads and checks the whole file (every rank, read-only, no messages).
+ * Returns 0, or 1 with a message naming the file and the problem. */
+int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg_len);
+/* Checks that cd fits configuration c (counts, schedule); 0 or 1 with a message. */
+int checkpoint_check_config(const checkpoint_data *cd, const sc_config *c, char *msg, size_t msg_len);
+void checkpoint_data_free(checkpoint_data *cd);
+/* Builds this rank's state from cd (c: the configuration to continue with). */
+void checkpoint_restore(simulation *s, const sc_config *c, const checkpoint_data *cd);
+
+#endif

@@ -1,0 +1,58 @@
+/* h5_par.h: parallel HDF5 helpers shared by the snapshot and checkpoint
+ * writers (and their readers).
+ *
+ * Writers: every rank holds some records keyed by global id; they are
+ * redistributed so that rank r holds one contiguous, sorted range of ids,
+ * then each rank writes its rows of every dataset at the offset given by an
+ * exclusive scan of the row counts, in one collective hyperslab write per
+ * dataset (MPI-IO driver).  The file therefore does not depend on the
+ * number of ranks.  Every dataset carries `units` and `description`, and a
+ * `checksum` attribute (order-free, see h5_checksum) that readers verify.
+ * Files are written under a temporary name and renamed when complete. */
+#ifndef SHEARCELL_H5_PAR_H
+#define SHEARCELL_H5_PAR_H
+
+#include <hdf5.h>
+#include <stddef.h>
+#include <stdint.h>
+
+/* Sends every fixed-size record (its first int64 is the key, a global id in
+ * [0, n_keys)) to the rank writing that key's block, sorts what arrives by
+ * the first n_sort int64 fields (1 or 2) and returns the count; *out is
+ * malloc'd.  Collective. */
+int64_t h5par_redistribute(const void *records, int64_t n, size_t rec_size, int64_t n_keys,
+                           int n_sort, char **out);
+
+/* Collective create (truncate) of path with the MPI-IO driver; < 0 on error
+ * (on every rank). */
+hid_t h5par_create(const char *path);
+hid_t h5par_group(hid_t file, const char *name);
+
+/* Collective write of a dataset of n_global rows of n_cols (0: 1-D) values;
+ * this rank's n_local rows start at row `offset`.  mem_type is the native
+ * type of data, file_type the little-endian file type.  Adds the units,
+ * description and checksum attributes.  Returns 0 or -1 (on every rank). */
+int h5par_write(hid_t loc, const char *name, hid_t file_type, hid_t mem_type, int64_t n_global,
+                int n_cols, int64_t offset, int64_t n_local, const void *data, const char *units,
+                const char *description);
+
+/* Attributes: called with the same values on every rank (collective metadata). */
+void h5_attr_string(hid_t obj, const char *name, const char *value);
+void h5_attr_double(hid_t obj, const char *name, double v);
+void h5_attr_int(hid_t obj, const char *name, long long v);
+
+/* Order-free checksum of n elements of elem_size (<= 8) bytes whose first
+ * has global index first_index: the sum of the high 32 bits of a 64-bit mix
+ * of (index, bits).  Sums of partial checksums over ranks are exact. */
+int64_t h5_checksum(const void *data, size_t elem_size, int64_t first_index, int64_t n);
+
+/* Closes the file, fsyncs it, renames tmp_path to path and fsyncs the
+ * directory (rank 0 does the file system part).  SHEARCELL_TEST_CHECKPOINT_DELAY
+ * (seconds, test hook) sleeps between the fsync and the rename when
+ * test_delay is set.  Returns 0 or -1 on every rank. */
+int h5par_close_commit(hid_t file, const char *tmp_path, const char *path, int test_delay);
+
+/* Rank 0 only (no MPI): the same atomic commit for a file written with stdio. */
+int file_commit_atomic(const char *tmp_path, const char *path);
+
+#endif

@@ -1,0 +1,220 @@
+/* h5_par.c: parallel HDF5 helpers (see h5_par.h).  MPI itself is reached
+ * only through parallel.h; the communicator for the MPI-IO driver comes
+ * from par_comm_world(). */
+#include "h5_par.h"
+
+#include <errno.h>
+#include <fcntl.h>
+#include <libgen.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <time.h>
+#include <unistd.h>
+
+#include "error.h"
+#include "parallel.h"
+
+static size_t g_rec_size; /* qsort has no context argument */
+static int g_n_sort;
+
+static int compare_records(const void *a, const void *b)
+{
+    for (int k = 0; k < g_n_sort; k++) {
+        int64_t x, y;
+        memcpy(&x, (const char *)a + 8 * k, 8);
+        memcpy(&y, (const char *)b + 8 * k, 8);
+        if (x != y) return x < y ? -1 : 1;
+    }
+    return 0;
+}
+
+int64_t h5par_redistribute(const void *records, int64_t n, size_t rec_size, int64_t n_keys,
+                           int n_sort, char **out)
+{
+    const int P = par_size();
+    size_t *counts = sc_calloc((size_t)P, sizeof *counts);
+    int *dest = sc_malloc((size_t)(n > 0 ? n : 1) * sizeof *dest);
+    const char *r = records;
+    for (int64_t i = 0; i < n; i++) {
+        int64_t key;
+        memcpy(&key, r + (size_t)i * rec_size, 8);
+        SC_CHECK(key >= 0 && key < n_keys, "record key %lld outside [0, %lld)", (long long)key,
+                 (long long)n_keys);
+        dest[i] = (int)(key * P / n_keys);
+        counts[dest[i]] += rec_size;
+    }
+    size_t *pos = sc_calloc((size_t)P, sizeof *pos);
+    for (int q = 1; q < P; q++) pos[q] = pos[q - 1] + counts[q - 1];
+    char *send = sc_malloc((size_t)n * rec_size + 1);
+    for (int64_t i = 0; i < n; i++) {
+        memcpy(send + pos[dest[i]], r + (size_t)i * rec_size, rec_size);
+        pos[dest[i]] += rec_size;
+    }
+    size_t got = par_alltoallv_bytes(send, counts, out);
+    free(send);
+    free(pos);
+    free(dest);
+    free(counts);
+    int64_t m = (int64_t)(got / rec_size);
+    g_rec_size = rec_size;
+    g_n_sort = n_sort;
+    qsort(*out, (size_t)m, rec_size, compare_records);
+    return m;
+}
+
+hid_t h5par_create(const char *path)
+{
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    hid_t fapl = H5Pcreate(H5P_FILE_ACCESS);
+    H5Pset_fapl_mpio(fapl, *(const MPI_Comm *)par_comm_world(), MPI_INFO_NULL);
+    hid_t f = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, fapl);
+    H5Pclose(fapl);
+    int bad = f < 0;
+    int64_t any = bad;
+    par_sum_i64(&any, 1);
+    if (any && !bad) {
+        H5Fclose(f);
+        f = -1;
+    }
+    return f;
+}
+
+hid_t h5par_group(hid_t file, const char *name)
+{
+    return H5Gcreate2(file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+}
+
+void h5_attr_string(hid_t obj, const char *name, const char *value)
+{
+    hid_t type = H5Tcopy(H5T_C_S1);
+    H5Tset_size(type, strlen(value) + 1);
+    H5Tset_strpad(type, H5T_STR_NULLTERM);
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, type, value);
+    H5Aclose(a);
+    H5Sclose(space);
+    H5Tclose(type);
+}
+
+void h5_attr_double(hid_t obj, const char *name, double v)
+{
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(obj, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
+    H5Aclose(a);
+    H5Sclose(space);
+}
+
+void h5_attr_int(hid_t obj, const char *name, long long v)
+{
+    hid_t space = H5Screate(H5S_SCALAR);
+    hid_t a = H5Acreate2(obj, name, H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT);
+    H5Awrite(a, H5T_NATIVE_LLONG, &v);
+    H5Aclose(a);
+    H5Sclose(space);
+}
+
+static uint64_t mix64(uint64_t z)
+{
+    z += 0x9e3779b97f4a7c15ULL;
+    z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+    z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+    return z ^ (z >> 31);
+}
+
+int64_t h5_checksum(const void *data, size_t elem_size, int64_t first_index, int64_t n)
+{
+    const char *p = data;
+    int64_t sum = 0;
+    for (int64_t i = 0; i < n; i++) {
+        uint64_t bits = 0;
+        memcpy(&bits, p + (size_t)i * elem_size, elem_size);
+        sum += (int64_t)(mix64(bits ^ mix64((uint64_t)(first_index + i))) >> 32);
+    }
+    return sum;
+}
+
+int h5par_write(hid_t loc, const char *name, hid_t file_type, hid_t mem_type, int64_t n_global,
+                int n_cols, int64_t offset, int64_t n_local, const void *data, const char *units,
+                const char *description)
+{
+    const int rank = n_cols > 0 ? 2 : 1;
+    const hsize_t cols = n_cols > 0 ? (hsize_t)n_cols : 1;
+    hsize_t dims[2] = {(hsize_t)n_global, cols};
+    hid_t fspace = H5Screate_simple(rank, dims, NULL);
+    hid_t ds = H5Dcreate2(loc, name, file_type, fspace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    int bad = ds < 0;
+    if (!bad) {
+        hsize_t start[2] = {(hsize_t)offset, 0}, count[2] = {(hsize_t)n_local, cols};
+        if (n_local > 0) H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, NULL, count, NULL);
+        else H5Sselect_none(fspace);
+        hsize_t mcount[2] = {(hsize_t)(n_local > 0 ? n_local : 1), cols};
+        hid_t mspace = H5Screate_simple(rank, mcount, NULL);
+        if (n_local == 0) H5Sselect_none(mspace);
+        hid_t dxpl = H5Pcreate(H5P_DATASET_XFER);
+        H5Pset_dxpl_mpio(dxpl, H5FD_MPIO_COLLECTIVE);
+        if (n_global > 0 && H5Dwrite(ds, mem_type, mspace, fspace, dxpl, data) < 0) bad = 1;
+        H5Pclose(dxpl);
+        H5Sclose(mspace);
+    }
+    H5Sclose(fspace);
+    int64_t v[2] = {bad, h5_checksum(data, H5Tget_size(mem_type), offset * (int64_t)cols,
+                                     n_local * (int64_t)cols)};
+    par_sum_i64(v, 2);
+    if (ds >= 0) {
+        h5_attr_string(ds, "units", units);
+        h5_attr_string(ds, "description", description);
+        h5_attr_int(ds, "checksum", (long long)v[1]);
+        H5Dclose(ds);
+    }
+    return v[0] ? -1 : 0;
+}
+
+static int fsync_path(const char *path, int directory)
+{
+    int fd = open(path, directory ? O_RDONLY | O_DIRECTORY : O_RDONLY);
+    if (fd < 0) return -1;
+    int rc = fsync(fd);
+    close(fd);
+    return rc;
+}
+
+int file_commit_atomic(const char *tmp_path, const char *path)
+{
+    if (fsync_path(tmp_path, 0)) return -1;
+    if (rename(tmp_path, path)) return -1;
+    char dir[1200];
+    snprintf(dir, sizeof dir, "%s", path);
+    fsync_path(dirname(dir), 1); /* best effort: some file systems refuse */
+    return 0;
+}
+
+int h5par_close_commit(hid_t file, const char *tmp_path, const char *path, int test_delay)
+{
+    int bad = H5Fclose(file) < 0;
+    int64_t any = bad;
+    par_sum_i64(&any, 1);
+    int rc = any ? -1 : 0;
+    if (par_rank() == 0 && !rc) {
+        if (fsync_path(tmp_path, 0)) rc = -1;
+        const char *delay = test_delay ? getenv("SHEARCELL_TEST_CHECKPOINT_DELAY") : NULL;
+        if (!rc && delay && atof(delay) > 0) {
+            fprintf(stderr, "shearcell: test hook: %s complete, sleeping %s s before the rename\n",
+                    tmp_path, delay);
+            double sec = atof(delay);
+            struct timespec ts = {.tv_sec = (time_t)sec, .tv_nsec = (long)((sec - (double)(time_t)sec) * 1e9)};
+            nanosleep(&ts, NULL);
+        }
+        if (!rc && rename(tmp_path, path)) rc = -1;
+        if (!rc) {
+            char dir[1200];
+            snprintf(dir, sizeof dir, "%s", path);
+            fsync_path(dirname(dir), 1);
+        }
+        if (rc) fprintf(stderr, "shearcell: cannot complete %s: %s\n", path, strerror(errno));
+    }
+    par_bcast_int(&rc);
+    return rc;
+}

@@ -1,0 +1,293 @@
+/* snapshot_io.c: parallel HDF5 snapshots and their XDMF sidecar. */
+#include "snapshot_io.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "error.h"
+#include "geometry.h"
+#include "h5_par.h"
+#include "parallel.h"
+#include "timeseries_io.h"
+
+typedef struct {
+    int64_t gid;
+    double x, y, vx, vy, w, diam;
+    int64_t wall;
+} disc_record;
+
+typedef struct {
+    int64_t gi, gj;
+    double fn, ft;
+    int64_t sliding;
+} contact_record;
+
+void snapshot_catalog_free(snapshot_catalog *c)
+{
+    free(c->index);
+    free(c->time);
+    free(c->n_contacts);
+    memset(c, 0, sizeof *c);
+}
+
+void snapshot_catalog_add(snapshot_catalog *c, int64_t index, double time, int64_t n_contacts)
+{
+    if (c->n == c->cap) {
+        c->cap = c->cap ? 2 * c->cap : 64;
+        c->index = sc_realloc(c->index, (size_t)c->cap * sizeof *c->index);
+        c->time = sc_realloc(c->time, (size_t)c->cap * sizeof *c->time);
+        c->n_contacts = sc_realloc(c->n_contacts, (size_t)c->cap * sizeof *c->n_contacts);
+    }
+    c->index[c->n] = index;
+    c->time[c->n] = time;
+    c->n_contacts[c->n] = n_contacts;
+    c->n++;
+}
+
+/* Contacts of owned discs with partners of higher id (each pair once, walls
+ * last), evaluated at the current positions with the stored springs. */
+static int64_t collect_contacts(simulation *s, contact_record **out)
+{
+    const disc_arrays *d = &s->d;
+    const neighbor_list *nl = &s->nl;
+    const contact_params *p = &s->cp;
+    const int friction = s->cfg.mu_p > 0 && nl->xi;
+    int64_t n = 0, cap = 1024;
+    contact_record *r = sc_malloc((size_t)cap * sizeof *r);
+    for (int i = 0; i < d->n_owned && i < nl->n_owned; i++) {
+        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
+            int j = nl->idx[k];
+            if (d->gid[j] <= d->gid[i]) continue;
+            double dx = periodic_dx(d->x[j] - d->x[i], s->length_x), dy = d->y[j] - d->y[i];
+            double rs = d->rad[i] + d->rad[j], r2 = dx * dx + dy * dy;
+            if (r2 >= rs * rs) continue;
+            double fn = p->kn * (rs - sqrt(r2)), xi = friction ? nl->xi[k] : 0.0;
+            double cap_xi = friction ? p->mu_p * fn / p->kt : 0.0;
+            int sliding = friction && fabs(xi) >= cap_xi * (1.0 - 1e-9);
+            if (fabs(xi) > cap_xi) xi = copysign(cap_xi, xi);
+            if (n == cap) r = sc_realloc(r, (size_t)(cap *= 2) * sizeof *r);
+            r[n++] = (contact_record){d->gid[i], d->gid[j], fn, -p->kt * xi, sliding};
+        }
+    }
+    *out = r;
+    return n;
+}
+
+static void snapshot_path(char *out, size_t n, const char *dir, int64_t index, const char *suffix)
+{
+    snprintf(out, n, "%s/snapshot_%06lld.h5%s", dir, (long long)index, suffix);
+}
+
+int snapshot_write(simulation *s, const char *dir, int64_t index, snapshot_catalog *cat,
+                   double *bytes)
+{
+    const shear_schedule *sc = &s->sched;
+    const walls *wl = &s->wl;
+    const int64_t N = s->cfg.n_discs, n_wall = wl->n[0] + wl->n[1], n_total = N + n_wall;
+    const double t = (double)s->step * sc->dt;
+    walls_update_images(wl, &s->d); /* idempotent: the next step does the same */
+
+    /* records: owned discs, plus every wall disc from rank 0 */
+    const int root = par_rank() == 0;
+    int64_t n_mine = s->d.n_owned + (root ? n_wall : 0);
+    disc_record *mine = sc_malloc((size_t)(n_mine + 1) * sizeof *mine);
+    int64_t m = 0;
+    for (int i = 0; i < s->d.n_owned; i++)
+        mine[m++] = (disc_record){s->d.gid[i], periodic_wrap(s->d.x[i], s->length_x), s->d.y[i],
+                                  s->d.vx[i], s->d.vy[i], s->d.w[i], 2.0 * s->d.rad[i], 0};
+    if (root)
+        for (int w = 0; w < 2; w++)
+            for (int k = 0; k < wl->n[w]; k++)
+                mine[m++] = (disc_record){wl->gid0[w] + k, walls_disc_x(wl, w, k), wl->y[w],
+                                          wl->vx[w], wl->vy[w], 0.0, 2.0 * wl->rad[w][k], w + 1};
+    char *buf;
+    int64_t n = h5par_redistribute(mine, m, sizeof *mine, n_total, 1, &buf);
+    free(mine);
+    const disc_record *rec = (const disc_record *)buf;
+    int64_t offset = par_exscan_i64(n);
+
+    int64_t *gid = sc_malloc((size_t)(n + 1) * sizeof *gid);
+    double *pos = sc_malloc((size_t)(2 * n + 1) * sizeof *pos), *vel = sc_malloc((size_t)(2 * n + 1) * sizeof *vel);
+    double *omega = sc_malloc((size_t)(n + 1) * sizeof *omega), *diam = sc_malloc((size_t)(n + 1) * sizeof *diam);
+    signed char *wall = sc_malloc((size_t)(n + 1));
+    int consistent = 1;
+    for (int64_t i = 0; i < n; i++) {
+        gid[i] = rec[i].gid;
+        consistent &= rec[i].gid == offset + i;
+        pos[2 * i] = rec[i].x;
+        pos[2 * i + 1] = rec[i].y;
+        vel[2 * i] = rec[i].vx;
+        vel[2 * i + 1] = rec[i].vy;
+        omega[i] = rec[i].w;
+        diam[i] = rec[i].diam;
+        wall[i] = (signed char)rec[i].wall;
+    }
+    free(buf);
+    int64_t check[2] = {!consistent, n};
+    par_sum_i64(check, 2);
+    SC_CHECK(check[0] == 0 && check[1] == n_total, "snapshot: %lld of %lld discs gathered, ids not contiguous",
+             (long long)check[1], (long long)n_total);
+
+    contact_record *crec = NULL;
+    int64_t nc = 0, c_offset = 0, nc_total = -1;
+    if (s->cfg.contacts) {
+        contact_record *cl;
+        int64_t ncl = collect_contacts(s, &cl);
+        nc = h5par_redistribute(cl, ncl, sizeof *cl, n_total, 2, (char **)&crec);
+        free(cl);
+        c_offset = par_exscan_i64(nc);
+        nc_total = nc;
+        par_sum_i64(&nc_total, 1);
+    }
+
+    char path[1300], tmp[1300];
+    snapshot_path(path, sizeof path, dir, index, "");
+    snapshot_path(tmp, sizeof tmp, dir, index, ".tmp");
+    hid_t f = h5par_create(tmp);
+    int rc = 0;
+    if (f < 0) {
+        if (root) fprintf(stderr, "shearcell: cannot create snapshot %s\n", tmp);
+        rc = -1;
+    } else {
+        char *ini = config_to_ini(&s->cfg);
+        h5_attr_string(f, "schema", SNAPSHOT_SCHEMA);
+        h5_attr_int(f, "schema_version", SNAPSHOT_SCHEMA_VERSION);
+        h5_attr_string(f, "code_version", SHEARCELL_VERSION);
+        h5_attr_string(f, "code_revision", shearcell_revision());
+        h5_attr_string(f, "config", ini);
+        free(ini);
+        h5_attr_int(f, "index", (long long)index);
+        h5_attr_double(f, "time", t);
+        h5_attr_int(f, "step", (long long)s->step);
+        h5_attr_double(f, "strain", shear_abs_strain(sc, t));
+        h5_attr_double(f, "gamma", shear_strain(sc, t));
+        h5_attr_double(f, "gdot", shear_rate(sc, t));
+        h5_attr_double(f, "phase", sc->mode == SHEAR_OSCILLATORY ? fmod(sc->omega * t, 2.0 * M_PI) : 0.0);
+        h5_attr_double(f, "length_x", s->length_x);
+        h5_attr_double(f, "y_bottom", wl->y[0]);
+        h5_attr_double(f, "y_top", wl->y[1]);
+        h5_attr_double(f, "H", walls_height(wl));
+        h5_attr_double(f, "X_bottom", wl->X[0]);
+        h5_attr_double(f, "X_top", wl->X[1]);
+        h5_attr_int(f, "n_discs", (long long)N);
+        h5_attr_int(f, "n_wall_bottom", wl->n[0]);
+        h5_attr_int(f, "n_wall_top", wl->n[1]);
+        h5_attr_int(f, "n_total", (long long)n_total);
+        h5_attr_int(f, "n_contacts", (long long)nc_total);
+        hid_t g = h5par_group(f, "discs");
+        rc |= h5par_write(g, "gid", H5T_STD_I64LE, H5T_NATIVE_INT64, n_total, 0, offset, n, gid, "1",
+                          "global id: flowing discs 0..N-1, then bottom wall, then top wall (rows sorted by id)");
+        rc |= h5par_write(g, "position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n_total, 2, offset, n, pos, "d",
+                          "centre (x wrapped into [0, L_x), y)");
+        rc |= h5par_write(g, "velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n_total, 2, offset, n, vel,
+                          "d P_ext/eta_f", "velocity (vx, vy) during the last step");
+        rc |= h5par_write(g, "angular_velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n_total, 0, offset, n,
+                          omega, "P_ext/eta_f", "angular velocity, counter-clockwise positive (0 for wall discs)");
+        rc |= h5par_write(g, "diameter", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n_total, 0, offset, n, diam, "d",
+                          "disc diameter");
+        rc |= h5par_write(g, "wall", H5T_STD_I8LE, H5T_NATIVE_SCHAR, n_total, 0, offset, n, wall, "1",
+                          "0: flowing disc, 1: bottom wall disc, 2: top wall disc");
+        H5Gclose(g);
+        if (s->cfg.contacts) {
+            int64_t *pairs = sc_malloc((size_t)(2 * nc + 1) * sizeof *pairs);
+            double *fn = sc_malloc((size_t)(nc + 1) * sizeof *fn), *ft = sc_malloc((size_t)(nc + 1) * sizeof *ft);
+            signed char *sl = sc_malloc((size_t)nc + 1);
+            for (int64_t k = 0; k < nc; k++) {
+                pairs[2 * k] = crec[k].gi;
+                pairs[2 * k + 1] = crec[k].gj;
+                fn[k] = crec[k].fn;
+                ft[k] = crec[k].ft;
+                sl[k] = (signed char)crec[k].sliding;
+            }
+            hid_t cg = h5par_group(f, "contacts");
+            rc |= h5par_write(cg, "pairs", H5T_STD_I64LE, H5T_NATIVE_INT64, nc_total, 2, c_offset, nc, pairs,
+                              "1", "global ids (i, j) of discs in contact, i < j, rows sorted by (i, j)");
+            rc |= h5par_write(cg, "normal_force", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, nc_total, 0, c_offset, nc,
+                              fn, "P_ext d", "normal force magnitude k_n delta (repulsive)");
+            rc |= h5par_write(cg, "tangential_force", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, nc_total, 0, c_offset,
+                              nc, ft, "P_ext d", "signed tangential force -k_t xi on i along t = (-n_y, n_x), n from i to j");
+            rc |= h5par_write(cg, "sliding", H5T_STD_I8LE, H5T_NATIVE_SCHAR, nc_total, 0, c_offset, nc, sl, "1",
+                              "1 where the spring is at the Coulomb limit k_t |xi| = mu_p k_n delta");
+            H5Gclose(cg);
+            free(pairs); free(fn); free(ft); free(sl);
+        }
+        rc |= h5par_close_commit(f, tmp, path, 0);
+    }
+    free(crec);
+    free(gid); free(pos); free(vel); free(omega); free(diam); free(wall);
+    *bytes = (double)n_total * (8 + 16 + 16 + 8 + 8 + 1) + (nc_total > 0 ? (double)nc_total * (16 + 8 + 8 + 1) : 0);
+    if (rc) {
+        if (root) fprintf(stderr, "shearcell: writing snapshot %s failed\n", path);
+        return EXIT_RUNTIME;
+    }
+    cat->n_total = n_total;
+    snapshot_catalog_add(cat, index, t, nc_total);
+    int xrc = root ? snapshot_write_xdmf(dir, cat) : 0;
+    par_bcast_int(&xrc);
+    return xrc ? EXIT_RUNTIME : 0;
+}
+
+static void xdmf_item(FILE *f, const char *file, const char *dataset, long long rows, int cols,
+                      const char *number_type, int precision)
+{
+    if (cols > 0)
+        fprintf(f, "          <DataItem Dimensions=\"%lld %d\" NumberType=\"%s\" Precision=\"%d\" Format=\"HDF\">%s:%s</DataItem>\n",
+                rows, cols, number_type, precision, file, dataset);
+    else
+        fprintf(f, "          <DataItem Dimensions=\"%lld\" NumberType=\"%s\" Precision=\"%d\" Format=\"HDF\">%s:%s</DataItem>\n",
+                rows, number_type, precision, file, dataset);
+}
+
+int snapshot_write_xdmf(const char *dir, const snapshot_catalog *cat)
+{
+    char path[1300], tmp[1300];
+    snprintf(path, sizeof path, "%s/%s", dir, SNAPSHOT_XDMF_NAME);
+    snprintf(tmp, sizeof tmp, "%s/%s.tmp", dir, SNAPSHOT_XDMF_NAME);
+    FILE *f = fopen(tmp, "w");
+    if (!f) {
+        fprintf(stderr, "shearcell: cannot write %s\n", tmp);
+        return -1;
+    }
+    const long long n = (long long)cat->n_total;
+    fprintf(f, "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
+               "<!-- shearcell snapshots (docs/hdf5-schema.md). In ParaView: open this file (Xdmf Reader),\n"
+               "     representation Point Gaussian, Scale By Array = diameter (Gaussian radius 0.5),\n"
+               "     colour by any attribute. -->\n"
+               "<Xdmf Version=\"2.0\">\n  <Domain>\n"
+               "    <Grid Name=\"discs\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
+    static const struct {
+        const char *name, *dataset, *type, *kind;
+        int precision, cols;
+    } ATTRS[] = {
+        {"diameter", "/discs/diameter", "Float", "Scalar", 8, 0},
+        {"velocity", "/discs/velocity", "Float", "Vector", 8, 2},
+        {"angular_velocity", "/discs/angular_velocity", "Float", "Scalar", 8, 0},
+        {"gid", "/discs/gid", "Int", "Scalar", 8, 0},
+        {"wall", "/discs/wall", "Char", "Scalar", 1, 0},
+    };
+    for (int s = 0; s < cat->n; s++) {
+        char file[64];
+        snprintf(file, sizeof file, "snapshot_%06lld.h5", (long long)cat->index[s]);
+        fprintf(f, "      <Grid Name=\"%s\" GridType=\"Uniform\">\n", file);
+        fprintf(f, "        <Time Value=\"%.17g\"/>\n", cat->time[s]);
+        fprintf(f, "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%lld\" NodesPerElement=\"1\"/>\n", n);
+        fprintf(f, "        <Geometry GeometryType=\"XY\">\n");
+        xdmf_item(f, file, "/discs/position", n, 2, "Float", 8);
+        fprintf(f, "        </Geometry>\n");
+        for (size_t a = 0; a < sizeof ATTRS / sizeof ATTRS[0]; a++) {
+            fprintf(f, "        <Attribute Name=\"%s\" AttributeType=\"%s\" Center=\"Node\">\n", ATTRS[a].name,
+                    ATTRS[a].kind);
+            xdmf_item(f, file, ATTRS[a].dataset, n, ATTRS[a].cols, ATTRS[a].type, ATTRS[a].precision);
+            fprintf(f, "        </Attribute>\n");
+        }
+        fprintf(f, "      </Grid>\n");
+    }
+    fprintf(f, "    </Grid>\n  </Domain>\n</Xdmf>\n");
+    if (fflush(f) || fclose(f) || file_commit_atomic(tmp, path)) {
+        fprintf(stderr, "shearcell: cannot write %s\n", path);
+        return -1;
+    }
+    return 0;
+}
