@@ -1,0 +1,85 @@
+"""Drift detection and the bulk-P check (MODEL.md "Reaching steady state")."""
+
+import numpy as np
+
+from h5synth import write_run
+from helpers import cli_json
+from shearcell_post.summary import summarize
+
+
+def _noisy(drift_H=0.0, drift_phi=0.0, P0=1.0):
+    def fields(s):
+        rng, n = s["rng"], s["n"]
+        m = s["measuring"].astype(bool)
+        frac = np.zeros(n)
+        frac[m] = np.linspace(0.0, 1.0, m.sum())  # 0 -> 1 over the measured window
+        return {
+            "H": 30.0 * (1.0 - drift_H * frac) + 0.05 * rng.standard_normal(n),
+            "phi": 0.80 + drift_phi * frac + 0.002 * rng.standard_normal(n),
+            "P": P0 + 0.03 * rng.standard_normal(n),
+            "sigma_xy": 0.3 + 0.01 * rng.standard_normal(n),
+        }
+    return fields
+
+
+def test_stationary_noisy_steady_run_passes(tmp_path):
+    write_run(tmp_path, "steady", samples=3000, fields=_noisy(), seed=5)
+    r = summarize(tmp_path)
+    assert r["steady_state"] is True, r["steady_state_reason"]
+    assert r["steady_state_reason"] is None
+    for q in ("H", "phi", "P"):
+        c = r["steady_checks"][q]
+        assert c["ok"] and c["n_blocks"] == 30 and c["t_ratio"] <= c["t_crit"]
+    assert r["steady_checks"]["P_ext_match"]["ok"]
+
+
+def test_stationary_noisy_oscillatory_run_passes(tmp_path):
+    write_run(tmp_path, periods=12, fields=_noisy(), seed=6)
+    r = summarize(tmp_path)
+    assert r["steady_state"] is True, r["steady_state_reason"]
+    assert r["steady_checks"]["H"]["n_blocks"] == 24  # half periods
+
+
+def test_linear_drift_in_H_is_flagged(tmp_path):
+    # H falls by 3% over the window (MODEL.md's example of a compacting run)
+    write_run(tmp_path, "steady", samples=3000, fields=_noisy(drift_H=0.03), seed=5)
+    r = summarize(tmp_path)
+    assert r["steady_state"] is False
+    assert "H:" in r["steady_state_reason"]
+    assert r["steady_checks"]["H"]["ok"] is False
+    assert r["steady_checks"]["H"]["drift"] < 0
+    assert r["steady_checks"]["phi"]["ok"] is True
+
+
+def test_linear_drift_in_phi_is_flagged_oscillatory(tmp_path):
+    write_run(tmp_path, periods=12, fields=_noisy(drift_phi=0.01), seed=6)
+    r = summarize(tmp_path)
+    assert r["steady_state"] is False
+    assert "phi:" in r["steady_state_reason"]
+    assert r["steady_checks"]["phi"]["drift"] > 0
+
+
+def test_bulk_pressure_far_from_P_ext_is_flagged(tmp_path):
+    # the bulk P 30% below P_ext while everything is stationary
+    write_run(tmp_path, "steady", samples=3000, fields=_noisy(P0=0.7), seed=5)
+    r = summarize(tmp_path)
+    assert r["steady_state"] is False
+    assert "P_ext" in r["steady_state_reason"]
+    assert r["steady_checks"]["P_ext_match"]["ok"] is False
+    assert r["steady_checks"]["P"]["ok"] is True  # no drift, only the level is wrong
+
+
+def test_not_steady_is_in_json_and_stderr(tmp_path):
+    write_run(tmp_path, "steady", samples=3000, fields=_noisy(drift_H=0.03), seed=5)
+    s, p = cli_json("summary", tmp_path)
+    assert s["steady_state"] is False and "H" in s["steady_state_reason"]
+    assert "NOT in steady state" in p.stderr
+
+
+def test_too_few_blocks_is_not_steady(tmp_path):
+    # one period = two half-period blocks: drift cannot be tested
+    write_run(tmp_path, periods=1)
+    r = summarize(tmp_path)
+    assert r["steady_state"] is False
+    assert "drift blocks" in r["steady_state_reason"]
+    assert r["eta_prime_err"] is None  # one period: no block error
