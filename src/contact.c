@@ -115,7 +115,7 @@ void contact_forces_brute_force(const disc_arrays *d, const contact_params *p, d
     for (int i = 0; i < d->n_owned; i++) {
         fx[i] = fy[i] = tq[i] = 0;
         for (int j = 0; j < n_local; j++) {
-            if (j == i) continue;
+            if (j == i || d->gid[j] == d->gid[i]) continue; /* i's own periodic ghost too */
             int dup = 0; /* one image per partner */
             for (int q = 0; q < j; q++) dup |= q != i && d->gid[q] == d->gid[j];
             if (dup) continue;
