@@ -255,11 +255,6 @@ static void *read_1d(reader *r, hid_t f, const char *name, int is_float, int64_t
         fail(r, "dataset '%s' cannot be read (truncated or corrupt file)", name);
         return NULL;
     }
-    if (bad_sum || h5_checksum(data, 8, 0, rows) != (int64_t)want) {
-        free(data);
-        fail(r, "dataset '%s' fails its checksum (corrupt file)", name);
-        return NULL;
-    }
     if (is_float)
         for (int64_t i = 0; i < rows; i++)
             if (!isfinite(((double *)data)[i])) {
@@ -267,6 +262,11 @@ static void *read_1d(reader *r, hid_t f, const char *name, int is_float, int64_t
                 fail(r, "dataset '%s' holds a non-finite value at row %lld", name, (long long)i);
                 return NULL;
             }
+    if (bad_sum || h5_checksum(data, 8, 0, rows) != (int64_t)want) {
+        free(data);
+        fail(r, "dataset '%s' fails its checksum (corrupt file)", name);
+        return NULL;
+    }
     return data;
 }
 
