@@ -22,14 +22,15 @@ wait_for() { # pattern file seconds
 rank_pids() { pgrep -f -- "$1( |/|$)" | while read -r p; do
     [[ $(cat /proc/"$p"/comm 2>/dev/null) == shearcell ]] && echo "$p"; done; }
 
-"${MPIRUN[@]}" -np 2 "$BIN" "${CASE[@]}" --set run.strain=0.2 --set output.dir="$TMP/full" > "$TMP/full.log" 2>&1 \
+# the runs last ~3 s so that the signal surely arrives before the end
+"${MPIRUN[@]}" -np 2 "$BIN" "${CASE[@]}" --set run.strain=1 --set output.dir="$TMP/full" > "$TMP/full.log" 2>&1 \
     || { cat "$TMP/full.log"; fail "uninterrupted run"; }
 
 # --- SIGTERM -> checkpoint, exit 75, exact restart
-"${MPIRUN[@]}" -np 2 "$BIN" "${CASE[@]}" --set run.strain=0.2 --set output.dir="$TMP/term" > "$TMP/term.log" 2>&1 &
+"${MPIRUN[@]}" -np 2 "$BIN" "${CASE[@]}" --set run.strain=1 --set output.dir="$TMP/term" > "$TMP/term.log" 2>&1 &
 job=$!
 wait_for "packing ready" "$TMP/term.log" 20
-sleep 0.5
+sleep 0.2
 pids=$(rank_pids "$TMP/term")
 [[ -n "$pids" ]] || fail "no rank processes found"
 kill -TERM $pids
@@ -45,7 +46,7 @@ expect_rc 0 "$TMP/term2.log" "${MPIRUN[@]}" -np 3 "$BIN" --restart "$TMP/term/ch
     || fail "first half of the kill -9 case"
 cp "$TMP/k9/checkpoint.h5" "$TMP/k9-before.h5"
 SHEARCELL_TEST_CHECKPOINT_DELAY=60 "${MPIRUN[@]}" -np 2 "$BIN" --restart "$TMP/k9/checkpoint.h5" \
-    --set run.strain=0.2 --set output.checkpoint_minutes=0.0001 > "$TMP/k9b.log" 2>&1 &
+    --set run.strain=1 --set output.checkpoint_minutes=0.0001 > "$TMP/k9b.log" 2>&1 &
 job=$!
 wait_for "test hook" "$TMP/k9b.log" 20
 [[ -s "$TMP/k9/checkpoint.h5.tmp" ]] || fail "no temporary checkpoint while the writer sleeps"
@@ -56,7 +57,7 @@ wait $job 2>/dev/null || true
 for _ in $(seq 50); do [[ -z "$(rank_pids "$TMP/k9")" ]] && break; sleep 0.1; done
 cmp -s "$TMP/k9/checkpoint.h5" "$TMP/k9-before.h5" || fail "the previous checkpoint was changed by the killed write"
 rm -f "$TMP/k9/checkpoint.h5.tmp"
-expect_rc 0 "$TMP/k9c.log" "${MPIRUN[@]}" -np 2 "$BIN" --restart "$TMP/k9/checkpoint.h5" --set run.strain=0.2
+expect_rc 0 "$TMP/k9c.log" "${MPIRUN[@]}" -np 2 "$BIN" --restart "$TMP/k9/checkpoint.h5" --set run.strain=1
 "$PY" "$ROOT/tests/mpi/h5_equal.py" "$TMP/full/timeseries.h5" "$TMP/k9/timeseries.h5" --min-rows 40 \
     || fail "restart after kill -9 differs from the uninterrupted run"
 
