@@ -37,6 +37,7 @@ typedef struct {
     double strain;
     int64_t samples_per_period;
     double sample_strain;
+    int pre_shear_compaction; /* fluid y-velocity follows the walls during pre-shear */
     double progress_seconds;
     /* [measure] */
     double bulk_margin;

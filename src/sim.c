@@ -174,9 +174,12 @@ int sim_step(simulation *s, const step_controls *ctl)
         .max_step = 0.5 * s->cfg.skin,
     };
     if (ctl->compaction) {
+        /* prescribed walls: their set speed; walls under pressure: their
+         * speed in the last step (the affine flow follows the walls) */
+        const double *vw = ctl->walls_follow_pressure ? wl->vy : ctl->wall_vy;
         op.compaction_y0 = wl->y[0];
-        op.compaction_v0 = ctl->wall_vy[0];
-        op.compaction_rate = (ctl->wall_vy[1] - ctl->wall_vy[0]) / H;
+        op.compaction_v0 = vw[0];
+        op.compaction_rate = (vw[1] - vw[0]) / H;
     }
     integrate_result ires;
     integrate_overdamped(d, &op, &ires);
@@ -251,25 +254,6 @@ int sim_step(simulation *s, const step_controls *ctl)
     if (2.0 * dmax >= s->cfg.skin || dmax + dwall >= s->cfg.skin) s->need_rebuild = 1;
     s->max_overlap = cres.max_overlap;
     return 0;
-}
-
-void sim_dump(const simulation *s, const char *path)
-{
-    FILE *f = fopen(path, "w");
-    if (!f) {
-        fprintf(stderr, "shearcell: could not write the dump %s\n", path);
-        return;
-    }
-    fprintf(f, "# shearcell fault dump, rank %d of %d, step %lld\n", par_rank(), par_size(),
-            (long long)s->step);
-    fprintf(f, "# walls: y_bottom %.17g y_top %.17g X_bottom %.17g X_top %.17g\n", s->wl.y[0],
-            s->wl.y[1], s->wl.X[0], s->wl.X[1]);
-    fprintf(f, "# gid x y vx vy w radius fx fy torque\n");
-    for (int i = 0; i < s->d.n_owned; i++)
-        fprintf(f, "%lld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
-                (long long)s->d.gid[i], s->d.x[i], s->d.y[i], s->d.vx[i], s->d.vy[i], s->d.w[i],
-                s->d.rad[i], s->d.fx[i], s->d.fy[i], s->d.tq[i]);
-    fclose(f);
 }
 
 int sim_create(simulation *s, const sc_config *c)
