@@ -292,12 +292,11 @@ int sim_create(simulation *s, const sc_config *c)
     scene_free(&sc);
 
     /* compress to the start packing fraction, walls approaching symmetrically */
-    double dh = PREP_DH_PER_STEP;
-    double speed = 0.5 * dh / s->sched.dt;
     step_controls ctl = {.gdot = 0, .walls_follow_pressure = 0, .compaction = 1, .friction = 0};
     while (walls_height(&s->wl) > h_target) {
         double remaining = walls_height(&s->wl) - h_target;
-        double v = remaining < dh ? 0.5 * remaining / s->sched.dt : speed;
+        double dh = PREP_DH_PER_STEP * walls_height(&s->wl);
+        double v = remaining < dh ? 0.5 * remaining / s->sched.dt : 0.5 * dh / s->sched.dt;
         ctl.wall_vy[0] = v;
         ctl.wall_vy[1] = -v;
         int rc = sim_step(s, &ctl);
