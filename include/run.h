@@ -22,6 +22,10 @@ typedef struct {
  * output.checkpoint_minutes, at the end, and on SIGTERM/SIGUSR1 (then
  * returns EXIT_CHECKPOINTED).  Returns 0 or an exit code, the same on
  * every rank. */
+/* Collective, after sim_step returned EXIT_NUMERICAL: writes
+ * OUT_DIR/fault-snapshot.h5 (snapshot schema) and, on rank 0, the line
+ * naming the step and absolute strain (shearing) or the preparation. */
+void run_fault_dump(simulation *s, const char *out_dir, long long step, int shearing);
 int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapshot_catalog *cat,
               run_stats *stats);
 

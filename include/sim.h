@@ -56,8 +56,6 @@ int sim_create(simulation *s, const sc_config *c);
 void sim_free(simulation *s);
 /* One step; returns 0, or EXIT_NUMERICAL on every rank with fault_text set. */
 int sim_step(simulation *s, const step_controls *ctl);
-/* Writes a text dump of this rank's discs next to the output (numerical trouble). */
-void sim_dump(const simulation *s, const char *path);
 /* Bulk region at the current wall positions. */
 void sim_bulk_region(const simulation *s, double *y_lo, double *y_hi);
 /* Adds local discs and sets up walls directly (tests). */

@@ -30,6 +30,12 @@ void snapshot_catalog_add(snapshot_catalog *c, int64_t index, double time, int64
  * every rank. */
 int snapshot_write(simulation *s, const char *dir, int64_t index, snapshot_catalog *cat,
                    double *bytes);
+/* Collective fault dump: DIR/fault-snapshot.h5, same schema as a snapshot
+ * (index -1, root attribute `fault` = note), not listed in the catalog or
+ * the XDMF.  Works on a broken state (NaN positions); returns 0 or
+ * EXIT_RUNTIME on every rank. */
+#define SNAPSHOT_FAULT_NAME "fault-snapshot.h5"
+int snapshot_write_fault(simulation *s, const char *dir, const char *note);
 /* Rank 0: rewrites the XDMF collection for the catalog (atomic rename). */
 int snapshot_write_xdmf(const char *dir, const snapshot_catalog *cat);
 

@@ -327,6 +327,7 @@ int main(int argc, char **argv)
                 cfg.mode == SHEAR_STEADY ? "steady" : "oscillatory", cfg.J,
                 cfg.mode == SHEAR_STEADY ? "" : " (peak)");
     status = sim_create(&sim, &cfg);
+    if (status == EXIT_NUMERICAL) run_fault_dump(&sim, cfg.dir, 0, 0);
     if (status) finish(status);
     if (root)
         fprintf(stderr, "shearcell: packing ready in %.1f s (H %.3f); dt/t0 %.4g, %lld steps per sample, %lld samples\n",

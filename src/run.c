@@ -84,9 +84,42 @@ static int sample_boundary_output(simulation *s, timeseries_writer *tw, const ch
     return rc;
 }
 
+void run_fault_dump(simulation *s, const char *out_dir, long long step, int shearing)
+{
+    const shear_schedule *sc = &s->sched;
+    char where[256], note[1024];
+    if (shearing)
+        snprintf(where, sizeof where, "at step %lld, time %.6g, absolute strain %.6g", step,
+                 (double)step * sc->dt, shear_abs_strain(sc, (double)step * sc->dt));
+    else
+        snprintf(where, sizeof where, "while preparing the packing (before shear, strain 0)");
+    snprintf(note, sizeof note, "run stopped %s: %s (the discs are named on stderr)", where, s->fault_text);
+    int drc = snapshot_write_fault(s, out_dir, note);
+    if (par_rank() == 0)
+        fprintf(stderr, "shearcell: run stopped %s: %s; %s %s/%s\n", where, s->fault_text,
+                drc ? "could not write the fault snapshot" : "state of every disc in", out_dir,
+                SNAPSHOT_FAULT_NAME);
+}
+
+/* Test hook (docs/reliability.md): SHEARCELL_TEST_INJECT_NAN=STEP[:GID] sets
+ * x of disc GID (default 0) to NaN just before shear step STEP, so that the
+ * numerical-fault path can be tested deterministically.  Not for production. */
+static void parse_nan_hook(long long *step, long long *gid)
+{
+    const char *e = getenv("SHEARCELL_TEST_INJECT_NAN");
+    *step = -1;
+    *gid = 0;
+    if (!e || !*e) return;
+    char *end;
+    *step = strtoll(e, &end, 10);
+    if (*end == ':') *gid = strtoll(end + 1, NULL, 10);
+}
+
 int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapshot_catalog *cat,
               run_stats *stats)
 {
+    long long nan_step, nan_gid;
+    parse_nan_hook(&nan_step, &nan_gid);
     const shear_schedule *sc = &s->sched;
     const int64_t sps = sc->steps_per_sample;
     const int64_t total_steps = (sc->n_samples - 1) * sps + 1;
@@ -108,6 +141,13 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
                              .compaction = s->cfg.pre_shear_compaction && n / sps < sc->n_pre_samples,
                              .friction = 1, .sample = is_sample};
         const double H = walls_height(&s->wl);
+        if (n == nan_step)
+            for (int i = 0; i < s->d.n_owned; i++)
+                if (s->d.gid[i] == nan_gid) {
+                    fprintf(stderr, "shearcell: test hook: x of disc %lld set to NaN before step %lld\n",
+                            nan_gid, nan_step);
+                    s->d.x[i] = NAN;
+                }
         rc = sim_step(s, &ctl);
         if (rc) break;
         s->step = n + 1;
@@ -150,16 +190,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
     if (!rc && n == total_steps) rc = write_checkpoint(s, tw, out_dir, sc->n_samples, cat, stats);
     const double seconds = par_wtime() - t0;
     free(fabric);
-    if (rc == EXIT_NUMERICAL) {
-        char path[1200];
-        snprintf(path, sizeof path, "%s/fault-dump.rank%d.txt", out_dir, par_rank());
-        sim_dump(s, path);
-        if (par_rank() == 0)
-            fprintf(stderr, "shearcell: run stopped at step %lld, time %.6g, absolute strain %.6g: %s; "
-                            "disc dumps in %s/fault-dump.rank*.txt\n",
-                    (long long)n, (double)n * sc->dt, shear_abs_strain(sc, (double)n * sc->dt),
-                    s->fault_text, out_dir);
-    }
+    if (rc == EXIT_NUMERICAL) run_fault_dump(s, out_dir, (long long)n, 1);
     stats->loop_seconds = seconds;
     stats->steps = (long long)(n - n_first);
     stats->particle_steps_per_second = seconds > 0 ? (double)s->cfg.n_discs * (double)(n - n_first) / seconds : 0;

@@ -256,25 +256,6 @@ int sim_step(simulation *s, const step_controls *ctl)
     return 0;
 }
 
-void sim_dump(const simulation *s, const char *path)
-{
-    FILE *f = fopen(path, "w");
-    if (!f) {
-        fprintf(stderr, "shearcell: could not write the dump %s\n", path);
-        return;
-    }
-    fprintf(f, "# shearcell fault dump, rank %d of %d, step %lld\n", par_rank(), par_size(),
-            (long long)s->step);
-    fprintf(f, "# walls: y_bottom %.17g y_top %.17g X_bottom %.17g X_top %.17g\n", s->wl.y[0],
-            s->wl.y[1], s->wl.X[0], s->wl.X[1]);
-    fprintf(f, "# gid x y vx vy w radius fx fy torque\n");
-    for (int i = 0; i < s->d.n_owned; i++)
-        fprintf(f, "%lld %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g %.17g\n",
-                (long long)s->d.gid[i], s->d.x[i], s->d.y[i], s->d.vx[i], s->d.vy[i], s->d.w[i],
-                s->d.rad[i], s->d.fx[i], s->d.fy[i], s->d.tq[i]);
-    fclose(f);
-}
-
 int sim_create(simulation *s, const sc_config *c)
 {
     scene sc;

@@ -80,8 +80,13 @@ static void snapshot_path(char *out, size_t n, const char *dir, int64_t index, c
     snprintf(out, n, "%s/snapshot_%06lld.h5%s", dir, (long long)index, suffix);
 }
 
-int snapshot_write(simulation *s, const char *dir, int64_t index, snapshot_catalog *cat,
-                   double *bytes)
+/* Collective: writes the snapshot file `path` (under the name `tmp` until
+ * complete).  note != NULL: a fault dump, whose state may be broken, so an
+ * inconsistent gather is an error (returned) instead of an abort, and the
+ * note is stored in the root attribute `fault`.  *n_contacts gets the
+ * contact count (-1: none written). */
+static int write_snapshot_file(simulation *s, const char *path, const char *tmp, int64_t index,
+                               const char *note, double *bytes, int64_t *n_contacts)
 {
     const shear_schedule *sc = &s->sched;
     const walls *wl = &s->wl;
@@ -127,6 +132,15 @@ int snapshot_write(simulation *s, const char *dir, int64_t index, snapshot_catal
     free(buf);
     int64_t check[2] = {!consistent, n};
     par_sum_i64(check, 2);
+    if (note && (check[0] != 0 || check[1] != n_total)) {
+        if (root)
+            fprintf(stderr, "shearcell: fault snapshot skipped: %lld of %lld discs gathered, ids not contiguous\n",
+                    (long long)check[1], (long long)n_total);
+        free(gid); free(pos); free(vel); free(omega); free(diam); free(wall);
+        *bytes = 0;
+        *n_contacts = -1;
+        return EXIT_RUNTIME;
+    }
     SC_CHECK(check[0] == 0 && check[1] == n_total, "snapshot: %lld of %lld discs gathered, ids not contiguous",
              (long long)check[1], (long long)n_total);
 
@@ -142,9 +156,6 @@ int snapshot_write(simulation *s, const char *dir, int64_t index, snapshot_catal
         par_sum_i64(&nc_total, 1);
     }
 
-    char path[1300], tmp[1300];
-    snapshot_path(path, sizeof path, dir, index, "");
-    snapshot_path(tmp, sizeof tmp, dir, index, ".tmp");
     hid_t f = h5par_create(tmp);
     int rc = 0;
     if (f < 0) {
@@ -176,6 +187,7 @@ int snapshot_write(simulation *s, const char *dir, int64_t index, snapshot_catal
         h5_attr_int(f, "n_wall_top", wl->n[1]);
         h5_attr_int(f, "n_total", (long long)n_total);
         h5_attr_int(f, "n_contacts", (long long)nc_total);
+        if (note) h5_attr_string(f, "fault", note);
         hid_t g = h5par_group(f, "discs");
         rc |= h5par_write(g, "gid", H5T_STD_I64LE, H5T_NATIVE_INT64, n_total, 0, offset, n, gid, "1",
                           "global id: flowing discs 0..N-1, then bottom wall, then top wall (rows sorted by id)");
@@ -218,13 +230,25 @@ int snapshot_write(simulation *s, const char *dir, int64_t index, snapshot_catal
     free(crec);
     free(gid); free(pos); free(vel); free(omega); free(diam); free(wall);
     *bytes = (double)n_total * (8 + 16 + 16 + 8 + 8 + 1) + (nc_total > 0 ? (double)nc_total * (16 + 8 + 8 + 1) : 0);
+    *n_contacts = nc_total;
     if (rc) {
         if (root) fprintf(stderr, "shearcell: writing snapshot %s failed\n", path);
         return EXIT_RUNTIME;
     }
-    cat->n_total = n_total;
-    snapshot_catalog_add(cat, index, t, nc_total);
-    int xrc = root ? snapshot_write_xdmf(dir, cat) : 0;
+    return 0;
+}
+
+int snapshot_write(simulation *s, const char *dir, int64_t index, snapshot_catalog *cat,
+                   double *bytes)
+{
+    char path[1300], tmp[1300];
+    snapshot_path(path, sizeof path, dir, index, "");
+    snapshot_path(tmp, sizeof tmp, dir, index, ".tmp");
+    int64_t nc_total = -1;
+    if (write_snapshot_file(s, path, tmp, index, NULL, bytes, &nc_total)) return EXIT_RUNTIME;
+    cat->n_total = s->cfg.n_discs + s->wl.n[0] + s->wl.n[1];
+    snapshot_catalog_add(cat, index, (double)s->step * s->sched.dt, nc_total);
+    int xrc = par_rank() == 0 ? snapshot_write_xdmf(dir, cat) : 0;
     par_bcast_int(&xrc);
     return xrc ? EXIT_RUNTIME : 0;
 }
@@ -238,6 +262,16 @@ static void xdmf_item(FILE *f, const char *file, const char *dataset, long long 
     else
         fprintf(f, "          <DataItem Dimensions=\"%lld\" NumberType=\"%s\" Precision=\"%d\" Format=\"HDF\">%s:%s</DataItem>\n",
                 rows, number_type, precision, file, dataset);
+}
+
+int snapshot_write_fault(simulation *s, const char *dir, const char *note)
+{
+    char path[1300], tmp[1300];
+    snprintf(path, sizeof path, "%s/%s", dir, SNAPSHOT_FAULT_NAME);
+    snprintf(tmp, sizeof tmp, "%s/%s.tmp", dir, SNAPSHOT_FAULT_NAME);
+    double bytes = 0;
+    int64_t nc = -1;
+    return write_snapshot_file(s, path, tmp, -1, note, &bytes, &nc) ? EXIT_RUNTIME : 0;
 }
 
 int snapshot_write_xdmf(const char *dir, const snapshot_catalog *cat)
