@@ -8,7 +8,7 @@
  * so the result for (j, i) is the exact negative of the result for (i, j). */
 static inline double periodic_dx(double dx, double length)
 {
-    return dx - length * rint(dx / length);
+    return dx - length * rint(dx * (1.0 / length)); /* the inverse is hoisted out of loops */
 }
 
 /* Wraps x into [0, length). */

@@ -16,8 +16,8 @@ int contact_pair(const contact_params *p, double dx, double dy, double ai, doubl
         if (xi) *xi = 0.0; /* the contact opened: its spring is deleted */
         return 0;
     }
-    double r = sqrt(r2);
-    double nx = dx / r, ny = dy / r;
+    double r = sqrt(r2), inv_r = 1.0 / r;
+    double nx = dx * inv_r, ny = dy * inv_r;
     double delta = rs - r;
     double fn = p->kn * delta;
     double fx = -fn * nx, fy = -fn * ny, ft = 0.0;
@@ -26,7 +26,7 @@ int contact_pair(const contact_params *p, double dx, double dy, double ai, doubl
         double tx = -ny, ty = nx;
         double vt = (vxi - vxj) * tx + (vyi - vyj) * ty + (ai * wi + aj * wj);
         double s = *xi + vt * p->dt;
-        double cap = p->mu_p * fn / p->kt;
+        double cap = (p->mu_p / p->kt) * fn;
         if (fabs(s) > cap) {
             s = copysign(cap, s);
             sliding = 1;
@@ -63,8 +63,11 @@ void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
                     sample_accum *sample, contact_result *res)
 {
     memset(res, 0, sizeof *res);
-    const double L = p->length_x;
-    double *xi_all = p->friction ? nl->xi : NULL;
+    const contact_params P = *p; /* a local copy: no aliasing with the arrays written below */
+    p = &P;
+    const double L = P.length_x;
+    double *restrict xi_all = p->friction ? nl->xi : NULL;
+    const double *restrict X = d->x, *restrict Y = d->y;
     for (int i = 0; i < d->n_owned; i++) {
         double fx = 0, fy = 0, tq = 0;
         const double xi_ = d->x[i], yi = d->y[i], ai = d->rad[i];
@@ -73,7 +76,7 @@ void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
         const int in_bulk = sample && yi > sample->y_lo && yi < sample->y_hi;
         for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
             int j = nl->idx[k];
-            double dx = periodic_dx(d->x[j] - xi_, L), dy = d->y[j] - yi;
+            double dx = periodic_dx(X[j] - xi_, L), dy = Y[j] - yi;
             pair_force pf;
             if (!contact_pair(p, dx, dy, ai, d->rad[j], vxi, vyi, wi, d->vx[j], d->vy[j], d->w[j],
                               xi_all ? &xi_all[k] : NULL, &pf))
