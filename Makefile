@@ -23,7 +23,7 @@ MPI_BIN  := $(MPI_SRC:tests/mpi/%.c=$(BUILD)/tests/%)
 TEST_BIN := $(UNIT_BIN) $(MPI_BIN)
 
 .PHONY: all deps run test test-unit test-mpi test-python clean
-all: bin/shearcell bin/shearcell-post
+all: bin/shearcell bin/shearcell-post bin/shearcell-sweep
 
 deps:
 	@bash run/install-deps.sh
@@ -43,6 +43,10 @@ $(BUILD)/libshearcell.a: $(LIB_OBJ)
 
 bin/shearcell: $(BUILD)/obj/main.o $(BUILD)/libshearcell.a | bin
 	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)
+
+bin/shearcell-sweep: | bin
+	@printf '#!/bin/sh\n# launcher for the sweep tool in run/shearcell_sweep (docs/workflow.md)\nhere=$$(cd "$$(dirname "$$0")/.." && pwd)\nPYTHONPATH="$$here/run$${PYTHONPATH:+:$$PYTHONPATH}" exec "$$here/.venv/bin/python" -m shearcell_sweep "$$@"\n' > $@
+	@chmod +x $@
 
 bin/shearcell-post: | bin
 	@printf '#!/bin/sh\n# launcher for the post-processing package in post/\nhere=$$(cd "$$(dirname "$$0")/.." && pwd)\nPYTHONPATH="$$here/post$${PYTHONPATH:+:$$PYTHONPATH}" exec "$$here/.venv/bin/python" -m shearcell_post "$$@"\n' > $@
@@ -79,3 +83,49 @@ test-python: all
 
 clean:
 	rm -rf $(BUILD) bin
+
+# ---- reliability (docs/reliability.md): fuzzing, sanitizers, valgrind, kill loops.
+# None of these is part of `make test`; each builds what it needs.
+FUZZ_SECONDS ?= 60
+SAN_BUILD    ?= build-san
+SAN_BIN      ?= bin-san
+SAN_FLAGS    := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined
+SAN_ENV      := ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1 \
+                LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitize/lsan.supp:print_suppressions=0 \
+                UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+.PHONY: fuzz check-sanitize sanitize-build check-valgrind check-reliability
+
+# libFuzzer on config_parse + config_validate (tests/fuzz/); installs clang if missing.
+fuzz:
+	@{ command -v clang && echo 'int LLVMFuzzerTestOneInput(const char *d, long n) { return (int)(d[0] + n) * 0; }' | \
+	  clang -x c -fsanitize=fuzzer,address -o /dev/null -; } >/dev/null 2>&1 || { \
+	  echo "make fuzz: installing clang and its sanitizer runtime (Debian; make test does not need them)"; \
+	  S=$$( [ "$$(id -u)" -eq 0 ] || echo sudo ); $$S apt-get update -qq && \
+	  DEBIAN_FRONTEND=noninteractive $$S apt-get install -y -qq --no-install-recommends clang libclang-rt-dev >/dev/null; }
+	@mkdir -p $(BUILD)/fuzz/corpus
+	clang -std=c11 -D_DEFAULT_SOURCE -g -O1 -fsanitize=fuzzer,address,undefined -fno-sanitize-recover=undefined \
+	  -Wall -Wextra -Werror -Iinclude tests/fuzz/fuzz_config.c src/config.c src/error.c -linih -lm \
+	  -o $(BUILD)/fuzz/fuzz_config
+	$(BUILD)/fuzz/fuzz_config -max_total_time=$(FUZZ_SECONDS) -timeout=5 -rss_limit_mb=2048 -max_len=4096 \
+	  -print_final_stats=1 -artifact_prefix=$(BUILD)/fuzz/ $(BUILD)/fuzz/corpus tests/fuzz/corpus
+
+# Builds the binary and the C tests with ASan + UBSan into $(SAN_BUILD), $(SAN_BIN)
+# (called by check-sanitize with BUILD=$(SAN_BUILD)); the normal build is untouched.
+sanitize-build: $(BUILD)/obj/main.o $(BUILD)/libshearcell.a $(TEST_BIN)
+	@mkdir -p $(SAN_BIN)
+	$(CC) $(CFLAGS) -o $(SAN_BIN)/shearcell $(BUILD)/obj/main.o $(BUILD)/libshearcell.a $(PKG_LIBS)
+
+# The C unit tests and the MPI scripts against the sanitized build.
+check-sanitize: deps
+	@$(MAKE) --no-print-directory BUILD=$(SAN_BUILD) OPTFLAGS="$(SAN_FLAGS)" sanitize-build
+	@$(MAKE) --no-print-directory bin/shearcell-post
+	@env $(SAN_ENV) SHEARCELL_BIN=$(CURDIR)/$(SAN_BIN)/shearcell SHEARCELL_BUILD=$(CURDIR)/$(SAN_BUILD) \
+	  bash tests/sanitize/run_sanitized.sh $(SAN_BUILD)
+
+# valgrind memcheck on a short 2-rank run (Open MPI's noise suppressed).
+check-valgrind: all
+	@bash tests/sanitize/valgrind_run.sh
+
+# The long reliability loops (kill -9 x 20, full disk, a rank dying).
+check-reliability: all
+	@set -e; for t in tests/mpi/test_faults.sh tests/mpi/test_reliability*.sh; do echo "== $$t"; bash $$t; done

@@ -214,17 +214,50 @@ static int ini_handler_fn(void *user, const char *section, const char *name, con
     const key_spec *k = find_key(section, name);
     if (!k) {
         config_errors_add(s->errs, "%s: unknown key %s.%s (see shearcell --help for the keys)",
-                          s->source, section, name);
+                          where, section, name);
+/* inih reads lines of at most INI_MAX_LINE bytes (longer ones come in
+ * pieces); this reader feeds it the text and remembers on which line of the
+ * text each piece starts, so that every message can name its line. */
+typedef struct {
+    const char *p;
+    int line;          /* line of the text where the next piece starts */
+    int *piece_line;   /* line of piece k (inih's "line number" k + 1) */
+    int n_pieces, cap;
+} text_reader;
+
+static char *read_piece(char *buf, int size, void *stream)
+{
+    text_reader *r = stream;
+    if (!*r->p || size < 2) return NULL;
+    int n = 0;
+    while (n < size - 1 && r->p[n] && r->p[n] != '\n') n++;
+    if (n < size - 1 && r->p[n] == '\n') n++;
+    memcpy(buf, r->p, (size_t)n);
+    buf[n] = 0;
+    r->p += n;
+    if (r->n_pieces == r->cap) {
+        r->cap = r->cap ? 2 * r->cap : 64;
+        r->piece_line = sc_realloc(r->piece_line, (size_t)r->cap * sizeof *r->piece_line);
+    }
+    r->piece_line[r->n_pieces++] = r->line;
+    if (buf[n - 1] == '\n') r->line++;
+    return buf;
+}
+
         return 1;
     }
     int idx = (int)(k - KEYS);
     if (s->seen[idx]) {
         config_errors_add(s->errs, "%s: duplicate key %s.%s = '%s' (each key may appear once)",
-                          s->source, section, name, value);
+    text_reader *reader;
+                          where, section, name, value);
         return 1;
     }
     s->seen[idx] = 1;
-    set_key(s->c, k, value, s->source, s->errs);
+    set_key(s->c, k, value, where, s->errs);
+    /* the handler runs after its line was read: the last piece's line */
+    char where[1100];
+    snprintf(where, sizeof where, "%s:%d", s->source, s->reader->piece_line[s->reader->n_pieces - 1]);
     return 1;
 }
 
@@ -232,11 +265,12 @@ void config_parse(sc_config *c, const char *ini_text, const char *source_name, c
                   int n_overrides, config_errors *errs)
 {
     if (ini_text) {
-        parse_state s = {.c = c, .errs = errs, .source = source_name};
-        int rc = ini_parse_string(ini_text, ini_handler_fn, &s);
+        text_reader rd = {.p = ini_text, .line = 1};
+        parse_state s = {.c = c, .errs = errs, .source = source_name, .reader = &rd};
+        int rc = ini_parse_stream(read_piece, &rd, ini_handler_fn, &s);
         if (rc > 0)
             config_errors_add(errs, "%s:%d: malformed line (expected [section] or key = value)",
-                              source_name, rc);
+                              source_name, rc <= rd.n_pieces ? rd.piece_line[rc - 1] : rc);
         else if (rc < 0)
             config_errors_add(errs, "%s: could not be parsed (out of memory)", source_name);
     }
@@ -253,6 +287,7 @@ void config_parse(sc_config *c, const char *ini_text, const char *source_name, c
             config_errors_add(errs, "--set '%s': key too long", o);
             continue;
         }
+        free(rd.piece_line);
         memcpy(section, o, ls);
         section[ls] = 0;
         memcpy(name, dot + 1, ln);

@@ -1,7 +1,7 @@
 # Shared by the MPI test scripts: paths, mpirun as root, a small scene.
 set -euo pipefail
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
-BIN="$ROOT/bin/shearcell"
+BIN="${SHEARCELL_BIN:-$ROOT/bin/shearcell}"  # make check-sanitize: the sanitized build
 PY="$ROOT/.venv/bin/python"
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 export OMPI_MCA_rmaps_base_oversubscribe=1

@@ -2,7 +2,7 @@
 # Contact history crosses strip edges and the periodic seam intact, and the
 # disc count is conserved (tests/mpi/mpi_history.c).
 source "$(dirname "$0")/common.sh"
-EXE="$ROOT/build/tests/mpi_history"
+EXE="${SHEARCELL_BUILD:-$ROOT/build}/tests/mpi_history"
 [[ -x "$EXE" ]] || fail "$EXE not built (make test builds it)"
 for np in 1 2 3; do
     "${MPIRUN[@]}" -np $np "$EXE" "$TMP/springs$np" > "$TMP/h$np.log" 2>&1 || { cat "$TMP/h$np.log"; fail "$np ranks"; }
