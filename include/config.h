@@ -8,6 +8,8 @@
 
 #include <stdint.h>
 
+#include "diagnostics_config.h"
+
 typedef enum { SHEAR_STEADY = 0, SHEAR_OSCILLATORY = 1 } shear_mode;
 typedef enum { SCHEME_OVERDAMPED = 0, SCHEME_LUBRICATION = 1 } integrator_scheme;
 
@@ -49,6 +51,8 @@ typedef struct {
     double snapshot_strain;   /* absolute strain between snapshots (0: none) */
     int contacts;             /* snapshots also hold the contact network */
     double checkpoint_minutes;/* wall minutes between checkpoints (0: only at the end and on signals) */
+    /* [diagnostics] (docs/diagnostics.md) */
+    sc_diag_config diag;
 } sc_config;
 
 /* Error list filled by parsing and validation; each entry is one line. */

@@ -4,6 +4,7 @@
 
 typedef enum {
     TIMER_FORCE, TIMER_NEIGHBOR, TIMER_INTEGRATE, TIMER_COMM, TIMER_SAMPLE, TIMER_OUTPUT,
+    TIMER_DIAGNOSTICS, /* optional [diagnostics] (gathers included), docs/diagnostics.md */
     TIMER_COUNT
 } timer_id;
 

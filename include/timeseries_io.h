@@ -34,6 +34,14 @@ timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, cons
                                           char *msg, size_t msg_len);
 /* The `config` attribute of an existing time series (malloc'd), or NULL. */
 char *timeseries_read_config(const char *path);
+/* Optional float64 columns (diagnostics, docs/hdf5-schema.md), registered
+ * after create/open_append and before the next append: a reopened file
+ * keeps an existing column's rows up to the checkpoint, a new column gets
+ * NaN for the rows already written.  Returns the column index or -1. */
+int timeseries_add_column(timeseries_writer *w, const char *name, const char *units,
+                          const char *description);
+/* Value of an added column for the next appended row (NaN when not set). */
+void timeseries_set_column(timeseries_writer *w, int col, double v);
 int timeseries_append(timeseries_writer *w, const timeseries_row *row);
 int timeseries_flush(timeseries_writer *w);
 int timeseries_close(timeseries_writer *w);

@@ -55,6 +55,20 @@ static const key_spec KEYS[] = {
     {"output", "snapshot_strain", K_DOUBLE, OFF(snapshot_strain), "0.5", 0, INF, 0, 1, "1", "absolute strain between HDF5 snapshots + XDMF (0: no snapshots)"},
     {"output", "contacts", K_BOOL, OFF(contacts), "false", 0, 0, 0, 0, "", "snapshots also hold the contact network (pairs, forces, sliding)"},
     {"output", "checkpoint_minutes", K_DOUBLE, OFF(checkpoint_minutes), "30", 0, INF, 0, 1, "min", "wall minutes between checkpoints (0: only at the end and on SIGTERM/SIGUSR1)"},
+    {"diagnostics", "all", K_BOOL, OFF(diag.all), "false", 0, 0, 0, 0, "", "turn every diagnostic below on (docs/diagnostics.md)"},
+    {"diagnostics", "structure", K_BOOL, OFF(diag.structure), "false", 0, 0, 0, 0, "", "S(k), S(|k|) and g(r) of the bulk at snapshots and phase-averaged (diagnostics.h5)"},
+    {"diagnostics", "hexatic", K_BOOL, OFF(diag.hexatic), "false", 0, 0, 0, 0, "", "psi_6 (global, local) and hexatic fraction per sample (timeseries.h5)"},
+    {"diagnostics", "reversibility", K_BOOL, OFF(diag.reversibility), "false", 0, 0, 0, 0, "", "oscillatory: stroboscopic MSD, return fraction, D2_min per period (diagnostics.h5)"},
+    {"diagnostics", "harmonics", K_BOOL, OFF(diag.harmonics), "false", 0, 0, 0, 0, "", "oscillatory: eta', eta'', I3/I1 of sigma and P per period, on the progress line and in diagnostics.h5"},
+    {"diagnostics", "sk_grid", K_DOUBLE, OFF(diag.sk_grid), "0.2", 0.01, 1, 0, 0, "d", "grid spacing of the S(k) density"},
+    {"diagnostics", "structure_phases", K_INT, OFF(diag.structure_phases), "4", 1, 1e6, 0, 0, "1", "oscillatory: phases per period of the phase-averaged S(k), g(r)"},
+    {"diagnostics", "structure_every", K_INT, OFF(diag.structure_every), "10", 1, 1e9, 0, 0, "1", "steady: samples between evaluations of the averaged S(k), g(r)"},
+    {"diagnostics", "gr_rmax", K_DOUBLE, OFF(diag.gr_rmax), "5", 0, 1e3, 1, 0, "d", "g(r) range"},
+    {"diagnostics", "gr_dr", K_DOUBLE, OFF(diag.gr_dr), "0.02", 0, 1, 1, 0, "d", "g(r) bin width"},
+    {"diagnostics", "hexatic_cutoff", K_DOUBLE, OFF(diag.hexatic_cutoff), "2", 0, 10, 1, 0, "d", "psi_6 neighbours: Gabriel neighbours closer than this"},
+    {"diagnostics", "hexatic_threshold", K_DOUBLE, OFF(diag.hexatic_threshold), "0.7", 0, 1, 0, 0, "1", "a disc is hexatic when |psi_6,local| exceeds this"},
+    {"diagnostics", "return_tolerance", K_DOUBLE, OFF(diag.return_tolerance), "0.05", 0, 1e3, 1, 0, "d", "stroboscopic displacement below which a disc returned"},
+    {"diagnostics", "d2min_cutoff", K_DOUBLE, OFF(diag.d2min_cutoff), "2.5", 0, 10, 1, 0, "d", "D2_min neighbours: centre distance below this at the reference"},
 };
 #define N_KEYS ((int)(sizeof KEYS / sizeof KEYS[0]))
 
@@ -201,20 +215,6 @@ void config_set_defaults(sc_config *c)
     SC_CHECK(errs.count == 0, "built-in default is invalid: %s", errs.lines[0]);
 }
 
-typedef struct {
-    sc_config *c;
-    config_errors *errs;
-    const char *source;
-    unsigned char seen[N_KEYS];
-} parse_state;
-
-static int ini_handler_fn(void *user, const char *section, const char *name, const char *value)
-{
-    parse_state *s = user;
-    const key_spec *k = find_key(section, name);
-    if (!k) {
-        config_errors_add(s->errs, "%s: unknown key %s.%s (see shearcell --help for the keys)",
-                          where, section, name);
 /* inih reads lines of at most INI_MAX_LINE bytes (longer ones come in
  * pieces); this reader feeds it the text and remembers on which line of the
  * text each piece starts, so that every message can name its line. */
@@ -244,20 +244,34 @@ static char *read_piece(char *buf, int size, void *stream)
     return buf;
 }
 
+typedef struct {
+    sc_config *c;
+    config_errors *errs;
+    const char *source;
+    unsigned char seen[N_KEYS];
+    text_reader *reader;
+} parse_state;
+
+static int ini_handler_fn(void *user, const char *section, const char *name, const char *value)
+{
+    parse_state *s = user;
+    /* the handler runs after its line was read: the last piece's line */
+    char where[1100];
+    snprintf(where, sizeof where, "%s:%d", s->source, s->reader->piece_line[s->reader->n_pieces - 1]);
+    const key_spec *k = find_key(section, name);
+    if (!k) {
+        config_errors_add(s->errs, "%s: unknown key %s.%s (see shearcell --help for the keys)",
+                          where, section, name);
         return 1;
     }
     int idx = (int)(k - KEYS);
     if (s->seen[idx]) {
         config_errors_add(s->errs, "%s: duplicate key %s.%s = '%s' (each key may appear once)",
-    text_reader *reader;
                           where, section, name, value);
         return 1;
     }
     s->seen[idx] = 1;
     set_key(s->c, k, value, where, s->errs);
-    /* the handler runs after its line was read: the last piece's line */
-    char where[1100];
-    snprintf(where, sizeof where, "%s:%d", s->source, s->reader->piece_line[s->reader->n_pieces - 1]);
     return 1;
 }
 
@@ -273,6 +287,7 @@ void config_parse(sc_config *c, const char *ini_text, const char *source_name, c
                               source_name, rc <= rd.n_pieces ? rd.piece_line[rc - 1] : rc);
         else if (rc < 0)
             config_errors_add(errs, "%s: could not be parsed (out of memory)", source_name);
+        free(rd.piece_line);
     }
     for (int i = 0; i < n_overrides; i++) {
         const char *o = overrides[i];
@@ -287,7 +302,6 @@ void config_parse(sc_config *c, const char *ini_text, const char *source_name, c
             config_errors_add(errs, "--set '%s': key too long", o);
             continue;
         }
-        free(rd.piece_line);
         memcpy(section, o, ls);
         section[ls] = 0;
         memcpy(name, dot + 1, ln);

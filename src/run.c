@@ -8,6 +8,7 @@
 #include <math.h>
 
 #include "checkpoint_io.h"
+#include "diagnostics_run.h"
 #include "error.h"
 #include "parallel.h"
 #include "signals.h"
@@ -133,6 +134,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
     double last_progress = t0, last_checkpoint = t0;
     int rc = 0;
     const int64_t n_first = s->step; /* 0, or where a checkpoint stopped */
+    diag_run *dg = diag_run_create(s, tw, out_dir); /* NULL: every diagnostic off */
     int64_t n;
     for (n = n_first; n < total_steps; n++) {
         const double t = (double)n * sc->dt;
@@ -156,6 +158,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
             par_sum_i64(s->sample.v, s->sample.n_values);
             sample_finish(&s->sample, s->length_x, &sv);
             timers_stop(&s->tm, TIMER_SAMPLE);
+            if (dg && (rc = diag_run_sample(dg, s, tw, n, &sv, ctl.gdot))) break;
             if (tw) {
                 timers_start(&s->tm, TIMER_OUTPUT);
                 timeseries_row row = {
@@ -171,7 +174,12 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
                 timers_stop(&s->tm, TIMER_OUTPUT);
             }
             par_bcast_int(&rc); /* an output failure on rank 0 stops everyone */
+            const int n_snap = stats->n_snapshots;
             if (!rc) rc = sample_boundary_output(s, tw, out_dir, n, cat, stats, &last_checkpoint);
+            if (dg && stats->n_snapshots != n_snap && (!rc || rc == EXIT_CHECKPOINTED)) {
+                int drc = diag_run_snapshot(dg, s, cat->index[cat->n - 1]);
+                if (drc) rc = drc;
+            }
             if (rc) break;
         }
         if (par_rank() == 0 && s->cfg.progress_seconds > 0 && (n & 63) == 0) {
@@ -181,13 +189,18 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
                 double rate = (double)(n - n_first) / (now - t0);
                 char eta[32];
                 format_hms((double)(total_steps - n) / (rate > 0 ? rate : 1), eta, sizeof eta);
-                fprintf(stderr, "shearcell: strain %.3f/%.3f (%4.1f%%)  %.3g steps/s  %.3g particle-steps/s  ETA %s  H %.3f\n",
-                        done, strain_total, 100 * frac, rate, rate * (double)s->cfg.n_discs, eta, H);
+                fprintf(stderr, "shearcell: strain %.3f/%.3f (%4.1f%%)  %.3g steps/s  %.3g particle-steps/s  ETA %s  H %.3f%s\n",
+                        done, strain_total, 100 * frac, rate, rate * (double)s->cfg.n_discs, eta, H,
+                        diag_run_progress(dg));
                 last_progress = now;
             }
         }
     }
     if (!rc && n == total_steps) rc = write_checkpoint(s, tw, out_dir, sc->n_samples, cat, stats);
+    if (dg) {
+        int drc = diag_run_finish(dg, s);
+        if (!rc) rc = drc;
+    }
     const double seconds = par_wtime() - t0;
     free(fabric);
     if (rc == EXIT_NUMERICAL) run_fault_dump(s, out_dir, (long long)n, 1);

@@ -6,7 +6,8 @@
 #include "parallel.h"
 
 const char *const TIMER_NAMES[TIMER_COUNT] = {"forces", "neighbour lists", "integration",
-                                              "communication", "sampling", "output"};
+                                              "communication", "sampling", "output",
+                                              "diagnostics"};
 
 void timers_start(timers *t, timer_id id) { t->started[id] = par_wtime(); }
 void timers_stop(timers *t, timer_id id) { t->total[id] += par_wtime() - t->started[id]; }

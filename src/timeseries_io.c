@@ -2,6 +2,7 @@
 #include "timeseries_io.h"
 
 #include <hdf5.h>
+#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -50,6 +51,11 @@ struct timeseries_writer {
     double *buf;     /* TIMESERIES_BLOCK x N_COLUMNS */
     signed char *buf_measuring;
     double *buf_fabric[3]; /* TIMESERIES_BLOCK x n_bins */
+    /* optional diagnostic columns (timeseries_add_column) */
+    int n_extra;
+    hid_t *extra;
+    double *buf_extra;     /* TIMESERIES_BLOCK x n_extra */
+    double *next_extra;    /* values of the next row */
 };
 
 static void set_string_attr(hid_t obj, const char *name, const char *value)
@@ -338,6 +344,9 @@ int timeseries_flush(timeseries_writer *w)
     if (!rc) rc = append_block(w->measuring, 0, w->n_rows, n, H5T_NATIVE_SCHAR, w->buf_measuring, 1, 0);
     for (int f = 0; f < 3 && !rc; f++)
         rc = append_block(w->fabric[f], w->n_bins, w->n_rows, n, H5T_NATIVE_DOUBLE, w->buf_fabric[f], 0, 0);
+    for (int k = 0; k < w->n_extra && !rc; k++)
+        rc = append_block(w->extra[k], 0, w->n_rows, n, H5T_NATIVE_DOUBLE, w->buf_extra, (hsize_t)w->n_extra,
+                          (hsize_t)k);
     if (!rc && H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0) rc = -1;
     if (rc) {
         fprintf(stderr, "shearcell: writing the time series failed (disk full?)\n");
@@ -360,8 +369,48 @@ int timeseries_append(timeseries_writer *w, const timeseries_row *r)
     memcpy(w->buf_fabric[0] + off, r->fabric_count, (size_t)w->n_bins * sizeof(double));
     memcpy(w->buf_fabric[1] + off, r->fabric_fn, (size_t)w->n_bins * sizeof(double));
     memcpy(w->buf_fabric[2] + off, r->fabric_ft, (size_t)w->n_bins * sizeof(double));
+    for (int k = 0; k < w->n_extra; k++) {
+        w->buf_extra[(size_t)w->n_buffered * (size_t)w->n_extra + (size_t)k] = w->next_extra[k];
+        w->next_extra[k] = NAN;
+    }
     w->n_buffered++;
     return w->n_buffered == TIMESERIES_BLOCK ? timeseries_flush(w) : 0;
+}
+
+int timeseries_add_column(timeseries_writer *w, const char *name, const char *units,
+                          const char *description)
+{
+    if (!w || w->n_buffered) return -1;
+    hid_t ds;
+    if (H5Lexists(w->file, name, H5P_DEFAULT) > 0) {
+        /* reopened after a restart: keep the rows before the checkpoint */
+        ds = H5Dopen2(w->file, name, H5P_DEFAULT);
+        hsize_t dims[1] = {w->n_rows};
+        if (ds < 0 || H5Dset_extent(ds, dims) < 0) return -1;
+    } else {
+        ds = create_growing(w->file, name, H5T_IEEE_F64LE, 0, units, description);
+        if (ds < 0) return -1;
+        if (w->n_rows) { /* switched on at a restart: earlier rows are NaN */
+            double *nan = sc_malloc((size_t)w->n_rows * sizeof *nan);
+            for (hsize_t r = 0; r < w->n_rows; r++) nan[r] = NAN;
+            int rc = append_block(ds, 0, 0, (int)w->n_rows, H5T_NATIVE_DOUBLE, nan, 1, 0);
+            free(nan);
+            if (rc) return -1;
+        }
+    }
+    int k = w->n_extra++;
+    w->extra = sc_realloc(w->extra, (size_t)w->n_extra * sizeof *w->extra);
+    w->extra[k] = ds;
+    w->next_extra = sc_realloc(w->next_extra, (size_t)w->n_extra * sizeof *w->next_extra);
+    w->next_extra[k] = NAN;
+    free(w->buf_extra);
+    w->buf_extra = sc_malloc((size_t)TIMESERIES_BLOCK * (size_t)w->n_extra * sizeof *w->buf_extra);
+    return k;
+}
+
+void timeseries_set_column(timeseries_writer *w, int col, double v)
+{
+    if (w && col >= 0 && col < w->n_extra) w->next_extra[col] = v;
 }
 
 int timeseries_close(timeseries_writer *w)
@@ -371,6 +420,10 @@ int timeseries_close(timeseries_writer *w)
     for (int k = 0; k < N_COLUMNS; k++) H5Dclose(w->columns[k]);
     H5Dclose(w->measuring);
     for (int f = 0; f < 3; f++) H5Dclose(w->fabric[f]);
+    for (int k = 0; k < w->n_extra; k++) H5Dclose(w->extra[k]);
+    free(w->extra);
+    free(w->buf_extra);
+    free(w->next_extra);
     if (H5Fclose(w->file) < 0) rc = -1;
     free(w->buf);
     free(w->buf_measuring);
