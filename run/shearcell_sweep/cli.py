@@ -1,0 +1,323 @@
+"""Command line: shearcell-sweep {expand,run,status,slurm,gather,cost}.
+
+SWEEP is a sweep file (expanded into its `out` directory first, or --out) or an
+already expanded sweep directory (holding sweep.json).
+
+Exit codes: 0 success; 1 a point (run) or a post-processing step (gather)
+failed; 2 bad sweep file, directory or usage; 75 the local queue was
+interrupted: run the same command again to resume.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import subprocess
+import sys
+
+from . import EXIT_RUNTIME, EXIT_USAGE, __version__
+from .local import RUN_JSON, read_json, run_queue, state
+from .spec import SweepError, post_bin, resolve
+
+# measured on the development machine (docs/workflow.md): 1 rank, N = 300..500
+DEFAULT_SPEED = 8.0e6
+
+
+def _indices(text):
+    if not text:
+        return None
+    out = []
+    for part in text.split(","):
+        if "-" in part:
+            a, b = part.split("-")
+            out += range(int(a), int(b) + 1)
+        else:
+            out.append(int(part))
+    return out
+
+
+def cmd_expand(a):
+    sd = resolve(a.sweep, a.out)
+    print(f"{sd.name}: {len(sd.points)} point(s) in {sd.path}")
+    for p in sd.points:
+        print(f"  [{p['index']}] {p['dir']}")
+    return 0
+
+
+def _status_rows(sd):
+    rows = []
+    for p in sd.points:
+        rec = read_json(os.path.join(p["path"], RUN_JSON)) or {}
+        st = state(p["path"])
+        if rec.get("state") == "running" and _locked(p["path"]):
+            st = "running"
+        rows.append((p, st, rec))
+    return rows
+
+
+def _locked(d):
+    import fcntl
+    path = os.path.join(d, ".lock")
+    if not os.path.exists(path):
+        return False
+    fd = os.open(path, os.O_RDWR)
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        return False
+    except OSError:
+        return True
+    finally:
+        os.close(fd)
+
+
+def cmd_status(a):
+    sd = resolve(a.sweep, a.out, expand_file=False)
+    rows = _status_rows(sd)
+    if a.json:
+        print(json.dumps([{"index": p["index"], "name": p["name"], "state": st,
+                           "exit_status": rec.get("exit_status"), "n_attempts": rec.get("n_attempts", 0),
+                           "total_wall_s": rec.get("total_wall_s")} for p, st, rec in rows], indent=1))
+        return 0
+    counts = {}
+    for p, st, rec in rows:
+        counts[st] = counts.get(st, 0) + 1
+        wall = rec.get("total_wall_s")
+        print(f"  [{p['index']:3d}] {p['name']:<40s} {st:<12s} attempts {rec.get('n_attempts', 0)}"
+              + (f"  wall {wall:.1f} s" if wall else ""))
+    print(f"{sd.name}: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
+    return 0
+
+
+def cmd_run(a):
+    sd = resolve(a.sweep, a.out)
+    return run_queue(sd, jobs=a.jobs, ranks=a.ranks, launcher=a.launcher, retry_failed=a.retry_failed,
+                     only=_indices(a.only), max_points=a.max_points)
+
+
+def cmd_slurm(a):
+    from .slurm import submit, write_script
+    sd = resolve(a.sweep, a.out)
+    path, _rev = write_script(sd, a.output, ranks=a.ranks, relative=a.relative, time=a.time,
+                              signal_lead=a.signal_lead, launcher=a.launcher, partition=a.partition,
+                              account=a.account, max_parallel=a.max_parallel)
+    print(f"wrote {path} ({len(sd.points)} array task(s))")
+    if not a.submit:
+        print(f"submit with: sbatch {path}")
+        return 0
+    indices = None
+    if a.unfinished:
+        indices = [p["index"] for p in sd.points if state(p["path"]) not in ("done", "failed")]
+        if not indices:
+            print("every point is done or failed: nothing to submit")
+            return 0
+    rc, out, err, cmd = submit(path, indices, sbatch=a.sbatch)
+    print(" ".join(cmd))
+    if out:
+        print(out)
+    if err:
+        print(err, file=sys.stderr)
+    if rc != 0:
+        print(f"shearcell-sweep: sbatch failed (exit {rc})", file=sys.stderr)
+        return EXIT_RUNTIME
+    return 0
+
+
+def _post(args, stdout=None):
+    cmd = [post_bin(), *map(str, args)]
+    p = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, MPLBACKEND="Agg"))
+    if stdout:
+        with open(stdout, "w") as f:
+            f.write(p.stdout)
+    return p, cmd
+
+
+def cmd_gather(a):
+    sd = resolve(a.sweep, a.out, expand_file=False)
+    res = os.path.abspath(a.results or os.path.join(sd.path, "results"))
+    os.makedirs(res, exist_ok=True)
+    done, missing = [], []
+    for p, st, _rec in _status_rows(sd):
+        if st == "done" and os.path.exists(os.path.join(p["path"], "timeseries.h5")):
+            done.append(p)
+        else:
+            missing.append({"index": p["index"], "name": p["name"], "state": st})
+    report = {"sweep": sd.name, "results": res, "runs": [p["name"] for p in done], "not_finished": missing,
+              "steps": []}
+    rc_all = 0
+
+    def step(name, args, stdout=None, ok=(0,)):
+        nonlocal rc_all
+        p, cmd = _post(args, stdout)
+        report["steps"].append({"step": name, "command": cmd, "exit_status": p.returncode})
+        for line in p.stderr.strip().splitlines():
+            if not line.startswith("shearcell-post: note:") or a.verbose:
+                print(f"  {line}", file=sys.stderr)
+        if p.returncode not in ok:
+            print(f"shearcell-sweep: gather: `{' '.join(cmd)}` failed (exit {p.returncode})", file=sys.stderr)
+            rc_all = EXIT_RUNTIME
+        return p
+
+    for m in missing:
+        print(f"  not finished: [{m['index']}] {m['name']} ({m['state']})", file=sys.stderr)
+    if not done:
+        print(f"shearcell-sweep: gather: no finished run in {sd.path}", file=sys.stderr)
+        return EXIT_USAGE
+    table = os.path.join(res, "table.csv")
+    extra = []
+    if a.block_strain:
+        extra += ["--block-strain", a.block_strain]
+    if a.p_tol:
+        extra += ["--p-tol", a.p_tol]
+    step("table", ["table", *[p["path"] for p in done], "-o", table, "--skip-bad", *extra])
+    if not os.path.exists(table):
+        return EXIT_RUNTIME
+    unsteady = ["--include-unsteady"] if a.include_unsteady else []
+    # exit 3 = every fit refused (too few steady points): reported, not an error of the gather
+    fp = step("fit", ["fit", table, "--json", *unsteady], stdout=os.path.join(res, "fit.json"), ok=(0, 3))
+    step("fit (text)", ["fit", table, *unsteady], stdout=os.path.join(res, "fit.txt"), ok=(0, 3))
+    figs = os.path.join(res, "figures")
+    pp = step("plot", ["plot", table, "-o", figs, "--format", a.format])
+    if a.per_run:
+        step("plot runs", ["plot", *[p["path"] for p in done], "-o", os.path.join(figs, "runs"),
+                           "--format", a.format])
+    n_fits = None
+    try:
+        n_fits = json.loads(fp.stdout).get("n_fits_ok")
+    except ValueError:
+        pass
+    report["n_fits_ok"] = n_fits
+    report["figures"] = [line for line in pp.stdout.split() if line]
+    with open(os.path.join(res, "gather.json"), "w") as f:
+        json.dump(report, f, indent=1)
+        f.write("\n")
+    print(f"{sd.name}: {len(done)} run(s) gathered, {len(missing)} not finished -> {res}")
+    print(f"  table   {table}")
+    print(f"  fits    {os.path.join(res, 'fit.json')} ({n_fits} fit(s) ok)")
+    print(f"  figures {figs} ({len(report['figures'])} file(s))")
+    return rc_all
+
+
+def point_cost(cfg, speed):
+    """(steps, seconds of one rank-set) for a point, from its configuration.
+
+    t_0 = 3 pi/((1 - phi0) k_n/P), dt = dt_over_t0 t_0; steady: steps = (pre + strain)/(J dt);
+    oscillatory (J = peak): |gdot| averages (2/pi) J, so steps = (pi/2)(pre + strain)/(J dt),
+    the measured strain rounded up to whole periods of 4 gamma0."""
+    t0 = 3 * math.pi / ((1 - float(cfg["fluid.phi0"])) * float(cfg["contact.kn_over_P"]))
+    dt = float(cfg["integrator.dt_over_t0"]) * t0
+    J = float(cfg["shear.J"])
+    pre, strain = float(cfg["run.pre_strain"]), float(cfg["run.strain"])
+    if cfg["shear.mode"] == "oscillatory":
+        per = 4 * float(cfg["shear.gamma0"])
+        strain = math.ceil(strain / per - 1e-9) * per
+        steps = (math.pi / 2) * (pre + strain) / (J * dt)
+    else:
+        steps = (pre + strain) / (J * dt)
+    n = int(cfg["system.n_discs"])
+    return steps, n * steps / speed
+
+
+def _hms(s):
+    if s < 120:
+        return f"{s:.0f} s"
+    if s < 7200:
+        return f"{s / 60:.1f} min"
+    if s < 3 * 86400:
+        return f"{s / 3600:.1f} h"
+    return f"{s / 86400:.1f} d"
+
+
+def cmd_cost(a):
+    sd = resolve(a.sweep, a.out)
+    speed = a.speed or DEFAULT_SPEED
+    total = 0.0
+    rows = []
+    for p in sd.points:
+        steps, sec = point_cost(p["config"], speed)
+        total += sec
+        rows.append((p, steps, sec))
+        if not a.quiet:
+            print(f"  [{p['index']:3d}] {p['name']:<40s} {steps:10.3g} steps  {_hms(sec):>10s}")
+    ranks = a.ranks or sd.ranks
+    print(f"{sd.name}: {len(sd.points)} point(s), {_hms(total)} at {speed:.3g} particle-steps/s per run "
+          f"({ranks} rank(s) each: {total * ranks / 3600:.3g} core-h); longest point {_hms(max(r[2] for r in rows))}")
+    return 0
+
+
+def build_parser():
+    ap = argparse.ArgumentParser(prog="shearcell-sweep", description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--version", action="version", version=f"shearcell-sweep {__version__}")
+    sub = ap.add_subparsers(dest="cmd", required=True)
+
+    def common(p):
+        p.add_argument("sweep", help="sweep file (.ini/.toml) or expanded sweep directory")
+        p.add_argument("--out", help="sweep directory (default: [sweep] out of the file, sweeps/NAME)")
+
+    p = sub.add_parser("expand", help="write one directory and config.ini per point")
+    common(p)
+    p.set_defaults(func=cmd_expand)
+
+    p = sub.add_parser("run", help="run the unfinished points in a local queue (resumable)")
+    common(p)
+    p.add_argument("-j", "--jobs", type=int, help="points at once (default: cores / ranks)")
+    p.add_argument("--ranks", type=int, help="ranks per point (default: [sweep] ranks)")
+    p.add_argument("--launcher", default="auto",
+                   help="'auto' (1 rank: direct, else mpirun), 'mpirun' or a command prefix")
+    p.add_argument("--retry-failed", action="store_true", help="also rerun points whose last run failed")
+    p.add_argument("--only", help="point indices, e.g. 0,2-5")
+    p.add_argument("--max-points", type=int, help="start at most this many points")
+    p.set_defaults(func=cmd_run)
+
+    p = sub.add_parser("status", help="state of every point")
+    common(p)
+    p.add_argument("--json", action="store_true")
+    p.set_defaults(func=cmd_status)
+
+    p = sub.add_parser("slurm", help="write (and optionally submit) a SLURM job-array script")
+    common(p)
+    p.add_argument("-o", "--output", help="script path (default: OUT/NAME.sbatch)")
+    p.add_argument("--ranks", type=int)
+    p.add_argument("--time", help="time limit per task (sbatch syntax)")
+    p.add_argument("--signal-lead", help="seconds of warning before the limit (default 120)")
+    p.add_argument("--launcher", choices=("srun", "mpirun"))
+    p.add_argument("--partition")
+    p.add_argument("--account")
+    p.add_argument("--max-parallel", help="at most this many tasks at once")
+    p.add_argument("--relative", action="store_true",
+                   help="paths relative to the current directory (submit from it)")
+    p.add_argument("--submit", action="store_true", help="run sbatch on the script")
+    p.add_argument("--unfinished", action="store_true",
+                   help="with --submit: --array of the points not yet done or failed")
+    p.add_argument("--sbatch", default="sbatch", help="sbatch command (default: sbatch on PATH)")
+    p.set_defaults(func=cmd_slurm)
+
+    p = sub.add_parser("gather", help="table, fits and figures of every finished run (bin/shearcell-post)")
+    common(p)
+    p.add_argument("--results", help="output directory (default: OUT/results)")
+    p.add_argument("--block-strain", help="passed to shearcell-post table")
+    p.add_argument("--p-tol", help="passed to shearcell-post table")
+    p.add_argument("--include-unsteady", action="store_true", help="passed to shearcell-post fit")
+    p.add_argument("--format", default="png,pdf")
+    p.add_argument("--per-run", action="store_true", help="also the per-run figures")
+    p.add_argument("-v", "--verbose", action="store_true", help="show shearcell-post notes")
+    p.set_defaults(func=cmd_gather)
+
+    p = sub.add_parser("cost", help="estimated run time of every point")
+    common(p)
+    p.add_argument("--speed", type=float, help=f"particle-steps/s of one run (default {DEFAULT_SPEED:g})")
+    p.add_argument("--ranks", type=int)
+    p.add_argument("-q", "--quiet", action="store_true")
+    p.set_defaults(func=cmd_cost)
+    return ap
+
+
+def main(argv=None):
+    a = build_parser().parse_args(argv)
+    try:
+        return a.func(a)
+    except SweepError as e:
+        print(f"shearcell-sweep: error: {e}", file=sys.stderr)
+        return EXIT_USAGE

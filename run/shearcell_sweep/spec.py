@@ -1,0 +1,335 @@
+"""Sweep files: parsing, expansion into points, and the on-disk layout.
+
+A sweep file (INI, or TOML when its name ends in .toml) has the sections
+
+    [sweep]  name, out, base, ranks, measure_strain, measure_periods, description
+    [grid]   one axis per line: KEY = v1, v2, ...   (TOML: an array)
+    [set]    fixed configuration keys for every point: section.key = value
+    [slurm]  options of the job-array script (see slurm.py)
+
+Grid and set keys are configuration keys of bin/shearcell (section.key); the
+aliases mu_p, gamma0 (gamma_0), J and seed stand for contact.mu_p,
+shear.gamma0, shear.J and system.seed.  Points are the Cartesian product of
+the axes in the order they are written (the last axis varies fastest); the
+point index (0-based) is also the SLURM array task id.
+
+Layout of the sweep directory OUT:
+
+    OUT/sweep.json          manifest: name, source file, points (index, name, dir, params)
+    OUT/points.txt          line i+1 = directory of point i (read by the SLURM script)
+    OUT/sweep.ini|.toml     copy of the sweep file that was expanded
+    OUT/<point>/config.ini  the full configuration of the point (defaults filled in,
+                            output.dir = . : the runner always sets output.dir=OUT/<point>)
+"""
+
+from __future__ import annotations
+
+import configparser
+import concurrent.futures
+import itertools
+import json
+import os
+import re
+import shutil
+import subprocess
+
+try:  # Python >= 3.11
+    import tomllib
+except ImportError:  # pragma: no cover
+    tomllib = None
+
+ALIASES = {
+    "mu_p": "contact.mu_p",
+    "mu": "contact.mu_p",
+    "gamma0": "shear.gamma0",
+    "gamma_0": "shear.gamma0",
+    "J": "shear.J",
+    "seed": "system.seed",
+}
+# short names used in point directory names
+SHORT = {"contact.mu_p": "mu", "shear.gamma0": "g", "shear.J": "J", "system.seed": "s"}
+
+SWEEP_KEYS = {"name", "description", "out", "base", "ranks", "measure_strain", "measure_periods"}
+MANIFEST = "sweep.json"
+POINTS_TXT = "points.txt"
+CONFIG_NAME = "config.ini"
+
+
+class SweepError(Exception):
+    """Bad sweep file or sweep directory (exit code 2)."""
+
+
+def repo_root():
+    return os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+
+def shearcell_bin():
+    return os.environ.get("SHEARCELL_BIN") or os.path.join(repo_root(), "bin", "shearcell")
+
+
+def post_bin():
+    return os.environ.get("SHEARCELL_POST") or os.path.join(repo_root(), "bin", "shearcell-post")
+
+
+def _value_str(v):
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:.17g}" if v != float(f"{v:g}") else f"{v:g}"
+    return str(v).strip()
+
+
+def _split_list(text):
+    return [p.strip() for p in re.split(r"[,\s]+", text.strip()) if p.strip()]
+
+
+def full_key(key):
+    key = key.strip()
+    key = ALIASES.get(key, key)
+    if not re.fullmatch(r"[a-z_]+\.[A-Za-z0-9_]+", key):
+        raise SweepError(f"'{key}' is not a configuration key (section.key, or one of {', '.join(ALIASES)})")
+    return key
+
+
+class Sweep:
+    """A parsed sweep file."""
+
+    def __init__(self, path):
+        self.path = os.path.abspath(path)
+        if not os.path.isfile(self.path):
+            raise SweepError(f"sweep file '{path}' not found")
+        raw = self._read(self.path)
+        unknown = set(raw) - {"sweep", "grid", "set", "slurm"}
+        if unknown:
+            raise SweepError(f"{path}: unknown section(s) {sorted(unknown)} (allowed: sweep, grid, set, slurm)")
+        sw = raw.get("sweep", {})
+        bad = set(sw) - SWEEP_KEYS
+        if bad:
+            raise SweepError(f"{path}: unknown key(s) in [sweep]: {sorted(bad)} (allowed: {sorted(SWEEP_KEYS)})")
+        stem = os.path.splitext(os.path.basename(self.path))[0]
+        self.name = str(sw.get("name", stem)).strip()
+        if not re.fullmatch(r"[A-Za-z0-9._+-]+", self.name):
+            raise SweepError(f"{path}: sweep name '{self.name}' may only hold letters, digits and . _ + -")
+        self.description = str(sw.get("description", "")).strip()
+        self.out = str(sw.get("out", os.path.join("sweeps", self.name))).strip()
+        base = str(sw.get("base", "")).strip()
+        self.base = os.path.join(os.path.dirname(self.path), base) if base else None
+        if self.base and not os.path.isfile(self.base):
+            raise SweepError(f"{path}: base configuration '{base}' not found (paths are relative to the sweep file)")
+        try:
+            self.ranks = int(sw.get("ranks", 1))
+            self.measure_strain = float(sw["measure_strain"]) if "measure_strain" in sw else None
+            self.measure_periods = float(sw["measure_periods"]) if "measure_periods" in sw else None
+        except ValueError as e:
+            raise SweepError(f"{path}: [sweep]: {e}") from None
+        if self.ranks < 1:
+            raise SweepError(f"{path}: [sweep] ranks must be >= 1")
+        self.grid = []  # [(full key, [value strings])]
+        for k, v in raw.get("grid", {}).items():
+            vals = [_value_str(x) for x in v] if isinstance(v, list) else _split_list(_value_str(v))
+            if not vals:
+                raise SweepError(f"{path}: [grid] {k} has no values")
+            fk = full_key(k)
+            if any(fk == g[0] for g in self.grid):
+                raise SweepError(f"{path}: [grid] {k} given twice")
+            if len(set(vals)) != len(vals):
+                raise SweepError(f"{path}: [grid] {k} repeats a value")
+            self.grid.append((fk, vals))
+        self.fixed = [(full_key(k), _value_str(v)) for k, v in raw.get("set", {}).items()]
+        clash = {k for k, _ in self.fixed} & {k for k, _ in self.grid}
+        if clash:
+            raise SweepError(f"{path}: key(s) {sorted(clash)} both in [grid] and [set]")
+        if any(k == "output.dir" for k, _ in self.fixed + self.grid):
+            raise SweepError(f"{path}: output.dir is set by the sweep (one directory per point); remove it")
+        self.slurm = {k: _value_str(v) for k, v in raw.get("slurm", {}).items()}
+
+    @staticmethod
+    def _read(path):
+        if path.endswith(".toml"):
+            if tomllib is None:
+                raise SweepError("TOML sweep files need Python >= 3.11 (tomllib)")
+            try:
+                with open(path, "rb") as f:
+                    data = tomllib.load(f)
+            except tomllib.TOMLDecodeError as e:
+                raise SweepError(f"{path}: {e}") from None
+            out = {}
+            for sec, body in data.items():
+                if not isinstance(body, dict):
+                    raise SweepError(f"{path}: top-level key '{sec}' is not a table")
+                flat = {}
+                for k, v in body.items():  # [set] contact.mu_p = 0.4 parses as nested tables
+                    if isinstance(v, dict):
+                        for k2, v2 in v.items():
+                            flat[f"{k}.{k2}"] = v2
+                    else:
+                        flat[k] = v
+                out[sec] = flat
+            return out
+        cp = configparser.ConfigParser(interpolation=None, inline_comment_prefixes=(";", "#"))
+        cp.optionxform = str  # keys are case-sensitive (J)
+        try:
+            with open(path) as f:
+                cp.read_file(f)
+        except configparser.Error as e:
+            raise SweepError(f"{path}: {e}") from None
+        return {s: dict(cp.items(s)) for s in cp.sections()}
+
+    # ------------------------------------------------------------------ points
+    def points(self):
+        """[{index, name, params}], params: full key -> value string (grid values only)."""
+        keys = [k for k, _ in self.grid]
+        pts = []
+        for i, combo in enumerate(itertools.product(*[v for _, v in self.grid])):
+            params = dict(zip(keys, combo))
+            parts = [f"{SHORT.get(k, k.split('.')[-1])}{v}" for k, v in params.items()]
+            name = re.sub(r"[^A-Za-z0-9._+-]", "_", "_".join(parts)) or "point"
+            pts.append({"index": i, "name": f"p{i:03d}_{name}" if parts else "p000", "params": params})
+        return pts
+
+    def overrides(self, params, mode=None, gamma0=None):
+        """--set list for a point: [set] keys, grid values, derived run.strain."""
+        sets = list(self.fixed) + list(params.items())
+        keys = {k for k, _ in sets}
+        if "run.strain" not in keys and (self.measure_strain or self.measure_periods):
+            strain = self.measure_strain or 0.0
+            if mode == "oscillatory" and self.measure_periods:
+                strain = max(strain, self.measure_periods * 4 * float(gamma0))
+            sets.append(("run.strain", _value_str(float(strain))))
+        return [f"{k}={v}" for k, v in sets] + ["output.dir=."]
+
+
+def _print_config(base, sets):
+    cmd = [shearcell_bin()] + ([base] if base else [])
+    for s in sets:
+        cmd += ["--set", s]
+    cmd.append("--print-config")
+    p = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    if p.returncode != 0:
+        raise SweepError(f"bin/shearcell refused the configuration {' '.join(sets)}:\n{p.stderr.strip()}")
+    return p.stdout
+
+
+def parse_ini_text(text):
+    cp = configparser.ConfigParser(interpolation=None)
+    cp.optionxform = str
+    cp.read_string(text)
+    return {f"{s}.{k}": v for s in cp.sections() for k, v in cp.items(s)}
+
+
+def expand(sweep, out=None):
+    """Write OUT/<point>/config.ini for every point, OUT/sweep.json and OUT/points.txt.
+
+    Idempotent: an existing point whose config.ini differs from the one the
+    sweep file gives now is an error (the sweep file changed under finished
+    runs); remove that directory or use another OUT."""
+    out = os.path.abspath(out or sweep.out)
+    os.makedirs(out, exist_ok=True)
+    pts = sweep.points()
+
+    def make(p):
+        sets = sweep.overrides(p["params"])
+        cfg = _print_config(sweep.base, sets)
+        if sweep.measure_strain or sweep.measure_periods:
+            # run.strain from the point's mode and gamma0, written into its [run] section
+            flat = parse_ini_text(cfg)
+            sets = sweep.overrides(p["params"], flat["shear.mode"], flat["shear.gamma0"])
+            strain = dict(s.split("=", 1) for s in sets)["run.strain"]
+            cfg = re.sub(r"(\[run\][^\[]*?^strain = )[^\n]*", lambda m: m.group(1) + strain, cfg, count=1,
+                         flags=re.M | re.S)
+        return sets, cfg
+
+    with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as ex:
+        made = list(ex.map(make, pts))
+    for p, (sets, cfg) in zip(pts, made):
+        d = os.path.join(out, p["name"])
+        path = os.path.join(d, CONFIG_NAME)
+        if os.path.exists(path):
+            with open(path) as f:
+                old = f.read()
+            if old != cfg:
+                raise SweepError(f"{path} exists with another configuration than the sweep file now gives; "
+                                 "remove that point directory (or choose another --out) to re-expand")
+            continue
+        os.makedirs(d, exist_ok=True)
+        _atomic_write(path, cfg)
+        _atomic_write(os.path.join(d, "point.json"),
+                      json.dumps({"sweep": sweep.name, "index": p["index"], "name": p["name"],
+                                  "params": p["params"], "overrides": sets}, indent=1) + "\n")
+    flat_all = [parse_ini_text(cfg) for _, cfg in made]
+    manifest = {
+        "schema": "shearcell-sweep",
+        "schema_version": 1,
+        "name": sweep.name,
+        "description": sweep.description,
+        "source": sweep.path,
+        "base": sweep.base,
+        "ranks": sweep.ranks,
+        "grid": [{"key": k, "values": v} for k, v in sweep.grid],
+        "set": dict(sweep.fixed),
+        "slurm": sweep.slurm,
+        "points": [{"index": p["index"], "name": p["name"], "dir": p["name"], "params": p["params"],
+                    "config": {k: f[k] for k in COST_KEYS if k in f}}
+                   for p, f in zip(pts, flat_all)],
+    }
+    _atomic_write(os.path.join(out, MANIFEST), json.dumps(manifest, indent=1) + "\n")
+    _atomic_write(os.path.join(out, POINTS_TXT), "".join(p["name"] + "\n" for p in pts))
+    ext = ".toml" if sweep.path.endswith(".toml") else ".ini"
+    shutil.copyfile(sweep.path, os.path.join(out, "sweep" + ext))
+    return SweepDir(out)
+
+
+COST_KEYS = ("system.n_discs", "system.length_x", "shear.mode", "shear.J", "shear.gamma0", "contact.mu_p",
+             "contact.kn_over_P", "fluid.phi0", "integrator.dt_over_t0", "run.pre_strain", "run.strain",
+             "system.seed")
+
+
+def _atomic_write(path, text):
+    tmp = f"{path}.tmp.{os.getpid()}"
+    with open(tmp, "w") as f:
+        f.write(text)
+        f.flush()
+        os.fsync(f.fileno())
+    os.replace(tmp, path)
+
+
+class SweepDir:
+    """An expanded sweep directory (holds sweep.json)."""
+
+    def __init__(self, path):
+        self.path = os.path.abspath(path)
+        mpath = os.path.join(self.path, MANIFEST)
+        if not os.path.isfile(mpath):
+            raise SweepError(f"'{path}' is not an expanded sweep directory (no {MANIFEST}); "
+                             "run `shearcell-sweep expand SWEEP_FILE` first")
+        with open(mpath) as f:
+            self.manifest = json.load(f)
+        if self.manifest.get("schema") != "shearcell-sweep":
+            raise SweepError(f"{mpath}: not a shearcell-sweep manifest")
+        self.name = self.manifest["name"]
+        self.ranks = int(self.manifest.get("ranks", 1))
+        self.slurm = self.manifest.get("slurm", {})
+        self.points = self.manifest["points"]
+        for p in self.points:
+            p["path"] = os.path.join(self.path, p["dir"])
+
+    def select(self, only=None):
+        if not only:
+            return list(self.points)
+        sel = []
+        for i in only:
+            if not 0 <= i < len(self.points):
+                raise SweepError(f"point index {i} out of range 0..{len(self.points) - 1}")
+            sel.append(self.points[i])
+        return sel
+
+
+def resolve(arg, out=None, expand_file=True):
+    """SWEEP argument -> SweepDir: a sweep directory, or a sweep file (expanded when expand_file)."""
+    if os.path.isdir(arg):
+        return SweepDir(arg)
+    sweep = Sweep(arg)
+    target = os.path.abspath(out or sweep.out)
+    if expand_file:
+        return expand(sweep, target)
+    return SweepDir(target)

@@ -1,0 +1,320 @@
+"""shearcell-sweep: expansion, the resumable local queue (interrupt + resume), gather,
+the SLURM job-array script (bash -n, a stand-in sbatch, one task run with stand-in
+srun/scontrol through SIGTERM -> 75 -> requeue -> restart), the cost estimate.
+
+Needs bin/shearcell (make all); tiny runs (250 discs, ~1-2 s each)."""
+
+import csv
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import h5py
+import pytest
+
+from helpers import REPO
+
+SWEEP_BIN = os.path.join(REPO, "bin", "shearcell-sweep")
+SHEARCELL = os.path.join(REPO, "bin", "shearcell")
+RUN = os.path.join(REPO, "run")
+pytestmark = pytest.mark.skipif(not os.access(SHEARCELL, os.X_OK), reason="bin/shearcell not built (make all)")
+
+TINY = """\
+[sweep]
+name = tiny
+out = {out}
+ranks = 1
+
+[grid]
+mu_p = 0.4, 0
+J = 0.1, 0.05
+
+[set]
+system.n_discs = 250
+system.length_x = 16
+shear.mode = steady
+run.pre_strain = 0.02
+run.strain = {strain}
+run.sample_strain = 0.005
+run.progress_seconds = 0
+output.snapshot_strain = 0
+
+[slurm]
+time = 01:30:00
+signal_lead = 150
+"""
+
+
+def sweep_cli(*args, env=None, **kw):
+    e = dict(os.environ, PYTHONPATH=RUN, MPLBACKEND="Agg", OMPI_ALLOW_RUN_AS_ROOT="1",
+             OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    e.update(env or {})
+    return subprocess.run([sys.executable, "-m", "shearcell_sweep", *map(str, args)], capture_output=True,
+                          text=True, env=e, timeout=120, **kw)
+
+
+def write_sweep(tmp_path, strain=0.3, name="tiny.ini"):
+    out = tmp_path / "out"
+    f = tmp_path / name
+    f.write_text(TINY.format(out=out, strain=strain))
+    return f, out
+
+
+def run_json(d):
+    return json.loads((d / "run.json").read_text())
+
+
+def attempts(d):
+    return [json.loads(line) for line in (d / "attempts.jsonl").read_text().splitlines()]
+
+
+def wait_for(cond, seconds, what):
+    t = time.time() + seconds
+    while time.time() < t:
+        if cond():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"timed out waiting for {what}")
+
+
+def n_rows(d):
+    with h5py.File(d / "timeseries.h5", "r") as f:
+        return len(f["strain_abs"]) if "strain_abs" in f else len(f[list(f.keys())[0]])
+
+
+def test_expand_points_and_configs(tmp_path):
+    f, out = write_sweep(tmp_path)
+    p = sweep_cli("expand", f)
+    assert p.returncode == 0, p.stderr
+    m = json.loads((out / "sweep.json").read_text())
+    names = [q["name"] for q in m["points"]]
+    assert names == ["p000_mu0.4_J0.1", "p001_mu0.4_J0.05", "p002_mu0_J0.1", "p003_mu0_J0.05"]
+    assert (out / "points.txt").read_text().split() == names
+    cfg = (out / names[3] / "config.ini").read_text()
+    assert "mu_p = 0" in cfg and "J = 0.05" in cfg and "n_discs = 250" in cfg and "dir = ." in cfg
+    assert "mode = steady" in cfg
+    # idempotent; a changed sweep file under existing points is refused
+    assert sweep_cli("expand", f).returncode == 0
+    f.write_text(f.read_text().replace("n_discs = 250", "n_discs = 260"))
+    p = sweep_cli("expand", f)
+    assert p.returncode == 2 and "another configuration" in p.stderr
+
+
+def test_bad_sweep_files(tmp_path):
+    f, _ = write_sweep(tmp_path)
+    f.write_text(f.read_text().replace("[set]", "[set]\nsystem.nonsense = 3"))
+    p = sweep_cli("expand", f)
+    assert p.returncode == 2 and "nonsense" in p.stderr
+    g = tmp_path / "g.ini"
+    g.write_text("[sweep]\nname = x\n[grid]\nfoo = 1\n")
+    p = sweep_cli("expand", g)
+    assert p.returncode == 2 and "not a configuration key" in p.stderr
+    h = tmp_path / "h.ini"
+    h.write_text("[sweep]\nname = x\n[set]\noutput.dir = here\n")
+    assert sweep_cli("expand", h).returncode == 2
+
+
+def test_toml_sweep_file(tmp_path):
+    f = tmp_path / "osc.toml"
+    f.write_text(f"""
+[sweep]
+name = "osc"
+out = "{tmp_path / 'osc'}"
+measure_strain = 0.2
+measure_periods = 2
+
+[grid]
+gamma0 = [0.1, 1.0]
+J = [0.05]
+seed = [1, 2]
+
+[set]
+"system.n_discs" = 250
+"system.length_x" = 16
+"shear.mode" = "oscillatory"
+""")
+    p = sweep_cli("expand", f)
+    assert p.returncode == 0, p.stderr
+    m = json.loads((tmp_path / "osc" / "sweep.json").read_text())
+    assert [q["name"] for q in m["points"]] == ["p000_g0.1_J0.05_s1", "p001_g0.1_J0.05_s2",
+                                                "p002_g1_J0.05_s1", "p003_g1_J0.05_s2"]
+    # run.strain = max(measure_strain, measure_periods * 4 gamma0)
+    assert float(m["points"][0]["config"]["run.strain"]) == pytest.approx(0.8)
+    assert float(m["points"][2]["config"]["run.strain"]) == pytest.approx(8.0)
+    p = sweep_cli("cost", tmp_path / "osc", "--speed", "1e7")
+    assert p.returncode == 0 and "4 point(s)" in p.stdout, p.stderr
+
+
+def test_local_queue_interrupt_resume_gather(tmp_path):
+    f, out = write_sweep(tmp_path, strain=0.2)
+    env = dict(os.environ, PYTHONPATH=RUN, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    log = open(tmp_path / "queue1.log", "w")
+    q = subprocess.Popen([SWEEP_BIN, "run", f, "--jobs", "1"], stdout=log, stderr=subprocess.STDOUT, env=env)
+    p0, p1 = out / "p000_mu0.4_J0.1", out / "p001_mu0.4_J0.05"
+    try:
+        wait_for(lambda: (p0 / "run.json").exists() and run_json(p0)["state"] == "done", 40, "point 0 done")
+        wait_for(lambda: (p1 / "shearcell.log").exists() and b"packing ready" in (p1 / "shearcell.log").read_bytes(),
+                 30, "point 1 running")
+        q.send_signal(signal.SIGTERM)  # the queue forwards it: point 1 checkpoints and exits 75
+        rc = q.wait(timeout=60)
+    finally:
+        if q.poll() is None:
+            q.kill()
+        log.close()
+    text = (tmp_path / "queue1.log").read_text()
+    assert rc == 75, text
+    r1 = run_json(p1)
+    assert r1["state"] == "checkpointed" and r1["exit_status"] == 75, text
+    assert (p1 / "checkpoint.h5").exists()
+    st = json.loads(sweep_cli("status", out, "--json").stdout)
+    assert [s["state"] for s in st] == ["done", "checkpointed", "pending", "pending"]
+
+    # resume: point 0 skipped, point 1 restarted from its checkpoint, 2 and 3 run
+    p = subprocess.run([SWEEP_BIN, "run", f, "--jobs", "2"], capture_output=True, text=True, env=env, timeout=120)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "p000_mu0.4_J0.1: done, skipped" in p.stdout
+    a1 = attempts(p1)
+    assert [a["exit_status"] for a in a1] == [75, 0]
+    assert a1[1]["restart"] and "--restart" in a1[1]["command"]
+    assert a1[1]["command"][a1[1]["command"].index("--restart") + 1] == str(p1 / "checkpoint.h5")
+    assert len(attempts(p0)) == 1
+    for d in sorted(out.glob("p00*")):
+        r = run_json(d)
+        assert r["state"] == "done" and r["exit_status"] == 0
+        la = r["last_attempt"]
+        for k in ("command", "host", "ranks", "wall_s", "code_version", "start", "end"):
+            assert la[k] not in (None, ""), k
+        assert la["code_version"].startswith("shearcell ")
+    # the restarted point has the whole time series, like the uninterrupted ones
+    assert n_rows(p1) == n_rows(p0)
+    # a third call has nothing to do
+    p = subprocess.run([SWEEP_BIN, "run", f], capture_output=True, text=True, env=env, timeout=60)
+    assert p.returncode == 0 and p.stdout.count("skipped") == 4
+
+    g = subprocess.run([SWEEP_BIN, "gather", out, "--block-strain", "0.05", "--format", "png"],
+                       capture_output=True, text=True, env=env, timeout=120)
+    assert g.returncode == 0, g.stdout + g.stderr
+    res = out / "results"
+    rows = list(csv.DictReader(open(res / "table.csv")))
+    assert len(rows) == 4 and {r["mu_p"] for r in rows} == {"0.4", "0.0"}
+    fit = json.loads((res / "fit.json").read_text())
+    assert "groups" in fit and "excluded" in fit
+    assert list((res / "figures").glob("runs_mu_J.png"))
+    rep = json.loads((res / "gather.json").read_text())
+    assert len(rep["runs"]) == 4 and rep["not_finished"] == []
+    assert [s["step"] for s in rep["steps"]][:3] == ["table", "fit", "fit (text)"]
+
+
+FAKE_SBATCH = r"""#!/bin/bash
+# stand-in sbatch: checks the script's #SBATCH options and the command line
+set -u
+log=$FAKE_LOG
+script=${@: -1}
+echo "ARGS $*" >> "$log"
+[[ -f $script ]] || { echo "no script" >&2; exit 1; }
+bash -n "$script" || exit 1
+array=$(sed -n 's/^#SBATCH --array=//p' "$script")
+for a in "$@"; do [[ $a == --array=* ]] && array=${a#--array=}; done
+[[ $array == "$WANT_ARRAY" ]] || { echo "array '$array' != '$WANT_ARRAY'" >&2; exit 1; }
+grep -q '^#SBATCH --time=01:30:00$' "$script" || { echo "no --time" >&2; exit 1; }
+grep -q '^#SBATCH --signal=B:TERM@150$' "$script" || { echo "no --signal" >&2; exit 1; }
+grep -q '^#SBATCH --requeue$' "$script" || { echo "no --requeue" >&2; exit 1; }
+echo "12345"
+"""
+
+
+def _fake_bin(tmp_path, name, text):
+    d = tmp_path / "fakebin"
+    d.mkdir(exist_ok=True)
+    p = d / name
+    p.write_text(text)
+    p.chmod(0o755)
+    return d
+
+
+def test_slurm_script_and_fake_sbatch(tmp_path):
+    f, out = write_sweep(tmp_path)
+    fb = _fake_bin(tmp_path, "sbatch", FAKE_SBATCH)
+    env = {"PATH": f"{fb}:{os.environ['PATH']}", "FAKE_LOG": str(tmp_path / "sbatch.log"), "WANT_ARRAY": "0-3"}
+    p = sweep_cli("slurm", f, "--submit", env=env)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "12345" in p.stdout
+    script = out / "tiny.sbatch"
+    assert subprocess.run(["bash", "-n", script]).returncode == 0
+    text = script.read_text()
+    for s in ("#SBATCH --array=0-3", "#SBATCH --ntasks=1", "--restart", "scontrol requeue", "checkpoint.h5",
+              "trap 'forward TERM' TERM", "kill -USR1"):
+        assert s in text, s
+    # resubmission of the unfinished points only
+    (out / "p001_mu0.4_J0.05" / "run.json").write_text('{"state": "done"}')
+    env["WANT_ARRAY"] = "0,2-3"
+    p = sweep_cli("slurm", out, "--submit", "--unfinished", env=env)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert "--array=0,2-3" in (tmp_path / "sbatch.log").read_text()
+    # a wrong array range is caught by the stand-in
+    env["WANT_ARRAY"] = "0-4"
+    assert sweep_cli("slurm", f, "--submit", env=env).returncode == 1
+
+
+FAKE_SRUN = """#!/bin/bash
+# stand-in srun: drop srun options, run the command (signals reach it through exec)
+while [[ $1 == -* ]]; do shift; done
+exec "$@"
+"""
+FAKE_SCONTROL = """#!/bin/bash
+echo "$*" >> "$FAKE_LOG"
+"""
+
+
+def test_slurm_task_sigterm_requeue_restart(tmp_path):
+    """One array task run by bash with stand-in srun and scontrol: SIGTERM to the batch shell ->
+    forwarded, checkpoint, exit 75, `scontrol requeue JOB_TASK`; the requeued task restarts."""
+    f, out = write_sweep(tmp_path, strain=0.4)
+    assert sweep_cli("slurm", f).returncode == 0
+    script = out / "tiny.sbatch"
+    fb = _fake_bin(tmp_path, "srun", FAKE_SRUN)
+    _fake_bin(tmp_path, "scontrol", FAKE_SCONTROL)
+    env = dict(os.environ, PATH=f"{fb}:{os.environ['PATH']}", FAKE_LOG=str(tmp_path / "scontrol.log"),
+               SLURM_ARRAY_TASK_ID="1", SLURM_ARRAY_JOB_ID="777", SLURM_JOB_ID="778", SLURM_NTASKS="1")
+    d = out / "p001_mu0.4_J0.05"
+    job = subprocess.Popen(["bash", script], stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env=env, text=True)
+    try:
+        wait_for(lambda: (d / "shearcell.log").exists() and "packing ready" in (d / "shearcell.log").read_text(),
+                 30, "the task's run")
+        job.send_signal(signal.SIGTERM)
+        o, _ = job.communicate(timeout=60)
+    finally:
+        if job.poll() is None:
+            job.kill()
+    assert job.returncode == 0, o  # requeued: the task itself ends cleanly
+    assert "exit 75 (checkpointed)" in o, o
+    assert (tmp_path / "scontrol.log").read_text().split() == ["requeue", "777_1"]
+    r = run_json(d)
+    assert r["state"] == "checkpointed" and r["exit_status"] == 75
+    a = r["last_attempt"]
+    assert a["signal_forwarded"] == "USR1" and a["scheduler"] == "slurm" and a["slurm_array_task_id"] == 1
+    assert a["host"] and a["ranks"] == 1 and a["code_version"].startswith("shearcell")
+
+    p = subprocess.run(["bash", script], capture_output=True, text=True, env=env, timeout=60)
+    assert p.returncode == 0, p.stdout + p.stderr
+    at = attempts(d)
+    assert [x["exit_status"] for x in at] == [75, 0] and at[1]["restart"] and "--restart" in at[1]["command"]
+    assert run_json(d)["state"] == "done" and run_json(d)["n_attempts"] == 2
+    # a done task exits at once
+    p = subprocess.run(["bash", script], capture_output=True, text=True, env=env, timeout=30)
+    assert p.returncode == 0 and "is done" in p.stdout
+    # the sweep tool reads the records the script wrote
+    st = json.loads(sweep_cli("status", out, "--json").stdout)
+    assert st[1]["state"] == "done" and st[0]["state"] == "pending"
+
+
+def test_example_sweeps_expand_and_cost(tmp_path):
+    for f in sorted(os.listdir(os.path.join(RUN, "sweeps"))):
+        if not f.endswith((".ini", ".toml")):
+            continue
+        p = sweep_cli("cost", os.path.join(RUN, "sweeps", f), "--out", tmp_path / f, "-q")
+        assert p.returncode == 0, p.stderr
+        assert "core-h" in p.stdout
