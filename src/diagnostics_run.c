@@ -27,7 +27,7 @@ enum {
 };
 static const struct { const char *name, *units, *desc; int cols; } PD[PD_COUNT] = {
     {"period", "1", "period index p (samples p spp .. (p+1) spp - 1 since shear start)", 0},
-    {"sample", "1", "time-series row at which the period ended (row of the strobe)", 0},
+    {"sample", "1", "time-series row of the period's last sample (where the strobe is taken)", 0},
     {"time_start", "eta_f/P_ext", "time of the period's first sample", 0},
     {"measuring", "1", "1 when the whole period lies after pre-shear", 0},
     {"eta_prime", "eta_f", "sum(sigma gdot)/sum(gdot^2) over the period's samples", 0},
@@ -216,7 +216,7 @@ diag_run *diag_run_create(simulation *s, timeseries_writer *tw, const char *out_
     dg->lx = s->length_x;
     dg->rc_gather = hx ? c->hexatic_cutoff : 0;
     dg->col_psi_global = dg->col_psi_local = dg->col_hexatic = -1;
-    dg->ref_m = -1;
+    dg->ref_m = INT64_MIN / 2; /* no reference yet */
     dg->file = -1;
     const int root = par_rank() == 0;
     const int64_t m_first = (s->step + dg->sps - 1) / dg->sps; /* first sample this segment sees */
@@ -380,7 +380,7 @@ int diag_run_sample(diag_run *dg, simulation *s, timeseries_writer *tw, int64_t 
     const double t_pos = (double)s->step * sc->dt; /* positions after the sampled step */
     double y_lo, y_hi;
     sim_bulk_region(s, &y_lo, &y_hi);
-    const int need_all = dg->reversibility && q == 0;
+    const int need_all = dg->reversibility && spp && q == spp - 1; /* strobe: last sample of each period */
     int phase_bin = -1;
     if (dg->structure && m >= dg->n_pre) {
         if (dg->osc) {
@@ -418,14 +418,25 @@ int diag_run_sample(diag_run *dg, simulation *s, timeseries_writer *tw, int64_t 
             dg->avg_n[b] += 1;
             dg->avg_phase[b] = dg->osc ? fmod(sc->omega * t_pos, 2 * M_PI) : 0;
         }
-        if (spp && q == 0 && m > 0 && (dg->harmonics || dg->reversibility)) {
+        if (dg->harmonics) {
+            if (q == 0) dg->h_count = 0;
+            if (dg->h_count == q) { /* a period entered mid-way (restart) is skipped */
+                dg->h_sigma[q] = sv->sxy;
+                dg->h_P[q] = sv->P;
+                dg->h_gamma[q] = shear_strain(sc, (double)n * sc->dt);
+                dg->h_gdot[q] = gdot;
+                dg->h_count++;
+            }
+        }
+        if (spp && q == spp - 1 && (dg->harmonics || dg->reversibility)) {
             double v[PD_COUNT];
             double complex cv[4] = {NAN, NAN, NAN, NAN};
             for (int k = 0; k < PD_COUNT; k++) v[k] = NAN;
-            v[PD_PERIOD] = (double)(m / spp - 1);
+            const int64_t p = m / spp;
+            v[PD_PERIOD] = (double)p;
             v[PD_SAMPLE] = (double)m;
-            v[PD_TIME] = (double)((m - spp) * dg->sps) * sc->dt;
-            v[PD_MEASURING] = m - spp >= dg->n_pre;
+            v[PD_TIME] = (double)(p * spp * dg->sps) * sc->dt;
+            v[PD_MEASURING] = p * spp >= dg->n_pre;
             char text_h[128] = "", text_r[128] = "";
             if (dg->harmonics && dg->h_count == spp) {
                 diag_harmonics_result h = diag_harmonics(spp, dg->h_sigma, dg->h_P, dg->h_gamma, dg->h_gdot, sc->omega);
@@ -455,7 +466,7 @@ int diag_run_sample(diag_run *dg, simulation *s, timeseries_writer *tw, int64_t 
             }
             if (*text_h || *text_r) {
                 if (append_period_row(dg, v, cv)) rc = EXIT_RUNTIME;
-                snprintf(dg->progress, sizeof dg->progress, "  | period %lld:%s%s", (long long)(m / spp - 1),
+                snprintf(dg->progress, sizeof dg->progress, "  | period %lld:%s%s", (long long)p,
                          text_h, text_r);
             }
         }
@@ -467,16 +478,6 @@ int diag_run_sample(diag_run *dg, simulation *s, timeseries_writer *tw, int64_t 
             dg->ref_ymid = 0.5 * (s->wl.y[0] + s->wl.y[1]);
             dg->ref_lo = y_lo;
             dg->ref_hi = y_hi;
-        }
-        if (dg->harmonics) {
-            if (q == 0) dg->h_count = 0;
-            if (dg->h_count == q) { /* a period entered mid-way (restart) is skipped */
-                dg->h_sigma[q] = sv->sxy;
-                dg->h_P[q] = sv->P;
-                dg->h_gamma[q] = shear_strain(sc, (double)n * sc->dt);
-                dg->h_gdot[q] = gdot;
-                dg->h_count++;
-            }
         }
         free(x);
         free(y);
