@@ -22,7 +22,7 @@ from .local import RUN_JSON, read_json, run_queue, state
 from .spec import SweepError, post_bin, resolve
 
 # measured on the development machine (docs/workflow.md): 1 rank, N = 300..500
-DEFAULT_SPEED = 8.0e6
+DEFAULT_SPEED = 6.0e6
 
 
 def _indices(text):

@@ -41,8 +41,8 @@ TEMPLATE = r"""#!/bin/bash
 # Submit:  sbatch @SCRIPT@      (or: shearcell-sweep slurm SWEEP --submit)
 # A task at its time limit gets SIGTERM @LEAD@ s early (--signal=B:TERM), forwards it to the
 # ranks as SIGUSR1, the run writes checkpoint.h5 and exits 75, and the task requeues itself;
-# on start a task restarts from checkpoint.h5 when there is one.  touch @SWEEP_DIR@/STOP
-# to stop requeueing.  See docs/workflow.md.
+# on start a task restarts from checkpoint.h5 when there is one.  touch @SWEEP_DIR_TXT@/STOP
+# to stop requeueing.@NOTE@  See docs/workflow.md.
 #SBATCH --job-name=@JOBNAME@
 #SBATCH --array=@ARRAY@
 #SBATCH --ntasks=@RANKS@
@@ -220,6 +220,10 @@ def write_script(sd, path=None, ranks=None, relative=False, **overrides):
         "LOGDIR": logs,
         "EXTRA": "\n".join(extra),
         "CD": cd,
+        "SWEEP_DIR_TXT": os.path.relpath(sd.path) if relative else sd.path,
+        "NOTE": ("\n# Paths are relative to the submission directory: expand the sweep first\n"
+                 f"# (shearcell-sweep expand SWEEP --out {os.path.relpath(sd.path)}) and submit from there.")
+                if relative else "",
         "SWEEP_DIR": shlex.quote(sweep_dir) if not relative else f'"{sweep_dir}"',
         "SHEARCELL": shlex.quote(shearcell) if not relative else f'"{shearcell}"',
         "LAUNCHER": launcher,

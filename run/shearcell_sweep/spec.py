@@ -224,7 +224,7 @@ def expand(sweep, out=None):
     sweep file gives now is an error (the sweep file changed under finished
     runs); remove that directory or use another OUT."""
     out = os.path.abspath(out or sweep.out)
-    os.makedirs(out, exist_ok=True)
+    os.makedirs(os.path.join(out, "slurm-logs"), exist_ok=True)  # sbatch --output needs it to exist
     pts = sweep.points()
 
     def make(p):

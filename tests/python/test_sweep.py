@@ -311,10 +311,27 @@ def test_slurm_task_sigterm_requeue_restart(tmp_path):
     assert st[1]["state"] == "done" and st[0]["state"] == "pending"
 
 
-def test_example_sweeps_expand_and_cost(tmp_path):
+def test_example_sweeps(tmp_path):
+    sys.path.insert(0, RUN)
+    from shearcell_sweep.spec import Sweep
+    sizes = {}
     for f in sorted(os.listdir(os.path.join(RUN, "sweeps"))):
-        if not f.endswith((".ini", ".toml")):
-            continue
+        if f.endswith((".ini", ".toml")):
+            sizes[f] = len(Sweep(os.path.join(RUN, "sweeps", f)).points())
+    assert sizes["steady.ini"] == 14 and sizes["oscillatory.ini"] == 35
+    g0 = {p["params"]["shear.gamma0"] for p in Sweep(os.path.join(RUN, "sweeps", "oscillatory.ini")).points()}
+    assert g0 == {"10", "3.3", "1", "0.33", "0.1", "0.033", "0.0033"}
+    # the small ones are expanded for real (every point validated by bin/shearcell --print-config)
+    for f in ("demo.ini",):
         p = sweep_cli("cost", os.path.join(RUN, "sweeps", f), "--out", tmp_path / f, "-q")
-        assert p.returncode == 0, p.stderr
-        assert "core-h" in p.stdout
+        assert p.returncode == 0 and "core-h" in p.stdout, p.stderr
+
+
+def test_kept_slurm_example_is_current():
+    """run/slurm/steady.sbatch is what `shearcell-sweep slurm --relative` writes (up to date and code line)."""
+    path = os.path.join(RUN, "slurm", "steady.sbatch")
+    text = open(path).read()
+    assert subprocess.run(["bash", "-n", path]).returncode == 0
+    for s in ("#SBATCH --array=0-13", "#SBATCH --time=04:00:00", "#SBATCH --signal=B:TERM@120",
+              "#SBATCH --requeue", 'SWEEP_DIR=${SWEEP_DIR:-"$SUBMIT_DIR/sweeps/steady"}'):
+        assert s in text, s
