@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# kill -9 at random moments of a run that checkpoints at every sample
+# boundary (output.checkpoint_minutes tiny), each followed by a restart from
+# whatever checkpoint.h5 is on disk: KILLS times (default 20), then the run is
+# completed.  Every restart must resume from the last good checkpoint (step
+# never goes back), and the final state must equal an uninterrupted run's,
+# bit for bit: timeseries.h5 (h5_equal.py) and the final checkpoint's disc,
+# history and wall datasets.  RELIABILITY_KILLS / RELIABILITY_SEED override.
+source "$(dirname "$0")/common.sh"
+KILLS=${RELIABILITY_KILLS:-20}
+RANDOM=${RELIABILITY_SEED:-12345}
+CASE=("${SMALL[@]}" --set shear.mode=steady --set shear.J=0.05 --set contact.mu_p=0.4
+      --set run.pre_strain=0.02 --set run.sample_strain=0.005 --set output.snapshot_strain=0.05
+      --set run.strain=1.0)
+rank_pids() { pgrep -f -- "$1( |/|$)" | while read -r p; do
+    [[ $(cat /proc/"$p"/comm 2>/dev/null) == shearcell ]] && echo "$p"; done; }
+ck_step() { "$PY" -c 'import h5py,sys; print(int(h5py.File(sys.argv[1],"r").attrs["step"]))' "$1"; }
+
+"${MPIRUN[@]}" -np 2 "$BIN" "${CASE[@]}" --set output.dir="$TMP/full" > "$TMP/full.log" 2>&1 \
+    || { cat "$TMP/full.log"; fail "uninterrupted run"; }
+# the first leg must leave a checkpoint before the loop: run a short piece
+"${MPIRUN[@]}" -np 2 "$BIN" "${CASE[@]}" --set run.strain=0.01 --set output.dir="$TMP/k" > "$TMP/k0.log" 2>&1 \
+    || { cat "$TMP/k0.log"; fail "first leg"; }
+last=$(ck_step "$TMP/k/checkpoint.h5")
+resumed=0 killed=0
+for i in $(seq 1 "$KILLS"); do
+    np=$((1 + RANDOM % 2))
+    "${MPIRUN[@]}" -np $np "$BIN" --restart "$TMP/k/checkpoint.h5" --set run.strain=1.0 \
+        --set output.checkpoint_minutes=1e-9 > "$TMP/k$i.log" 2>&1 &
+    job=$!
+    # a random moment between 0.2 and 1.1 s after the start (reading, restoring, stepping, writing)
+    sleep "$(awk -v r=$RANDOM 'BEGIN{printf "%.3f", 0.2 + 0.9 * r / 32768}')"
+    pids=$(rank_pids "$TMP/k/checkpoint.h5" || true)
+    if [[ -n "$pids" ]]; then kill -9 $pids 2>/dev/null || true; killed=$((killed + 1)); fi
+    wait $job 2>/dev/null || true
+    for _ in $(seq 50); do [[ -z "$(rank_pids "$TMP/k/checkpoint.h5")" ]] && break; sleep 0.1; done
+    grep -q "restarting from" "$TMP/k$i.log" && resumed=$((resumed + 1))
+    if grep -q "refused" "$TMP/k$i.log"; then cat "$TMP/k$i.log"; fail "kill $i: the checkpoint on disk was refused"; fi
+    now=$(ck_step "$TMP/k/checkpoint.h5") || fail "kill $i: checkpoint.h5 unreadable after kill -9"
+    [[ $now -ge $last ]] || fail "kill $i: checkpoint went back from step $last to $now"
+    echo "kill $i ($np rank(s)): checkpoint at step $now"
+    last=$now
+    # the run may have finished before the kill: then the loop has nothing left to kill
+    grep -q "^wrote " "$TMP/k$i.log" && { echo "run completed before kill $i"; break; }
+done
+"${MPIRUN[@]}" -np 2 "$BIN" --restart "$TMP/k/checkpoint.h5" --set run.strain=1.0 > "$TMP/kend.log" 2>&1 \
+    || { cat "$TMP/kend.log"; fail "final restart"; }
+"$PY" "$ROOT/tests/mpi/h5_equal.py" "$TMP/full/timeseries.h5" "$TMP/k/timeseries.h5" --min-rows 100 \
+    || fail "time series after $killed kills differs from the uninterrupted run"
+"$PY" - "$TMP/full/checkpoint.h5" "$TMP/k/checkpoint.h5" <<'PYEOF' || fail "final checkpoint differs"
+import sys
+import h5py, numpy as np
+with h5py.File(sys.argv[1], "r") as a, h5py.File(sys.argv[2], "r") as b:
+    assert a.attrs["step"] == b.attrs["step"], (a.attrs["step"], b.attrs["step"])
+    for g in ("discs", "history", "walls"):
+        for k in a[g]:
+            assert np.array_equal(a[g][k][()], b[g][k][()]), (g, k)
+    print("final checkpoints identical at step", int(a.attrs["step"]))
+PYEOF
+[[ $killed -ge $((KILLS * 3 / 4)) ]] || fail "only $killed of $KILLS kills hit a running job"
+ls "$TMP/k" | grep -q '\.tmp$' && echo "(stale temporaries after the kills, as expected: $(ls "$TMP/k" | grep -c '\.tmp$'))"
+echo "kill loop: $killed kill -9 at random moments, $resumed restarts resumed, final state bitwise identical"
