@@ -4,6 +4,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
+#include <time.h>
 #include <unistd.h>
 
 #include "checkpoint_io.h"
@@ -39,9 +40,47 @@ static const char *USAGE =
     "            75 stopped on SIGTERM/SIGUSR1 after writing a checkpoint (restart me)\n"
     "\nkeys:\n";
 
+/* OUTPUT_DIR/run-record.txt (rank 0, appended): a 'start' line per start or restart (time, host,
+ * ranks, pid, version, cwd, command line) and an 'end' line (exit code, wall seconds since the
+ * start line) when the run ends through finish(); a run killed outright leaves only its start. */
+static char record_path[1300];
+static double record_t0;
+
+static void record_append(const char *what, int argc, char **argv, int code)
+{
+    FILE *f = record_path[0] ? fopen(record_path, "a") : NULL;
+    if (!f) return;
+    char stamp[32];
+    time_t now = time(NULL);
+    struct tm tm;
+    strftime(stamp, sizeof stamp, "%Y-%m-%dT%H:%M:%SZ", gmtime_r(&now, &tm));
+    if (argv) {
+        char host[256] = "?", cwd[1024] = "?";
+        if (gethostname(host, sizeof host)) snprintf(host, sizeof host, "?");
+        host[sizeof host - 1] = 0;
+        if (!getcwd(cwd, sizeof cwd)) snprintf(cwd, sizeof cwd, "?");
+        fprintf(f, "%s %s host=%s ranks=%d pid=%ld version=%s revision=%s cwd=%s cmd:", what, stamp, host,
+                par_size(), (long)getpid(), SHEARCELL_VERSION, shearcell_revision(), cwd);
+        for (int i = 0; i < argc; i++)
+            fprintf(f, strpbrk(argv[i], " \t'\"$;&|*?<>()") || !argv[i][0] ? " '%s'" : " %s", argv[i]);
+        fputc('\n', f);
+    } else {
+        fprintf(f, "%s %s exit=%d wall_s=%.3f\n", what, stamp, code, par_wtime() - record_t0);
+    }
+    fclose(f);
+}
+
+static void record_start(const char *dir, int argc, char **argv, int restart)
+{
+    snprintf(record_path, sizeof record_path, "%s/run-record.txt", dir);
+    record_t0 = par_wtime();
+    record_append(restart ? "restart" : "start", argc, argv, 0);
+}
+
 /* Every rank ends here with the same code; rank 0 has said why. */
 static _Noreturn void finish(int code)
 {
+    record_append("end", 0, NULL, code);
     par_finalize();
     exit(code);
 }
@@ -304,6 +343,7 @@ int main(int argc, char **argv)
             fprintf(stderr, "shearcell %s: restarting from '%s' at step %lld (absolute strain %.6g) on %d rank(s), "
                             "to absolute strain %.6g\n", SHEARCELL_VERSION, restart_path, (long long)sim.step,
                     ck_strain, par_size(), shear_abs_strain(&sched, (double)(total_steps - 1) * sched.dt));
+        if (root) record_start(cfg.dir, argc, argv, 1);
         goto shear;
     }
     if (root) {
@@ -319,6 +359,7 @@ int main(int argc, char **argv)
     }
     par_bcast_int(&status);
     if (status) finish(status);
+    if (root) record_start(cfg.dir, argc, argv, 0);
 
     double t_prep = par_wtime();
     if (root)
