@@ -52,6 +52,11 @@ int64_t h5_checksum(const void *data, size_t elem_size, int64_t first_index, int
  * test_delay is set.  Returns 0 or -1 on every rank. */
 int h5par_close_commit(hid_t file, const char *tmp_path, const char *path, int test_delay);
 
+/* 1 after an H5Fclose failed on this rank (e.g. disk full): HDF5 then
+ * crashes in its own clean-up at MPI_Finalize, so the process must end
+ * without finalizing (main.c's finish). */
+int h5par_unrecoverable(void);
+
 /* Rank 0 only (no MPI): the same atomic commit for a file written with stdio. */
 int file_commit_atomic(const char *tmp_path, const char *path);
 

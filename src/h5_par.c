@@ -16,6 +16,9 @@
 #include "parallel.h"
 
 static size_t g_rec_size; /* qsort has no context argument */
+static int g_unrecoverable; /* an H5Fclose failed: HDF5 cannot be shut down cleanly */
+
+int h5par_unrecoverable(void) { return g_unrecoverable; }
 static int g_n_sort;
 
 static int compare_records(const void *a, const void *b)
@@ -194,6 +197,10 @@ int file_commit_atomic(const char *tmp_path, const char *path)
 int h5par_close_commit(hid_t file, const char *tmp_path, const char *path, int test_delay)
 {
     int bad = H5Fclose(file) < 0;
+    /* A close that fails (disk full while flushing the metadata) leaves the
+     * file half-open inside HDF5 1.10, whose own clean-up (at MPI_Finalize)
+     * then crashes on it: remember, so the process ends without it. */
+    if (bad) g_unrecoverable = 1;
     int64_t any = bad;
     par_sum_i64(&any, 1);
     int rc = any ? -1 : 0;

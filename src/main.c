@@ -10,6 +10,7 @@
 #include "checkpoint_io.h"
 #include "config.h"
 #include "error.h"
+#include "h5_par.h"
 #include "parallel.h"
 #include "run.h"
 #include "signals.h"
@@ -81,6 +82,11 @@ static void record_start(const char *dir, int argc, char **argv, int restart)
 static _Noreturn void finish(int code)
 {
     record_append("end", 0, NULL, code);
+    if (h5par_unrecoverable()) { /* HDF5 would crash finalizing a file whose close failed */
+        fprintf(stderr, "shearcell: ending without MPI_Finalize after a failed HDF5 close (exit code %d)\n", code);
+        fflush(NULL);
+        _exit(code);
+    }
     par_finalize();
     exit(code);
 }
