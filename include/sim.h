@@ -56,6 +56,9 @@ int sim_create(simulation *s, const sc_config *c);
 void sim_free(simulation *s);
 /* One step; returns 0, or EXIT_NUMERICAL on every rank with fault_text set. */
 int sim_step(simulation *s, const step_controls *ctl);
+/* Bytes this rank holds in the engine's arrays (discs, lists, history, halo
+ * buffers), by capacity: the memory that grows with N. */
+double sim_memory_bytes(const simulation *s);
 /* Bulk region at the current wall positions. */
 void sim_bulk_region(const simulation *s, double *y_lo, double *y_hi);
 /* Adds local discs and sets up walls directly (tests). */

@@ -3,6 +3,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/resource.h>
 #include <sys/stat.h>
 #include <time.h>
 #include <unistd.h>
@@ -419,6 +420,17 @@ shear:
                     stats.loop_seconds > 0 ? 100 * stats.checkpoint_seconds / stats.loop_seconds : 0);
     }
     timers_report(&sim.tm, stats.loop_seconds);
+    {
+        /* memory that scales with N, and what the processes really held */
+        struct rusage ru;
+        getrusage(RUSAGE_SELF, &ru);
+        double engine = par_sum_double(sim_memory_bytes(&sim));
+        double rss = par_sum_double((double)ru.ru_maxrss * 1024.0);
+        if (root)
+            fprintf(stderr, "shearcell: memory: engine arrays %.0f bytes/disc; peak resident set %.1f MB "
+                            "over %d rank(s) (%.0f bytes/disc)\n", engine / (double)cfg.n_discs,
+                    rss / 1048576.0, par_size(), rss / (double)cfg.n_discs);
+    }
     if (root) {
         printf("particle-steps/s: %.6g\n", stats.particle_steps_per_second);
         if (!status) printf("wrote %s\n", ts_path);

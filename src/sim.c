@@ -80,6 +80,23 @@ void sim_free(simulation *s)
     sample_free(&s->sample);
 }
 
+double sim_memory_bytes(const simulation *s)
+{
+    const disc_arrays *d = &s->d;
+    const neighbor_list *nl = &s->nl;
+    double per_disc = 11 * sizeof(double) + sizeof(int64_t) + sizeof(int8_t) + sizeof(int);
+    double b = (double)d->capacity * per_disc;
+    b += (double)nl->cap_start * sizeof(int) + (double)nl->cap_entries * (sizeof(int) + (nl->with_history ? sizeof(double) : 0));
+    b += (double)(nl->cap_cells + nl->cap_items) * sizeof(int);
+    const contact_history *h[2] = {&s->hist, &s->halo.scratch};
+    for (int k = 0; k < 2; k++)
+        b += (double)h[k]->cap_start * sizeof(int) + (double)h[k]->cap_entries * (sizeof(int64_t) + sizeof(double));
+    b += 2.0 * s->halo.cap_send * sizeof(int);
+    b += (double)(s->halo.out_left.capacity + s->halo.out_right.capacity + s->halo.in_left.capacity +
+                  s->halo.in_right.capacity);
+    return b;
+}
+
 void sim_bulk_region(const simulation *s, double *y_lo, double *y_hi)
 {
     *y_lo = s->wl.y[0] + s->cfg.bulk_margin;

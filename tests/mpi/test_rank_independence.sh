@@ -25,3 +25,11 @@ for np in 2 3 4; do
         || fail "oscillatory: 1 rank and $np ranks differ"
 done
 echo "rank independence: $steps steps, 1/2/3/4 ranks bitwise identical (steady and oscillatory)"
+
+# The neighbour-list skin only changes when lists are rebuilt, never the
+# result: positions are never wrapped in place and sums run in partner-id order.
+"${MPIRUN[@]}" -np 2 "$BIN" "${STEADY[@]}" --set integrator.skin=0.1 --set output.dir="$TMP/skin" > "$TMP/skin.log" 2>&1 \
+    || { cat "$TMP/skin.log"; fail "steady run with skin 0.1"; }
+"$PY" "$ROOT/tests/mpi/h5_equal.py" "$TMP/steady1/timeseries.h5" "$TMP/skin/timeseries.h5" --min-rows 20 \
+    || fail "the skin changed the result"
+echo "skin 0.1 and 0.3 bitwise identical"
