@@ -124,15 +124,6 @@ def cmd_slurm(a):
     return 0
 
 
-def _post(args, stdout=None):
-    cmd = [post_bin(), *map(str, args)]
-    p = subprocess.run(cmd, capture_output=True, text=True, env=dict(os.environ, MPLBACKEND="Agg"))
-    if stdout:
-        with open(stdout, "w") as f:
-            f.write(p.stdout)
-    return p, cmd
-
-
 def cmd_gather(a):
     sd = resolve(a.sweep, a.out, expand_file=False)
     res = os.path.abspath(a.results or os.path.join(sd.path, "results"))
@@ -147,17 +138,27 @@ def cmd_gather(a):
               "steps": []}
     rc_all = 0
 
-    def step(name, args, stdout=None, ok=(0,)):
+    def start(name, args, stdout=None, ok=(0,)):
+        cmd = [post_bin(), *map(str, args)]
+        proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                                env=dict(os.environ, MPLBACKEND="Agg"))
+        return name, cmd, proc, stdout, ok
+
+    def finish(job):
         nonlocal rc_all
-        p, cmd = _post(args, stdout)
-        report["steps"].append({"step": name, "command": cmd, "exit_status": p.returncode})
-        for line in p.stderr.strip().splitlines():
+        name, cmd, proc, stdout, ok = job
+        out, err = proc.communicate()
+        if stdout:
+            with open(stdout, "w") as f:
+                f.write(out)
+        report["steps"].append({"step": name, "command": cmd, "exit_status": proc.returncode})
+        for line in err.strip().splitlines():
             if not line.startswith("shearcell-post: note:") or a.verbose:
                 print(f"  {line}", file=sys.stderr)
-        if p.returncode not in ok:
-            print(f"shearcell-sweep: gather: `{' '.join(cmd)}` failed (exit {p.returncode})", file=sys.stderr)
+        if proc.returncode not in ok:
+            print(f"shearcell-sweep: gather: `{' '.join(cmd)}` failed (exit {proc.returncode})", file=sys.stderr)
             rc_all = EXIT_RUNTIME
-        return p
+        return out
 
     for m in missing:
         print(f"  not finished: [{m['index']}] {m['name']} ({m['state']})", file=sys.stderr)
@@ -170,25 +171,27 @@ def cmd_gather(a):
         extra += ["--block-strain", a.block_strain]
     if a.p_tol:
         extra += ["--p-tol", a.p_tol]
-    step("table", ["table", *[p["path"] for p in done], "-o", table, "--skip-bad", *extra])
+    finish(start("table", ["table", *[p["path"] for p in done], "-o", table, "--skip-bad", *extra]))
     if not os.path.exists(table):
         return EXIT_RUNTIME
     unsteady = ["--include-unsteady"] if a.include_unsteady else []
-    # exit 3 = every fit refused (too few steady points): reported, not an error of the gather
-    fp = step("fit", ["fit", table, "--json", *unsteady], stdout=os.path.join(res, "fit.json"), ok=(0, 3))
-    step("fit (text)", ["fit", table, *unsteady], stdout=os.path.join(res, "fit.txt"), ok=(0, 3))
     figs = os.path.join(res, "figures")
-    pp = step("plot", ["plot", table, "-o", figs, "--format", a.format])
+    # fit and plot read only the table: run them side by side.  fit exit 3 = every fit refused
+    # (too few steady points): reported in fit.json, not an error of the gather
+    jobs = [start("fit", ["fit", table, "--json", *unsteady], stdout=os.path.join(res, "fit.json"), ok=(0, 3)),
+            start("plot", ["plot", table, "-o", figs, "--format", a.format])]
     if a.per_run:
-        step("plot runs", ["plot", *[p["path"] for p in done], "-o", os.path.join(figs, "runs"),
-                           "--format", a.format])
+        jobs.append(start("plot runs", ["plot", *[p["path"] for p in done], "-o", os.path.join(figs, "runs"),
+                                        "--format", a.format]))
+    outs = [finish(j) for j in jobs]
+    fit_out, plot_out = outs[0], outs[1]
     n_fits = None
     try:
-        n_fits = json.loads(fp.stdout).get("n_fits_ok")
+        n_fits = json.loads(fit_out).get("n_fits_ok")
     except ValueError:
         pass
     report["n_fits_ok"] = n_fits
-    report["figures"] = [line for line in pp.stdout.split() if line]
+    report["figures"] = [line for line in plot_out.split() if line]
     with open(os.path.join(res, "gather.json"), "w") as f:
         json.dump(report, f, indent=1)
         f.write("\n")

@@ -188,6 +188,10 @@ def test_local_queue_interrupt_resume_gather(tmp_path):
         for k in ("command", "host", "ranks", "wall_s", "code_version", "start", "end"):
             assert la[k] not in (None, ""), k
         assert la["code_version"].startswith("shearcell ")
+    # bin/shearcell's own record: start, end exit=75, restart, end exit=0
+    rec = [line.split()[0] + (" " + line.split()[2] if line.startswith("end") else "")
+           for line in (p1 / "run-record.txt").read_text().splitlines()]
+    assert rec == ["start", "end exit=75", "restart", "end exit=0"], rec
     # the restarted point has the whole time series, like the uninterrupted ones
     assert n_rows(p1) == n_rows(p0)
     # a third call has nothing to do
@@ -205,7 +209,7 @@ def test_local_queue_interrupt_resume_gather(tmp_path):
     assert list((res / "figures").glob("runs_mu_J.png"))
     rep = json.loads((res / "gather.json").read_text())
     assert len(rep["runs"]) == 4 and rep["not_finished"] == []
-    assert [s["step"] for s in rep["steps"]][:3] == ["table", "fit", "fit (text)"]
+    assert [s["step"] for s in rep["steps"]] == ["table", "fit", "plot"]
 
 
 FAKE_SBATCH = r"""#!/bin/bash
