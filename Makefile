@@ -22,7 +22,7 @@ MPI_SRC  := $(wildcard tests/mpi/*.c)
 MPI_BIN  := $(MPI_SRC:tests/mpi/%.c=$(BUILD)/tests/%)
 TEST_BIN := $(UNIT_BIN) $(MPI_BIN)
 
-.PHONY: all deps run test test-unit test-mpi test-python clean
+.PHONY: all deps run test test-unit test-mpi test-python bench clean
 all: bin/shearcell bin/shearcell-post bin/shearcell-sweep
 
 deps:
@@ -80,6 +80,11 @@ test-mpi: all $(TEST_BIN)
 
 test-python: all
 	@bash tests/run_all.sh python
+
+# Speed against the LAMMPS peer (not part of make test): SIZES, REPS as in tests/bench/bench.sh.
+bench: all
+	@command -v lmp >/dev/null || bash run/install-deps.sh --bench
+	@bash tests/bench/bench.sh
 
 clean:
 	rm -rf $(BUILD) bin

@@ -8,6 +8,8 @@ cd "$(dirname "$0")/.."
 
 DEB_PACKAGES=(build-essential pkg-config openmpi-bin libopenmpi-dev libhdf5-openmpi-dev
               libfftw3-dev libgsl-dev libinih-dev libcmocka-dev python3 python3-venv)
+# `--bench` adds the LAMMPS peer of ../shared/bench (make bench)
+[[ "${1-}" == "--bench" ]] && DEB_PACKAGES+=(lammps)
 missing=()
 for p in "${DEB_PACKAGES[@]}"; do
     dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
