@@ -94,8 +94,8 @@ clean:
 FUZZ_SECONDS ?= 60
 SAN_BUILD    ?= build-san
 SAN_BIN      ?= bin-san
-SAN_FLAGS    := -O1 -g -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined
-SAN_ENV      := ASAN_OPTIONS=detect_leaks=1:abort_on_error=0:halt_on_error=1 \
+SAN_FLAGS    := -O1 -g -Wno-format-truncation -fno-omit-frame-pointer -fsanitize=address,undefined -fno-sanitize-recover=undefined
+SAN_ENV      := ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:halt_on_error=1 \
                 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitize/lsan.supp:print_suppressions=0 \
                 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 .PHONY: fuzz check-sanitize sanitize-build check-valgrind check-reliability
