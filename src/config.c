@@ -41,7 +41,7 @@ static const key_spec KEYS[] = {
     {"shear", "gamma0", K_DOUBLE, OFF(gamma0), "0.5", 0, 1e4, 1, 0, "1", "oscillation strain amplitude (oscillatory mode)"},
     {"integrator", "scheme", K_SCHEME, OFF(scheme), "overdamped", 0, 0, 0, 0, "", "overdamped | lubrication"},
     {"integrator", "dt_over_t0", K_DOUBLE, OFF(dt_over_t0), "0.1", 0, DT_OVER_T0_MAX, 1, 0, "1", "time step over t_0 = zeta/k_n (upper bound)"},
-    {"integrator", "skin", K_DOUBLE, OFF(skin), "0.3", 0, 2, 1, 0, "d", "Verlet-list skin"},
+    {"integrator", "skin", K_DOUBLE, OFF(skin), "0.15", 0, 2, 1, 0, "d", "Verlet-list skin"},
     {"run", "pre_strain", K_DOUBLE, OFF(pre_strain), "1", 0, INF, 0, 1, "1", "absolute strain sheared before measuring"},
     {"run", "strain", K_DOUBLE, OFF(strain), "4", 0, INF, 1, 1, "1", "absolute strain measured (oscillatory: rounded up to whole periods)"},
     {"run", "samples_per_period", K_INT, OFF(samples_per_period), "60", 4, 1e6, 0, 0, "1", "samples per oscillation period"},
