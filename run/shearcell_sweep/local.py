@@ -3,7 +3,9 @@
 State of a point directory (state()):
 
     done          run.json says the last run exited 0
-    failed        run.json says it exited 1, 2, 3 or was killed (rerun only with --retry-failed)
+    failed        run.json says it exited 1, 2, 3 or was killed (rerun only with --retry-failed);
+                  a run that died of the signal the queue forwarded is 'interrupted' instead,
+                  and its state then follows from its files like any unfinished one
     checkpointed  checkpoint.h5 exists (exit 75, or the queue itself died): restart with
                   bin/shearcell --restart DIR/checkpoint.h5
     started       results but no checkpoint (killed before the first one): rerun with --force
@@ -206,6 +208,11 @@ class PointRun:
         except (OSError, ValueError):
             pass
         st = state_of_exit(rc)
+        if st == "failed" and self.signalled:
+            # stopped by the signal we forwarded before it could checkpoint (e.g. still starting):
+            # not a failure of the point; the next run continues from whatever files it left
+            st = "interrupted"
+        self.final_state = st
         self.write_record(st, rc, wall, speed)
         return rc
 
@@ -317,7 +324,7 @@ def run_queue(sd, jobs=None, ranks=None, launcher="auto", retry_failed=False, on
                 rc = r.finish()
                 r.unlock()
                 running.remove(r)
-                st = state_of_exit(rc)
+                st = r.final_state
                 failed += st == "failed"
                 print(f"[{r.point['index']}] {r.point['name']}: exit {rc} ({st}) after "
                       f"{time.time() - r.t_start:.1f} s", file=out, flush=True)

@@ -139,9 +139,11 @@ done
 wall=$(awk -v a="$t0" -v b="$(date +%s.%N)" 'BEGIN { printf "%.3f", b - a }')
 speed=$(sed -n 's/^particle-steps\/s: //p' shearcell.log | tail -n 1)
 case $rc in 0) state=done ;; 75) state=checkpointed ;; *) state=failed ;; esac
+# killed by the forwarded signal before it could checkpoint: not a failure, requeue it
+[[ $state == failed && $signalled != null ]] && state=interrupted
 record "$state" "$rc" "$wall"
 echo "shearcell-sweep: $point exit $rc ($state) after $wall s"
-if ((rc == 75)); then
+if ((rc == 75)) || [[ $state == interrupted ]]; then
     if [[ -e $SWEEP_DIR/STOP ]]; then
         echo "shearcell-sweep: $SWEEP_DIR/STOP exists: not requeueing"; exit 75
     fi

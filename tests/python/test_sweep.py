@@ -212,6 +212,33 @@ def test_local_queue_interrupt_resume_gather(tmp_path):
     assert [s["step"] for s in rep["steps"]] == ["table", "fit", "plot"]
 
 
+def test_queue_signal_before_checkpoint_is_not_a_failure(tmp_path):
+    """A run killed by the forwarded SIGTERM before it could checkpoint (here a stand-in binary
+    that just sleeps) is recorded 'interrupted', not failed: the next queue runs it again."""
+    f, out = write_sweep(tmp_path)
+    assert sweep_cli("expand", f).returncode == 0
+    fake = tmp_path / "fake-shearcell"
+    fake.write_text('#!/bin/sh\ncase "$1" in --version) echo "shearcell fake"; exit 0;; esac\nexec sleep 30\n')
+    fake.chmod(0o755)
+    env = dict(os.environ, PYTHONPATH=RUN, SHEARCELL_BIN=str(fake))
+    q = subprocess.Popen([sys.executable, "-m", "shearcell_sweep", "run", out, "--only", "2", "-j", "1"],
+                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    d = out / "p002_mu0_J0.1"
+    try:
+        wait_for(lambda: (d / "run.json").exists(), 20, "the point to start")
+        time.sleep(0.2)
+        q.send_signal(signal.SIGTERM)
+        o, _ = q.communicate(timeout=30)
+    finally:
+        if q.poll() is None:
+            q.kill()
+    assert q.returncode == 75, o
+    r = run_json(d)
+    assert r["state"] == "interrupted" and r["exit_status"] == -signal.SIGTERM, r
+    st = json.loads(sweep_cli("status", out, "--json").stdout)
+    assert st[2]["state"] == "pending"
+
+
 FAKE_SBATCH = r"""#!/bin/bash
 # stand-in sbatch: checks the script's #SBATCH options and the command line
 set -u
