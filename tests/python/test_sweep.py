@@ -33,7 +33,7 @@ mu_p = 0.4, 0
 J = 0.1, 0.05
 
 [set]
-system.n_discs = 250
+system.n_discs = 200
 system.length_x = 16
 shear.mode = steady
 run.pre_strain = 0.02
@@ -94,11 +94,11 @@ def test_expand_points_and_configs(tmp_path):
     assert names == ["p000_mu0.4_J0.1", "p001_mu0.4_J0.05", "p002_mu0_J0.1", "p003_mu0_J0.05"]
     assert (out / "points.txt").read_text().split() == names
     cfg = (out / names[3] / "config.ini").read_text()
-    assert "mu_p = 0" in cfg and "J = 0.05" in cfg and "n_discs = 250" in cfg and "dir = ." in cfg
+    assert "mu_p = 0" in cfg and "J = 0.05" in cfg and "n_discs = 200" in cfg and "dir = ." in cfg
     assert "mode = steady" in cfg
     # idempotent; a changed sweep file under existing points is refused
     assert sweep_cli("expand", f).returncode == 0
-    f.write_text(f.read_text().replace("n_discs = 250", "n_discs = 260"))
+    f.write_text(f.read_text().replace("n_discs = 200", "n_discs = 210"))
     p = sweep_cli("expand", f)
     assert p.returncode == 2 and "another configuration" in p.stderr
 
@@ -149,7 +149,7 @@ seed = [1, 2]
 
 
 def test_local_queue_interrupt_resume_gather(tmp_path):
-    f, out = write_sweep(tmp_path, strain=0.2)
+    f, out = write_sweep(tmp_path, strain=0.3)
     env = dict(os.environ, PYTHONPATH=RUN, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     log = open(tmp_path / "queue1.log", "w")
     q = subprocess.Popen([SWEEP_BIN, "run", f, "--jobs", "1"], stdout=log, stderr=subprocess.STDOUT, env=env)
@@ -303,7 +303,7 @@ echo "$*" >> "$FAKE_LOG"
 def test_slurm_task_sigterm_requeue_restart(tmp_path):
     """One array task run by bash with stand-in srun and scontrol: SIGTERM to the batch shell ->
     forwarded, checkpoint, exit 75, `scontrol requeue JOB_TASK`; the requeued task restarts."""
-    f, out = write_sweep(tmp_path, strain=0.4)
+    f, out = write_sweep(tmp_path, strain=0.6)
     assert sweep_cli("slurm", f).returncode == 0
     script = out / "tiny.sbatch"
     fb = _fake_bin(tmp_path, "srun", FAKE_SRUN)
