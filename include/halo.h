@@ -25,9 +25,12 @@ typedef struct {
 
 void halo_init(halo_state *h, double length_x, double halo_width);
 void halo_free(halo_state *h);
-/* Migrates (with history, in/out of hist) and builds the ghost layer.
- * Returns the number of discs that jumped further than one strip (escaped). */
-int halo_rebuild(halo_state *h, disc_arrays *d, contact_history *hist);
+/* Moves discs that left the strip to their new owner, with their history
+ * (hist in and out, aligned with the owned discs).  Returns the number of
+ * discs that jumped further than one strip (escaped). */
+int halo_migrate(halo_state *h, disc_arrays *d, contact_history *hist);
+/* Builds the ghost layer from the owned discs (after any reordering). */
+void halo_build_ghosts(halo_state *h, disc_arrays *d);
 /* Refreshes ghost positions and velocities from their owners. */
 void halo_update(halo_state *h, disc_arrays *d);
 

@@ -22,6 +22,9 @@ typedef struct {
     /* cell grid scratch, reused from build to build */
     int *cell_start, *cell_items;
     int cap_cells, cap_items;
+    int *order;      /* sort scratch: new position -> old index */
+    double *tmp;     /* sort scratch: one field */
+    int cap_order;
 } neighbor_list;
 
 /* Per owned disc: the contacts with a non-zero spring, sorted by partner id. */
@@ -47,6 +50,10 @@ void neighbor_free(neighbor_list *nl);
  * hist (aligned with owned discs; may be NULL). */
 void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid *grid,
                     const contact_history *hist);
+/* Reorders the owned discs (and their history) by cell, for locality of the
+ * force loop; results do not depend on the local order. */
+void neighbor_sort_owned(neighbor_list *nl, disc_arrays *d, const neighbor_grid *grid,
+                         contact_history *hist, contact_history *scratch);
 /* Stores the live springs of the current lists as a per-disc history. */
 void neighbor_extract_history(const neighbor_list *nl, const disc_arrays *d,
                               contact_history *hist);

@@ -95,7 +95,7 @@ static void unpack_migrants(const par_buffer *b, disc_arrays *d, contact_history
     }
 }
 
-int halo_rebuild(halo_state *h, disc_arrays *d, contact_history *hist)
+int halo_migrate(halo_state *h, disc_arrays *d, contact_history *hist)
 {
     const int P = par_size(), me = par_rank();
     const double L = h->length_x;
@@ -144,8 +144,14 @@ int halo_rebuild(halo_state *h, disc_arrays *d, contact_history *hist)
     contact_history tmp = *hist;
     *hist = *keep;
     *keep = tmp;
+    return escaped;
+}
 
-    /* 2. ghosts: discs within the halo width of an edge, shift applied */
+void halo_build_ghosts(halo_state *h, disc_arrays *d)
+{
+    const int P = par_size(), me = par_rank();
+    const double L = h->length_x;
+    /* ghosts: discs within the halo width of an edge, shift applied */
     if (d->n_owned > h->cap_send) {
         h->cap_send = d->n_owned + d->n_owned / 2 + 16;
         h->send_left = sc_realloc(h->send_left, (size_t)h->cap_send * sizeof(int));
@@ -195,7 +201,6 @@ int halo_rebuild(halo_state *h, disc_arrays *d, contact_history *hist)
             g++;
         }
     }
-    return escaped;
 }
 
 void halo_update(halo_state *h, disc_arrays *d)

@@ -18,6 +18,7 @@ void neighbor_free(neighbor_list *nl)
 {
     free(nl->start); free(nl->idx); free(nl->xi);
     free(nl->cell_start); free(nl->cell_items);
+    free(nl->order); free(nl->tmp);
     memset(nl, 0, sizeof *nl);
 }
 
@@ -147,6 +148,66 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
         n_entries += nc;
     }
     nl->start[n_own] = n_entries;
+}
+
+void neighbor_sort_owned(neighbor_list *nl, disc_arrays *d, const neighbor_grid *g,
+                         contact_history *hist, contact_history *scratch)
+{
+    const int n = d->n_owned;
+    const double L = g->length_x;
+    int ncx = (int)floor((g->x_hi - g->x_lo) / g->cell_size);
+    int ncy = (int)floor((g->y_hi - g->y_lo) / g->cell_size);
+    if (ncx < 1) ncx = 1;
+    if (ncy < 1) ncy = 1;
+    const double csx = (g->x_hi - g->x_lo) / ncx, csy = (g->y_hi - g->y_lo) / ncy;
+    const int n_cells = ncx * ncy;
+    if (n > nl->cap_order || n_cells + 1 > nl->cap_order) {
+        nl->cap_order = (n > n_cells + 1 ? n : n_cells + 1) * 3 / 2 + 16;
+        nl->order = sc_realloc(nl->order, 2 * (size_t)nl->cap_order * sizeof(int));
+        nl->tmp = sc_realloc(nl->tmp, (size_t)nl->cap_order * sizeof(double));
+    }
+    int *count = nl->order + nl->cap_order, *order = nl->order;
+    int *key = (int *)nl->tmp; /* the keys live in tmp until the order is known */
+    memset(count, 0, (size_t)(n_cells + 1) * sizeof(int));
+    for (int i = 0; i < n; i++) {
+        int cx = (int)floor((periodic_wrap(d->x[i], L) - g->x_lo) / csx);
+        int cy = (int)floor((d->y[i] - g->y_lo) / csy);
+        cx = cx < 0 ? 0 : cx >= ncx ? ncx - 1 : cx;
+        cy = cy < 0 ? 0 : cy >= ncy ? ncy - 1 : cy;
+        key[i] = cy * ncx + cx;
+        count[key[i] + 1]++;
+    }
+    for (int c = 0; c < n_cells; c++) count[c + 1] += count[c];
+    for (int i = 0; i < n; i++) order[count[key[i]]++] = i;
+
+    double *tmp = nl->tmp;
+    double *fields[] = {d->x, d->y, d->vx, d->vy, d->w, d->rad};
+    for (size_t f = 0; f < sizeof fields / sizeof *fields; f++) {
+        for (int k = 0; k < n; k++) tmp[k] = fields[f][order[k]];
+        memcpy(fields[f], tmp, (size_t)n * sizeof(double));
+    }
+    int64_t *gtmp = (int64_t *)(void *)tmp;
+    for (int k = 0; k < n; k++) gtmp[k] = d->gid[order[k]];
+    memcpy(d->gid, gtmp, (size_t)n * sizeof(int64_t));
+    for (int k = 0; k < n; k++) {
+        d->shift[k] = 0;
+        d->wall_index[k] = -1;
+    }
+    history_reserve(scratch, n, hist->start[n]);
+    int m = 0;
+    for (int k = 0; k < n; k++) {
+        int i = order[k];
+        scratch->start[k] = m;
+        for (int q = hist->start[i]; q < hist->start[i + 1]; q++, m++) {
+            scratch->gid[m] = hist->gid[q];
+            scratch->xi[m] = hist->xi[q];
+        }
+    }
+    scratch->start[n] = m;
+    scratch->n_discs = n;
+    contact_history t = *hist;
+    *hist = *scratch;
+    *scratch = t;
 }
 
 void neighbor_extract_history(const neighbor_list *nl, const disc_arrays *d, contact_history *h)

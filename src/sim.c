@@ -115,11 +115,6 @@ static void rebuild(simulation *s, int *escaped)
         memset(s->hist.start, 0, (size_t)(d->n_owned + 1) * sizeof(int));
         s->hist.n_discs = d->n_owned;
     }
-    timers_start(&s->tm, TIMER_COMM);
-    *escaped += halo_rebuild(&s->halo, d, &s->hist);
-    timers_stop(&s->tm, TIMER_COMM);
-    timers_start(&s->tm, TIMER_NEIGHBOR);
-    walls_append_images(&s->wl, d, s->halo.x_lo - s->halo_width, s->halo.x_hi + s->halo_width);
     neighbor_grid g = {
         .length_x = s->length_x,
         .x_lo = s->halo.x_lo - s->halo_width,
@@ -129,6 +124,17 @@ static void rebuild(simulation *s, int *escaped)
         .cell_size = s->halo_width,
         .skin = s->cfg.skin,
     };
+    timers_start(&s->tm, TIMER_COMM);
+    *escaped += halo_migrate(&s->halo, d, &s->hist);
+    timers_stop(&s->tm, TIMER_COMM);
+    timers_start(&s->tm, TIMER_NEIGHBOR);
+    neighbor_sort_owned(&s->nl, d, &g, &s->hist, &s->halo.scratch);
+    timers_stop(&s->tm, TIMER_NEIGHBOR);
+    timers_start(&s->tm, TIMER_COMM);
+    halo_build_ghosts(&s->halo, d);
+    timers_stop(&s->tm, TIMER_COMM);
+    timers_start(&s->tm, TIMER_NEIGHBOR);
+    walls_append_images(&s->wl, d, s->halo.x_lo - s->halo_width, s->halo.x_hi + s->halo_width);
     neighbor_build(&s->nl, d, &g, &s->hist);
     for (int i = 0; i < d->n_owned; i++) {
         d->x_build[i] = d->x[i];
