@@ -32,7 +32,7 @@ $(BUILD)/obj/%.o: src/%.c $(wildcard include/*.h) | $(BUILD)/obj
 	$(CC) $(CFLAGS) $(PKG_CFLAGS) -c $< -o $@
 
 # only the provenance file sees the revision, so a commit does not rebuild everything
-$(BUILD)/obj/timeseries_io.o: EXTRA_CFLAGS += -DSHEARCELL_REVISION='"$(REVISION)"'
+$(BUILD)/obj/timeseries_io.o: CFLAGS += -DSHEARCELL_REVISION='"$(REVISION)"'
 $(BUILD)/obj/timeseries_io.o: $(BUILD)/revision.stamp
 $(BUILD)/revision.stamp: FORCE | $(BUILD)/obj
 	@echo '$(REVISION)' | cmp -s - $@ || echo '$(REVISION)' > $@
