@@ -239,11 +239,12 @@ diag_run *diag_run_create(simulation *s, timeseries_writer *tw, const char *out_
     }
     double y_lo, y_hi;
     sim_bulk_region(s, &y_lo, &y_hi);
+    /* the schedule of S(k) evaluations is needed on every rank (the gathers are collective) */
+    if (st) dg->n_phase = osc ? (int)(c->structure_phases < dg->spp ? c->structure_phases : dg->spp) : 1;
     if (st && root) {
         diag_sk_plan_init(&dg->sk, dg->lx, y_hi - y_lo, c->sk_grid);
         dg->nk = dg->sk.mx * (dg->sk.my + 1);
         dg->n_r = (int)ceil(c->gr_rmax / c->gr_dr);
-        dg->n_phase = osc ? (int)(c->structure_phases < dg->spp ? c->structure_phases : dg->spp) : 1;
         dg->S_k = sc_malloc((size_t)dg->nk * sizeof(double));
         dg->S_rad = sc_malloc((size_t)dg->sk.n_radial * sizeof(double));
         dg->S_cnt = sc_malloc((size_t)dg->sk.n_radial * sizeof(double));

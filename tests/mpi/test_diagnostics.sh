@@ -18,6 +18,12 @@ for np in 1 2; do
     "${MPIRUN[@]}" -np $np "$BIN" "${OSC[@]}" --set diagnostics.all=true --set output.dir="$TMP/on$np" \
         > "$TMP/log$np" 2>&1 || { cat "$TMP/log$np"; fail "diagnostics run on $np ranks"; }
 done
+# each diagnostic alone on 2 ranks (their gathers are collective: a schedule known to rank 0
+# only would hang here, hence the timeout)
+for d in structure reversibility; do
+    timeout 120 "${MPIRUN[@]}" -np 2 "$BIN" "${OSC[@]}" --set diagnostics.$d=true --set output.dir="$TMP/only_$d" \
+        > "$TMP/log_$d" 2>&1 || { tail -5 "$TMP/log_$d"; fail "diagnostics.$d alone on 2 ranks"; }
+done
 "${MPIRUN[@]}" -np 1 "$BIN" "${OSC[@]}" --set output.dir="$TMP/off" > "$TMP/logoff" 2>&1 \
     || { cat "$TMP/logoff"; fail "run without diagnostics"; }
 grep -q "time diagnostics" "$TMP/log1" || fail "no diagnostics timer line"
