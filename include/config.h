@@ -34,6 +34,9 @@ typedef struct {
     integrator_scheme scheme;
     double dt_over_t0;
     double skin;
+    double stokes;    /* scheme 2: St = rho gdot_0 d^2 / eta_f */
+    double lub_hmin;  /* scheme 2: lubrication regularised below this gap */
+    double lub_hmax;  /* scheme 2: lubrication cut off beyond this gap */
     /* [run] */
     double pre_strain;
     double strain;

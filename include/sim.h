@@ -13,6 +13,8 @@
 #include "contact.h"
 #include "discs.h"
 #include "halo.h"
+#include "integrate.h"
+#include "lubrication.h"
 #include "measure.h"
 #include "neighbor.h"
 #include "shear.h"
@@ -37,6 +39,8 @@ typedef struct {
     double wall_force[4];   /* last step: bottom fx, fy, top fx, fy */
     double max_overlap;     /* last step, all ranks */
     timers tm;
+    lub_workspace lub;      /* scheme 2 scratch */
+    lub_result lub_last;    /* scheme 2: the last step's solve (iterations, smallest gap) */
     /* first fault of the last step (valid when sim_step returned non-zero) */
     char fault_text[512];
 } simulation;
@@ -48,6 +52,7 @@ typedef struct {
     int compaction;            /* fluid y-velocity interpolates the walls' */
     int friction;
     int sample;                /* accumulate a sample into sim->sample */
+    int force_overdamped;      /* scheme 1 this step whatever the configuration (preparation) */
 } step_controls;
 
 /* Builds the scene, distributes it over the strips and compresses it to
@@ -59,6 +64,11 @@ int sim_step(simulation *s, const step_controls *ctl);
 /* Bytes this rank holds in the engine's arrays (discs, lists, history, halo
  * buffers), by capacity: the memory that grows with N. */
 double sim_memory_bytes(const simulation *s);
+/* Scheme 2 velocity and position update of one step (sim_lubrication.c):
+ * called by sim_step after the contact forces; adds the lubrication force on
+ * the walls to cres and the lubrication stress to sample. */
+void sim_lubrication_step(simulation *s, const step_controls *ctl, const overdamped_params *op,
+                          contact_result *cres, sample_accum *sample, integrate_result *ires);
 /* Bulk region at the current wall positions. */
 void sim_bulk_region(const simulation *s, double *y_lo, double *y_hi);
 /* Adds local discs and sets up walls directly (tests). */

@@ -42,6 +42,9 @@ static const key_spec KEYS[] = {
     {"integrator", "scheme", K_SCHEME, OFF(scheme), "overdamped", 0, 0, 0, 0, "", "overdamped | lubrication"},
     {"integrator", "dt_over_t0", K_DOUBLE, OFF(dt_over_t0), "0.1", 0, DT_OVER_T0_MAX, 1, 0, "1", "time step over t_0 = zeta/k_n (upper bound)"},
     {"integrator", "skin", K_DOUBLE, OFF(skin), "0.15", 0, 2, 1, 0, "d", "Verlet-list skin"},
+    {"integrator", "stokes", K_DOUBLE, OFF(stokes), "0.01", 0, 0.4, 1, 0, "1", "lubrication scheme: Stokes number St = rho gdot_0 d^2/eta_f (sets the disc mass)"},
+    {"integrator", "lub_hmin", K_DOUBLE, OFF(lub_hmin), "1e-3", 0, 0.1, 1, 0, "d", "lubrication scheme: gaps below this use the resistance at this gap"},
+    {"integrator", "lub_hmax", K_DOUBLE, OFF(lub_hmax), "0.2", 0, 1, 1, 0, "d", "lubrication scheme: no lubrication beyond this gap (docs/lubrication.md)"},
     {"run", "pre_strain", K_DOUBLE, OFF(pre_strain), "1", 0, INF, 0, 1, "1", "absolute strain sheared before measuring"},
     {"run", "strain", K_DOUBLE, OFF(strain), "4", 0, INF, 1, 1, "1", "absolute strain measured (oscillatory: rounded up to whole periods)"},
     {"run", "samples_per_period", K_INT, OFF(samples_per_period), "60", 4, 1e6, 0, 0, "1", "samples per oscillation period"},
@@ -321,7 +324,12 @@ double config_zeta(const sc_config *c) { return 3.0 * M_PI / (1.0 - c->phi0); }
 double config_t0(const sc_config *c) { return config_zeta(c) / config_kn(c); }
 /* Largest a_i + a_j: two discs of the largest diameter 1 + p (walls too). */
 double config_interaction_range(const sc_config *c) { return 1.0 + c->polydispersity; }
-double config_halo_width(const sc_config *c) { return config_interaction_range(c) + c->skin; }
+double config_halo_width(const sc_config *c)
+{
+    /* scheme 2: lubrication partners reach a_i + a_j + lub_hmax */
+    double lub = c->scheme == SCHEME_LUBRICATION ? c->lub_hmax : 0.0;
+    return config_interaction_range(c) + c->skin + lub;
+}
 
 double config_phi_start(const sc_config *c)
 {
@@ -336,9 +344,9 @@ double config_phi_start(const sc_config *c)
 
 void config_validate(const sc_config *c, int n_ranks, config_errors *errs)
 {
-    if (c->scheme == SCHEME_LUBRICATION)
-        config_errors_add(errs, "integrator.scheme = lubrication is not available in this version "
-                                "(allowed: overdamped)");
+    if (c->scheme == SCHEME_LUBRICATION && !(c->lub_hmin < c->lub_hmax))
+        config_errors_add(errs, "integrator.lub_hmin = %g must be below integrator.lub_hmax = %g",
+                          c->lub_hmin, c->lub_hmax);
     double strip = c->length_x / n_ranks, halo = config_halo_width(c);
     if (strip < halo)
         config_errors_add(errs,

@@ -78,6 +78,7 @@ void sim_free(simulation *s)
     history_free(&s->hist);
     halo_free(&s->halo);
     sample_free(&s->sample);
+    lub_workspace_free(&s->lub);
 }
 
 double sim_memory_bytes(const simulation *s)
@@ -122,7 +123,8 @@ static void rebuild(simulation *s, int *escaped)
         .y_lo = s->wl.y[0] - s->halo_width,
         .y_hi = s->wl.y[1] + s->halo_width,
         .cell_size = s->halo_width,
-        .skin = s->cfg.skin,
+        /* scheme 2: the lists also hold lubrication partners (a_i + a_j + h_max) */
+        .skin = s->cfg.skin + (s->cfg.scheme == SCHEME_LUBRICATION ? s->cfg.lub_hmax : 0.0),
     };
     timers_start(&s->tm, TIMER_COMM);
     *escaped += halo_migrate(&s->halo, d, &s->hist);
@@ -158,6 +160,7 @@ static const char *fault_name(int kind)
     case 4: return "runaway displacement in one step (more than half the skin)";
     case 5: return "disc jumped further than one strip";
     case 6: return "sum too large for the fixed-point accumulators";
+    case 7: return "lubrication solve did not converge";
     default: return "unknown";
     }
 }
@@ -205,7 +208,10 @@ int sim_step(simulation *s, const step_controls *ctl)
         op.compaction_rate = (vw[1] - vw[0]) / H;
     }
     integrate_result ires;
-    integrate_overdamped(d, &op, &ires);
+    if (s->cfg.scheme == SCHEME_LUBRICATION && !ctl->force_overdamped)
+        sim_lubrication_step(s, ctl, &op, &cres, sample, &ires); /* scheme 2 */
+    else
+        integrate_overdamped(d, &op, &ires);
     timers_stop(&s->tm, TIMER_INTEGRATE);
 
     /* one exact reduction: wall forces, fault count, largest displacement */
@@ -296,7 +302,8 @@ int sim_create(simulation *s, const sc_config *c)
     scene_free(&sc);
 
     /* compress to the start packing fraction, walls approaching symmetrically */
-    step_controls ctl = {.gdot = 0, .walls_follow_pressure = 0, .compaction = 1, .friction = 0};
+    step_controls ctl = {.gdot = 0, .walls_follow_pressure = 0, .compaction = 1, .friction = 0,
+                         .force_overdamped = 1};
     while (walls_height(&s->wl) > h_target) {
         double remaining = walls_height(&s->wl) - h_target;
         double dh = PREP_DH_PER_STEP * walls_height(&s->wl);
@@ -307,7 +314,8 @@ int sim_create(simulation *s, const sc_config *c)
         if (rc) return rc;
         if (remaining < dh) break;
     }
-    step_controls relax = {.gdot = 0, .walls_follow_pressure = 0, .compaction = 0, .friction = 0};
+    step_controls relax = {.gdot = 0, .walls_follow_pressure = 0, .compaction = 0, .friction = 0,
+                           .force_overdamped = 1};
     for (int k = 0; k < PREP_RELAX_STEPS; k++) {
         int rc = sim_step(s, &relax);
         if (rc) return rc;

@@ -1,0 +1,81 @@
+/* lubrication.h: scheme 2, Newtonian dynamics with 2D lubrication (MODEL.md).
+ *
+ * Pair law (docs/lubrication.md derives every coefficient): for a surface
+ * gap 0 < h < h_max, with h_e = max(h, h_min), R = a_i a_j/(a_i + a_j),
+ *   normal     F on i = +A (v_j - v_i).n n,      A = 3 sqrt(2) pi eta_f (R/h_e)^(3/2)
+ *   tangential F on i = -B s t, torques -a_i B s on i and -a_j B s on j,
+ *              s = (v_i - v_j).t + a_i w_i + a_j w_j (surface slip, as in the
+ *              contact law),                     B = 2 sqrt(2) pi eta_f (R/h_e)^(1/2)
+ *
+ * Time step (integrate_lubrication): backward Euler on the velocities with
+ * the drag and the whole lubrication resistance implicit (a sparse SPD
+ * system, solved by preconditioned conjugate gradients), the contact forces
+ * explicit, then r += u^{n+1} dt.  With imposed pressure the two walls'
+ * y-velocities are unknowns of the same system (zeta_w V = F_y - / + P L with
+ * F_y the contact plus lubrication force).  Every per-disc sum runs in
+ * partner-id order and every global sum (dot products, wall rows) is an
+ * exact integer sum of terms quantised at a globally agreed scale, so the
+ * solution has the same bits on any number of ranks. */
+#ifndef SHEARCELL_LUBRICATION_H
+#define SHEARCELL_LUBRICATION_H
+
+#include <stdint.h>
+
+#include "discs.h"
+#include "integrate.h"
+#include "measure.h"
+#include "neighbor.h"
+
+/* Coefficients of one pair at centre distance r; returns 0 when the pair
+ * has no lubrication (h <= 0: a contact; or h >= h_max). */
+int lub_pair_coeffs(double r, double ai, double aj, double hmin, double hmax, double *A,
+                    double *B);
+
+typedef struct {
+    double dt;
+    double gdot, y_mid;           /* imposed flow this step */
+    double zeta, zeta_r_coeff;    /* drag: zeta, zeta_r,i = coeff a_i^2 (0: no drag, tests) */
+    double compaction_y0, compaction_v0, compaction_rate;
+    double rho;                   /* m_i = rho pi a_i^2, I_i = m_i a_i^2 / 2 */
+    double hmin, hmax, length_x;
+    int64_t first_wall_gid, first_top_gid;
+    double wall_vx[2];            /* wall x-velocities this step */
+    double wall_vy[2];            /* prescribed y-velocities, or the initial guess when free */
+    int walls_free;               /* 1: the walls' y-velocities are unknowns (imposed pressure) */
+    double wall_zeta[2];          /* zeta_w */
+    double wall_rhs[2];           /* contact force on the wall in y (all ranks) +/- P_ext L_x */
+    double y_min, y_max, max_step;
+    double tol;                   /* relative residual (preconditioned norm) */
+    int max_iter;
+    /* refreshes ghost copies of vx, vy, w from their owners (NULL: no ghosts) */
+    void (*refresh)(void *ctx, disc_arrays *d);
+    void *refresh_ctx;
+} lub_params;
+
+typedef struct {
+    int n_cap, e_cap;
+    double *A, *B, *nx, *ny, *h;        /* per list entry */
+    double *x, *r, *z, *p, *q, *b, *m;  /* 3 per owned disc */
+    double *terms;                      /* scratch for exact sums */
+    int terms_cap;
+} lub_workspace;
+
+typedef struct {
+    integrate_result ires;
+    int iterations, converged;
+    int64_t wall_force[4];  /* fixed point, this rank: lubrication force by discs on the walls */
+    double wall_vy[2];      /* solved wall y-velocities */
+    double min_gap;         /* smallest gap among lubricated pairs, this rank */
+    int n_pairs;            /* lubricated list entries, this rank */
+} lub_result;
+
+void lub_workspace_free(lub_workspace *w);
+
+/* One step of scheme 2 for the owned discs: d->fx, fy, tq hold the contact
+ * forces, d->vx, vy, w the velocities of the last step (ghosts refreshed);
+ * on return the velocities are u^{n+1} and the positions moved.  Adds the
+ * lubrication pairs' stress to sample when it is not NULL. */
+void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_params *p,
+                           lub_workspace *w, sample_accum *sample, lub_result *res);
+
+#endif

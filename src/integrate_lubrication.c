@@ -1,0 +1,373 @@
+/* integrate_lubrication.c: scheme 2 time step (see lubrication.h and
+ * docs/lubrication.md): implicit drag + lubrication by preconditioned
+ * conjugate gradients, explicit contacts, exact (rank-independent) sums. */
+#include "lubrication.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include "error.h"
+#include "fixedpoint.h"
+#include "geometry.h"
+#include "parallel.h"
+
+/* Sum over all ranks of the terms t[0..n), exactly: each term is quantised
+ * at 2^-40 of the largest term anywhere (a global max, order-free), then
+ * summed as integers.  NaN or inf anywhere gives NaN on every rank. */
+static double exact_sum(const double *t, int n)
+{
+    double mx = 0;
+    for (int k = 0; k < n; k++) {
+        double a = fabs(t[k]);
+        if (!isfinite(a)) mx = HUGE_VAL;
+        else if (a > mx) mx = a;
+    }
+    mx = par_max_double(mx);
+    if (!isfinite(mx)) return NAN;
+    if (mx == 0) return 0.0;
+    int e = ilogb(mx);
+    int64_t s = 0;
+    for (int k = 0; k < n; k++) s += (int64_t)llrint(ldexp(t[k], 40 - e));
+    par_sum_i64(&s, 1);
+    return ldexp((double)s, e - 40);
+}
+
+static void *grow(void *ptr, int *cap, int need, size_t elem)
+{
+    (void)cap;
+    return sc_realloc(ptr, (size_t)need * elem);
+}
+
+static void reserve(lub_workspace *w, int n, int n_entries)
+{
+    if (n_entries > w->e_cap) {
+        int c = n_entries + n_entries / 2 + 64;
+        w->A = grow(w->A, NULL, c, sizeof(double));
+        w->B = grow(w->B, NULL, c, sizeof(double));
+        w->nx = grow(w->nx, NULL, c, sizeof(double));
+        w->ny = grow(w->ny, NULL, c, sizeof(double));
+        w->h = grow(w->h, NULL, c, sizeof(double));
+        w->e_cap = c;
+    }
+    if (n > w->n_cap) {
+        int c = n + n / 2 + 16, v = 3 * c + 2;
+        w->x = grow(w->x, NULL, v, sizeof(double));
+        w->r = grow(w->r, NULL, v, sizeof(double));
+        w->z = grow(w->z, NULL, v, sizeof(double));
+        w->p = grow(w->p, NULL, v, sizeof(double));
+        w->q = grow(w->q, NULL, v, sizeof(double));
+        w->b = grow(w->b, NULL, v, sizeof(double));
+        w->m = grow(w->m, NULL, 5 * c + 2, sizeof(double));
+        w->n_cap = c;
+    }
+    int t = 3 * n + 4 * n_entries + 16;
+    if (t > w->terms_cap) {
+        w->terms_cap = t + t / 2;
+        w->terms = sc_realloc(w->terms, (size_t)w->terms_cap * sizeof(double));
+    }
+}
+
+typedef struct {
+    disc_arrays *d;
+    const neighbor_list *nl;
+    const lub_params *p;
+    lub_workspace *w;
+    int n, nv;          /* owned discs, vector length (3n, or 3n + 2 with free walls) */
+    int free_walls;
+} lub_ctx;
+
+static inline int wall_of(const lub_params *p, int64_t gid)
+{
+    if (gid < p->first_wall_gid) return -1;
+    return gid >= p->first_top_gid ? 1 : 0;
+}
+
+/* Puts owned values v (3 per disc) into the velocity arrays and refreshes
+ * the ghosts' copies. */
+static void publish(lub_ctx *c, const double *v)
+{
+    disc_arrays *d = c->d;
+    for (int i = 0; i < c->n; i++) {
+        d->vx[i] = v[3 * i];
+        d->vy[i] = v[3 * i + 1];
+        d->w[i] = v[3 * i + 2];
+    }
+    if (c->p->refresh) c->p->refresh(c->p->refresh_ctx, d);
+}
+
+static inline double disc_mass(const lub_params *p, double a) { return p->rho * M_PI * a * a; }
+
+/* out = K v (v's owned part already published to the velocity arrays). */
+static void matvec(lub_ctx *c, const double *v, double *out)
+{
+    disc_arrays *d = c->d;
+    const neighbor_list *nl = c->nl;
+    const lub_params *p = c->p;
+    lub_workspace *w = c->w;
+    const double inv_dt = 1.0 / p->dt;
+    double *wt[2] = {w->terms, w->terms + nl->start[c->n]};
+    int nwt[2] = {0, 0};
+    const double PW[2] = {c->free_walls ? v[3 * c->n] : 0.0, c->free_walls ? v[3 * c->n + 1] : 0.0};
+    for (int i = 0; i < c->n; i++) {
+        const double a = d->rad[i], m = disc_mass(p, a);
+        const double pxi = v[3 * i], pyi = v[3 * i + 1], pwi = v[3 * i + 2];
+        double fx = (m * inv_dt + p->zeta) * pxi, fy = (m * inv_dt + p->zeta) * pyi;
+        double tq = (0.5 * m * a * a * inv_dt + p->zeta_r_coeff * a * a) * pwi;
+        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
+            const double A = w->A[k];
+            if (A == 0.0) continue;
+            const int j = nl->idx[k];
+            const int wall = wall_of(p, d->gid[j]);
+            double pxj, pyj, pwj;
+            if (wall >= 0) {
+                pxj = 0.0;
+                pyj = PW[wall];
+                pwj = 0.0;
+            } else {
+                pxj = d->vx[j];
+                pyj = d->vy[j];
+                pwj = d->w[j];
+            }
+            const double nx = w->nx[k], ny = w->ny[k], B = w->B[k];
+            const double ex = pxi - pxj, ey = pyi - pyj;
+            const double vn = ex * nx + ey * ny;
+            const double s = -ex * ny + ey * nx + a * pwi + d->rad[j] * pwj;
+            const double gx = A * vn * nx - B * s * ny, gy = A * vn * ny + B * s * nx;
+            fx += gx;
+            fy += gy;
+            tq += a * B * s;
+            if (wall >= 0 && c->free_walls) wt[wall][nwt[wall]++] = -gy;
+        }
+        out[3 * i] = fx;
+        out[3 * i + 1] = fy;
+        out[3 * i + 2] = tq;
+    }
+    if (c->free_walls)
+        for (int ww = 0; ww < 2; ww++)
+            out[3 * c->n + ww] = p->wall_zeta[ww] * PW[ww] + exact_sum(wt[ww], nwt[ww]);
+}
+
+/* <u, v> over all ranks, exactly; wall entries (the same on every rank) once. */
+static double dot(lub_ctx *c, const double *u, const double *v)
+{
+    double *t = c->w->terms;
+    for (int i = 0; i < c->n; i++)
+        t[i] = u[3 * i] * v[3 * i] + u[3 * i + 1] * v[3 * i + 1] + u[3 * i + 2] * v[3 * i + 2];
+    double s = exact_sum(t, c->n);
+    if (c->free_walls) s += u[3 * c->n] * v[3 * c->n] + u[3 * c->n + 1] * v[3 * c->n + 1];
+    return s;
+}
+
+static void precondition(lub_ctx *c, const double *r, double *z)
+{
+    const double *m = c->w->m;
+    for (int i = 0; i < c->n; i++) {
+        const double *q = m + 5 * i;
+        z[3 * i] = q[0] * r[3 * i] + q[1] * r[3 * i + 1];
+        z[3 * i + 1] = q[2] * r[3 * i] + q[3] * r[3 * i + 1];
+        z[3 * i + 2] = q[4] * r[3 * i + 2];
+    }
+    if (c->free_walls)
+        for (int ww = 0; ww < 2; ww++) z[3 * c->n + ww] = m[5 * c->n + ww] * r[3 * c->n + ww];
+}
+
+void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_params *p,
+                           lub_workspace *w, sample_accum *sample, lub_result *res)
+{
+    memset(res, 0, sizeof *res);
+    const int n = d->n_owned;
+    const int n_entries = nl->start[n];
+    reserve(w, n, n_entries);
+    lub_ctx c = {.d = d, .nl = nl, .p = p, .w = w, .n = n, .free_walls = p->walls_free};
+    c.nv = 3 * n + (c.free_walls ? 2 : 0);
+    const double L = p->length_x, dt = p->dt, inv_dt = 1.0 / dt, omega_f = -0.5 * p->gdot;
+    double *b = w->b, *x = w->x, *r = w->r, *z = w->z, *pp = w->p, *q = w->q, *m = w->m;
+    res->min_gap = HUGE_VAL;
+
+    /* pair geometry and coefficients at r^n; right-hand side; preconditioner */
+    double *wt[2] = {w->terms, w->terms + n_entries}, *wd[2] = {w->terms + 2 * n_entries,
+                                                                 w->terms + 3 * n_entries};
+    int nwt[2] = {0, 0};
+    for (int i = 0; i < n; i++) {
+        const double xi = d->x[i], yi = d->y[i], a = d->rad[i];
+        const double mass = disc_mass(p, a), inertia = 0.5 * mass * a * a;
+        const double zr = p->zeta_r_coeff * a * a;
+        const double ufx = p->gdot * (yi - p->y_mid);
+        const double ufy = p->compaction_v0 + p->compaction_rate * (yi - p->compaction_y0);
+        double bx = mass * inv_dt * d->vx[i] + d->fx[i] + p->zeta * ufx;
+        double by = mass * inv_dt * d->vy[i] + d->fy[i] + p->zeta * ufy;
+        double bw = inertia * inv_dt * d->w[i] + d->tq[i] + zr * omega_f;
+        double kxx = mass * inv_dt + p->zeta, kyy = kxx, kxy = 0, kww = inertia * inv_dt + zr;
+        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
+            const int j = nl->idx[k];
+            const double dx = periodic_dx(d->x[j] - xi, L), dy = d->y[j] - yi;
+            const double rr = sqrt(dx * dx + dy * dy);
+            double A, B;
+            if (!lub_pair_coeffs(rr, a, d->rad[j], p->hmin, p->hmax, &A, &B)) {
+                w->A[k] = 0.0;
+                continue;
+            }
+            const double nx = dx / rr, ny = dy / rr, h = rr - (a + d->rad[j]);
+            w->A[k] = A;
+            w->B[k] = B;
+            w->nx[k] = nx;
+            w->ny[k] = ny;
+            w->h[k] = h;
+            res->n_pairs++;
+            if (h < res->min_gap) res->min_gap = h;
+            kxx += A * nx * nx + B * ny * ny;
+            kyy += A * ny * ny + B * nx * nx;
+            kxy += (A - B) * nx * ny;
+            kww += B * a * a;
+            const int wall = wall_of(p, d->gid[j]);
+            if (wall < 0) continue;
+            /* the wall disc's known velocity moves to the right-hand side */
+            const double vjx = p->wall_vx[wall], vjy = c.free_walls ? 0.0 : p->wall_vy[wall];
+            const double vn = vjx * nx + vjy * ny, vt = -vjx * ny + vjy * nx;
+            const double gx = A * vn * nx - B * vt * ny, gy = A * vn * ny + B * vt * nx;
+            bx += gx;
+            by += gy;
+            bw += a * B * vt;
+            if (c.free_walls) {
+                wt[wall][nwt[wall]] = -gy;          /* known part of the force on the wall */
+                wd[wall][nwt[wall]++] = A * ny * ny + B * nx * nx; /* its diagonal */
+            }
+        }
+        b[3 * i] = bx;
+        b[3 * i + 1] = by;
+        b[3 * i + 2] = bw;
+        const double det = kxx * kyy - kxy * kxy;
+        double *pc = m + 5 * i;
+        pc[0] = kyy / det;
+        pc[1] = -kxy / det;
+        pc[2] = -kxy / det;
+        pc[3] = kxx / det;
+        pc[4] = 1.0 / kww;
+        x[3 * i] = d->vx[i];
+        x[3 * i + 1] = d->vy[i];
+        x[3 * i + 2] = d->w[i];
+    }
+    if (c.free_walls)
+        for (int ww = 0; ww < 2; ww++) {
+            /* sign: zeta_w V - F_lub,y(unknowns) = F_c,y -/+ P L + F_lub,y(known) */
+            b[3 * n + ww] = p->wall_rhs[ww] - exact_sum(wt[ww], nwt[ww]);
+            m[5 * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wd[ww], nwt[ww]));
+            x[3 * n + ww] = p->wall_vy[ww];
+        }
+
+    /* preconditioned conjugate gradients from the last step's velocities */
+    precondition(&c, b, z);
+    const double bpb = dot(&c, b, z);
+    const double tol2 = p->tol * p->tol * bpb;
+    publish(&c, x);
+    matvec(&c, x, q);
+    for (int k = 0; k < c.nv; k++) r[k] = b[k] - q[k];
+    precondition(&c, r, z);
+    double rz = dot(&c, r, z);
+    memcpy(pp, z, (size_t)c.nv * sizeof *pp);
+    int it = 0, ok = isfinite(rz) && rz <= tol2;
+    while (!ok && it < p->max_iter && isfinite(rz)) {
+        publish(&c, pp);
+        matvec(&c, pp, q);
+        const double pq = dot(&c, pp, q);
+        if (!(pq > 0)) break;
+        const double alpha = rz / pq;
+        for (int k = 0; k < c.nv; k++) {
+            x[k] += alpha * pp[k];
+            r[k] -= alpha * q[k];
+        }
+        precondition(&c, r, z);
+        const double rz_new = dot(&c, r, z);
+        it++;
+        if (rz_new <= tol2) {
+            ok = 1;
+            break;
+        }
+        const double beta = rz_new / rz;
+        rz = rz_new;
+        for (int k = 0; k < c.nv; k++) pp[k] = z[k] + beta * pp[k];
+    }
+    res->iterations = it;
+    res->converged = ok;
+
+    /* the solution everywhere (ghosts too), then the lubrication forces at
+     * u^{n+1}: on the walls and in the bulk stress */
+    publish(&c, x);
+    double VW[2];
+    for (int ww = 0; ww < 2; ww++) VW[ww] = c.free_walls ? x[3 * n + ww] : p->wall_vy[ww];
+    res->wall_vy[0] = VW[0];
+    res->wall_vy[1] = VW[1];
+    int overflow = 0;
+    for (int i = 0; i < n; i++) {
+        const double a = d->rad[i], yi = d->y[i];
+        const int64_t gi = d->gid[i];
+        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
+            const double A = w->A[k];
+            if (A == 0.0) continue;
+            const int j = nl->idx[k];
+            const int wall = wall_of(p, d->gid[j]);
+            const int64_t gj = d->gid[j];
+            if (wall < 0 && !sample) continue;
+            double vjx, vjy, wj;
+            if (wall >= 0) {
+                vjx = p->wall_vx[wall];
+                vjy = VW[wall];
+                wj = 0.0;
+            } else {
+                vjx = d->vx[j];
+                vjy = d->vy[j];
+                wj = d->w[j];
+            }
+            const double nx = w->nx[k], ny = w->ny[k], B = w->B[k];
+            const double ex = d->vx[i] - vjx, ey = d->vy[i] - vjy;
+            const double vn = ex * nx + ey * ny;
+            const double s = -ex * ny + ey * nx + a * d->w[i] + d->rad[j] * wj;
+            /* force exerted by i on j */
+            const double gx = A * vn * nx - B * s * ny, gy = A * vn * ny + B * s * nx;
+            if (wall >= 0) {
+                res->wall_force[2 * wall] += fixed_from_double(gx, &overflow);
+                res->wall_force[2 * wall + 1] += fixed_from_double(gy, &overflow);
+            }
+            if (sample && gi < gj) { /* each pair once; walls are never owners */
+                const double rr = a + d->rad[j] + w->h[k];
+                const double cy = yi + (a + 0.5 * w->h[k]) * ny;
+                if (cy > sample->y_lo && cy < sample->y_hi) {
+                    const double lx = rr * nx, ly = rr * ny;
+                    sample->v[ACC_SXX] += fixed_from_double(gx * lx, &sample->overflow);
+                    sample->v[ACC_SXY] += fixed_from_double(gx * ly, &sample->overflow);
+                    sample->v[ACC_SYX] += fixed_from_double(gy * lx, &sample->overflow);
+                    sample->v[ACC_SYY] += fixed_from_double(gy * ly, &sample->overflow);
+                }
+            }
+        }
+    }
+
+    /* positions, displacement since the last build, faults */
+    integrate_result *ir = &res->ires;
+    double max_d2 = 0;
+    for (int i = 0; i < n; i++) {
+        double sx = d->vx[i] * dt, sy = d->vy[i] * dt;
+        d->x[i] += sx;
+        d->y[i] += sy;
+        double ex = d->x[i] - d->x_build[i], ey = d->y[i] - d->y_build[i];
+        double d2 = ex * ex + ey * ey;
+        if (d2 > max_d2) max_d2 = d2;
+        int kind = 0;
+        if (!(sx * sx + sy * sy <= p->max_step * p->max_step)) kind = 4;
+        else if (!(d->y[i] > p->y_min && d->y[i] < p->y_max)) kind = 3;
+        else if (!ok) kind = 7;
+        if (kind) {
+            if (!ir->n_faults) {
+                ir->fault_gid = d->gid[i];
+                ir->fault_kind = kind;
+            }
+            ir->n_faults++;
+        }
+    }
+    if (overflow) {
+        if (!ir->n_faults) ir->fault_kind = 6;
+        ir->n_faults++;
+    }
+    ir->max_displacement = sqrt(max_d2);
+}
