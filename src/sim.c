@@ -17,7 +17,7 @@
  * packing fraction): walls approach at PREP_DH_PER_STEP of H per step, the
  * fluid's y-velocity follows the walls affinely so the discs come along
  * without drag, friction off; then PREP_RELAX_STEPS with the walls still. */
-#define PREP_DH_PER_STEP 2e-3
+#define PREP_DH_PER_STEP 6e-5 /* relative: dH/H per step, the same for any N */
 #define PREP_RELAX_STEPS 2000
 
 static void sim_common_init(simulation *s, const sc_config *c)
