@@ -82,7 +82,10 @@ static void test_all_errors_together(void **state)
     ASSERT_LINE(&e, "system.polydispersity = 1", "out of range", "allowed: [0, 1)");
     ASSERT_LINE(&e, "integrator.dt_over_t0 = 0.75", "out of range", "allowed: (0, 0.5]");
     ASSERT_LINE(&e, "system.n_discs = 10", "too few", "allowed: n_discs >=");
-    ASSERT_LINE(&e, "system.length_x = 32", "64 ranks", "at most 21 ranks");
+    char most[64]; /* the largest rank count whose strips are a halo width wide */
+    snprintf(most, sizeof most, "at most %d ranks", (int)floor(32.0 / config_halo_width(&c)));
+    const char *most_text = most;
+    ASSERT_LINE(&e, "system.length_x = 32", "64 ranks", most_text);
     /* nothing else, nothing twice: exactly these nine problems */
     if (e.count != 9) dump_errors(&e);
     assert_int_equal(e.count, 9);
