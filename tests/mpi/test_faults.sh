@@ -38,7 +38,8 @@ for np_ in 1 2; do
     SHEARCELL_TEST_INJECT_NAN=60:7 expect_rc 3 "$TMP/nan$np_.log" \
         "${MPIRUN[@]}" -np $np_ "$BIN" "${CASE[@]}" --set output.dir="$TMP/nan$np_"
     log="$TMP/nan$np_.log"
-    grep -q "non-finite force (disc 7," "$log" || { cat "$log"; fail "NaN: the disc is not named"; }
+    # disc 7 and its neighbours get non-finite forces; the order they are listed in is the contact loop's
+    grep -qE "non-finite force \(disc 7,|also disc 7: non-finite force" "$log" || { cat "$log"; fail "NaN: the disc is not named"; }
     grep -q "run stopped at step 60, time [0-9.e-]*, absolute strain [0-9.e-]*" "$log" \
         || { cat "$log"; fail "NaN: step/strain not named"; }
     grep -q "fault-snapshot.h5" "$log" || fail "NaN: dump not named"
