@@ -17,9 +17,6 @@ typedef struct {
     int *start;    /* n_owned + 1 offsets */
     int *idx;      /* local index of the partner */
     double *xi;    /* tangential spring per entry (NULL when frictionless) */
-    int *rev;      /* entry of the same pair in the partner's list (owned partner), else -1 */
-    double *pair;  /* 3 per entry: force on the disc (x, y) and tangential force, per step */
-    unsigned char *flags; /* per entry and step: 1 in contact, 2 sliding */
     int cap_start, cap_entries;
     int with_history;
     /* cell grid scratch, reused from build to build */

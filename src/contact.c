@@ -68,80 +68,43 @@ void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
     const double L = P.length_x;
     double *restrict xi_all = p->friction ? nl->xi : NULL;
     const double *restrict X = d->x, *restrict Y = d->y;
-    double *restrict pair = nl->pair;
-    unsigned char *restrict flags = nl->flags;
-    const int *restrict rev = nl->rev;
-    /* Pass 1: each pair once.  A pair of two owned discs is computed from the
-     * disc with the smaller id and mirrored into the partner's entry; a pair
-     * with a ghost or a wall disc is computed here (the ghost's owner does
-     * the same with the same bits). */
     for (int i = 0; i < d->n_owned; i++) {
-        const double xi_ = X[i], yi = Y[i], ai = d->rad[i];
+        double fx = 0, fy = 0, tq = 0;
+        const double xi_ = d->x[i], yi = d->y[i], ai = d->rad[i];
         const double vxi = d->vx[i], vyi = d->vy[i], wi = d->w[i];
         const int64_t gi = d->gid[i];
+        const int in_bulk = sample && yi > sample->y_lo && yi < sample->y_hi;
         for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
-            const int j = nl->idx[k], r = rev[k];
-            const int64_t gj = d->gid[j];
-            if (r >= 0 && gj < gi) continue; /* the partner computes it */
+            int j = nl->idx[k];
             double dx = periodic_dx(X[j] - xi_, L), dy = Y[j] - yi;
             pair_force pf;
             if (!contact_pair(p, dx, dy, ai, d->rad[j], vxi, vyi, wi, d->vx[j], d->vy[j], d->w[j],
-                              xi_all ? &xi_all[k] : NULL, &pf)) {
-                flags[k] = 0;
-                if (r >= 0) {
-                    flags[r] = 0;
-                    if (xi_all) xi_all[r] = 0.0;
-                }
+                              xi_all ? &xi_all[k] : NULL, &pf))
                 continue;
-            }
-            pair[3 * k] = pf.fx;
-            pair[3 * k + 1] = pf.fy;
-            pair[3 * k + 2] = pf.ft;
-            flags[k] = (unsigned char)(1 | (pf.sliding << 1));
-            if (r >= 0) {
-                flags[r] = flags[k];
-                if (xi_all) xi_all[r] = xi_all[k]; /* both copies of the spring agree */
-            }
+            fx += pf.fx;
+            fy += pf.fy;
+            tq += pf.torque_i;
             if (pf.delta > res->max_overlap) res->max_overlap = pf.delta;
             if (pf.delta > p->max_overlap) record_fault(res, 1, gi, pf.delta);
-            if (gj >= p->first_wall_gid) {
+            int64_t gj = d->gid[j];
+            int is_wall = gj >= p->first_wall_gid;
+            if (is_wall) {
                 int w = gj >= p->first_top_gid ? 2 : 0; /* force by i on the wall: -f */
                 res->wall_force[w] += fixed_from_double(-pf.fx, &res->overflow);
                 res->wall_force[w + 1] += fixed_from_double(-pf.fy, &res->overflow);
             }
-            if (sample && gi < gj) { /* each contact once; walls are never owners */
-                double cy = yi + (ai - 0.5 * pf.delta) * pf.ny;
-                sample_add_pair(sample, -pf.fx, -pf.fy, dx, dy, cy, pf.nx, pf.ny, pf.fn, pf.ft);
+            if (sample) {
+                if (in_bulk) {
+                    sample->v[ACC_CONTACTS] += 1;
+                    sample->v[ACC_SLIDING] += pf.sliding;
+                }
+                if (gi < gj) { /* each contact once; walls are never owners */
+                    double cy = yi + (ai - 0.5 * pf.delta) * pf.ny;
+                    sample_add_pair(sample, -pf.fx, -pf.fy, dx, dy, cy, pf.nx, pf.ny, pf.fn, pf.ft);
+                }
             }
         }
-    }
-    /* Pass 2: each disc sums its pairs in list (partner-id) order.  A
-     * mirrored pair enters with the exact negative force and the same
-     * tangential force, the bits its own computation would have given. */
-    for (int i = 0; i < d->n_owned; i++) {
-        double fx = 0, fy = 0, tq = 0;
-        const double yi = Y[i], ai = d->rad[i];
-        const int in_bulk = sample && yi > sample->y_lo && yi < sample->y_hi;
-        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
-            const int r = rev[k];
-            const int own = r < 0 || d->gid[nl->idx[k]] > d->gid[i];
-            const int f = own ? flags[k] : flags[r];
-            if (!f) continue;
-            const double *q = pair + 3 * (own ? k : r);
-            if (own) {
-                fx += q[0];
-                fy += q[1];
-            } else {
-                fx += -q[0];
-                fy += -q[1];
-            }
-            tq += ai * q[2];
-            if (in_bulk) {
-                sample->v[ACC_CONTACTS] += 1;
-                sample->v[ACC_SLIDING] += f >> 1;
-            }
-        }
-        if (!isfinite(fx) || !isfinite(fy) || !isfinite(tq)) record_fault(res, 2, d->gid[i], fx);
+        if (!isfinite(fx) || !isfinite(fy) || !isfinite(tq)) record_fault(res, 2, gi, fx);
         d->fx[i] = fx;
         d->fy[i] = fy;
         d->tq[i] = tq;

@@ -16,7 +16,7 @@ void neighbor_init(neighbor_list *nl, int with_history)
 
 void neighbor_free(neighbor_list *nl)
 {
-    free(nl->start); free(nl->idx); free(nl->xi); free(nl->rev); free(nl->pair); free(nl->flags);
+    free(nl->start); free(nl->idx); free(nl->xi);
     free(nl->cell_start); free(nl->cell_items);
     free(nl->order); free(nl->tmp);
     memset(nl, 0, sizeof *nl);
@@ -133,9 +133,6 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
         if (n_entries + nc > nl->cap_entries) {
             nl->cap_entries = (n_entries + nc) * 2 + 1024;
             nl->idx = sc_realloc(nl->idx, (size_t)nl->cap_entries * sizeof(int));
-            nl->rev = sc_realloc(nl->rev, (size_t)nl->cap_entries * sizeof(int));
-            nl->pair = sc_realloc(nl->pair, 3 * (size_t)nl->cap_entries * sizeof(double));
-            nl->flags = sc_realloc(nl->flags, (size_t)nl->cap_entries);
             if (nl->with_history)
                 nl->xi = sc_realloc(nl->xi, (size_t)nl->cap_entries * sizeof(double));
         }
@@ -151,24 +148,6 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
         n_entries += nc;
     }
     nl->start[n_own] = n_entries;
-    /* pairs of two owned discs are computed once: find each entry's mirror
-     * by binary search for i's id in j's (sorted) list */
-    for (int i = 0; i < n_own; i++)
-        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
-            int j = nl->idx[k], r = -1;
-            if (j < n_own) {
-                int lo = nl->start[j], hi = nl->start[j + 1] - 1;
-                while (lo <= hi) {
-                    int mid = (lo + hi) / 2;
-                    int64_t g = d->gid[nl->idx[mid]];
-                    if (g == d->gid[i]) { r = mid; break; }
-                    if (g < d->gid[i]) lo = mid + 1; else hi = mid - 1;
-                }
-                SC_CHECK(r >= 0, "neighbour lists are not symmetric (discs %lld and %lld)",
-                         (long long)d->gid[i], (long long)d->gid[j]);
-            }
-            nl->rev[k] = r;
-        }
 }
 
 void neighbor_sort_owned(neighbor_list *nl, disc_arrays *d, const neighbor_grid *g,
