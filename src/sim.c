@@ -88,6 +88,7 @@ double sim_memory_bytes(const simulation *s)
     double per_disc = 11 * sizeof(double) + sizeof(int64_t) + sizeof(int8_t) + sizeof(int);
     double b = (double)d->capacity * per_disc;
     b += (double)nl->cap_start * sizeof(int) + (double)nl->cap_entries * (sizeof(int) + (nl->with_history ? sizeof(double) : 0));
+    b += (double)nl->cap_order * (2 * sizeof(int) + sizeof(double)); /* sort scratch */
     b += (double)(nl->cap_cells + nl->cap_items) * sizeof(int);
     const contact_history *h[2] = {&s->hist, &s->halo.scratch};
     for (int k = 0; k < 2; k++)
