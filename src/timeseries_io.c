@@ -8,6 +8,7 @@
 #include <string.h>
 
 #include "error.h"
+#include "h5_par.h"
 
 #ifndef SHEARCELL_REVISION
 #define SHEARCELL_REVISION "unknown"
@@ -58,37 +59,6 @@ struct timeseries_writer {
     double *next_extra;    /* values of the next row */
 };
 
-static void set_string_attr(hid_t obj, const char *name, const char *value)
-{
-    hid_t type = H5Tcopy(H5T_C_S1);
-    H5Tset_size(type, strlen(value) + 1);
-    H5Tset_strpad(type, H5T_STR_NULLTERM);
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, type, value);
-    H5Aclose(a);
-    H5Sclose(space);
-    H5Tclose(type);
-}
-
-static void set_double_attr(hid_t obj, const char *name, double v)
-{
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, space, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
-    H5Aclose(a);
-    H5Sclose(space);
-}
-
-static void set_int_attr(hid_t obj, const char *name, long long v)
-{
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, H5T_NATIVE_LLONG, space, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, H5T_NATIVE_LLONG, &v);
-    H5Aclose(a);
-    H5Sclose(space);
-}
-
 static hid_t create_growing(hid_t file, const char *name, hid_t type, int n_cols, const char *units,
                             const char *description)
 {
@@ -102,8 +72,8 @@ static hid_t create_growing(hid_t file, const char *name, hid_t type, int n_cols
     H5Pclose(plist);
     H5Sclose(space);
     if (ds >= 0) {
-        set_string_attr(ds, "units", units);
-        set_string_attr(ds, "description", description);
+        h5_attr_string(ds, "units", units);
+        h5_attr_string(ds, "description", description);
     }
     return ds;
 }
@@ -120,28 +90,28 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
     timeseries_writer *w = sc_calloc(1, sizeof *w);
     w->file = file;
     w->n_bins = (int)c->fabric_bins;
-    set_string_attr(file, "schema", TIMESERIES_SCHEMA);
-    set_int_attr(file, "schema_version", TIMESERIES_SCHEMA_VERSION);
-    set_string_attr(file, "code_version", SHEARCELL_VERSION);
-    set_string_attr(file, "code_revision", shearcell_revision());
-    set_string_attr(file, "config", config_ini);
-    set_string_attr(file, "mode", c->mode == SHEAR_STEADY ? "steady" : "oscillatory");
-    set_double_attr(file, "J", c->J);
-    set_double_attr(file, "gamma0", s->mode == SHEAR_OSCILLATORY ? s->gamma0 : 0.0);
-    set_double_attr(file, "omega", s->omega);
-    set_double_attr(file, "gdot0", s->gdot0);
-    set_double_attr(file, "mu_p", c->mu_p);
-    set_int_attr(file, "n_discs", (long long)c->n_discs);
-    set_double_attr(file, "length_x", c->length_x);
+    h5_attr_string(file, "schema", TIMESERIES_SCHEMA);
+    h5_attr_int(file, "schema_version", TIMESERIES_SCHEMA_VERSION);
+    h5_attr_string(file, "code_version", SHEARCELL_VERSION);
+    h5_attr_string(file, "code_revision", shearcell_revision());
+    h5_attr_string(file, "config", config_ini);
+    h5_attr_string(file, "mode", c->mode == SHEAR_STEADY ? "steady" : "oscillatory");
+    h5_attr_double(file, "J", c->J);
+    h5_attr_double(file, "gamma0", s->mode == SHEAR_OSCILLATORY ? s->gamma0 : 0.0);
+    h5_attr_double(file, "omega", s->omega);
+    h5_attr_double(file, "gdot0", s->gdot0);
+    h5_attr_double(file, "mu_p", c->mu_p);
+    h5_attr_int(file, "n_discs", (long long)c->n_discs);
+    h5_attr_double(file, "length_x", c->length_x);
     double t_sample = s->dt * (double)s->steps_per_sample;
-    set_double_attr(file, "pre_shear_end_time", t_sample * (double)s->n_pre_samples);
-    set_double_attr(file, "measure_end_time", t_sample * (double)(s->n_samples - 1));
-    set_double_attr(file, "dt", s->dt);
-    set_int_attr(file, "steps_per_sample", (long long)s->steps_per_sample);
-    set_int_attr(file, "samples_per_period", s->mode == SHEAR_OSCILLATORY ? (long long)c->samples_per_period : 0);
-    set_double_attr(file, "sample_strain", s->mode == SHEAR_STEADY ? c->sample_strain : 0.0);
-    set_int_attr(file, "n_fabric_bins", w->n_bins);
-    set_double_attr(file, "bulk_margin", c->bulk_margin);
+    h5_attr_double(file, "pre_shear_end_time", t_sample * (double)s->n_pre_samples);
+    h5_attr_double(file, "measure_end_time", t_sample * (double)(s->n_samples - 1));
+    h5_attr_double(file, "dt", s->dt);
+    h5_attr_int(file, "steps_per_sample", (long long)s->steps_per_sample);
+    h5_attr_int(file, "samples_per_period", s->mode == SHEAR_OSCILLATORY ? (long long)c->samples_per_period : 0);
+    h5_attr_double(file, "sample_strain", s->mode == SHEAR_STEADY ? c->sample_strain : 0.0);
+    h5_attr_int(file, "n_fabric_bins", w->n_bins);
+    h5_attr_double(file, "bulk_margin", c->bulk_margin);
 
     for (int k = 0; k < N_COLUMNS; k++)
         w->columns[k] = create_growing(file, COLUMNS[k].name, H5T_IEEE_F64LE, 0, COLUMNS[k].units,
@@ -162,8 +132,8 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
         hid_t ds = H5Dcreate2(file, "fabric_theta_edges", H5T_IEEE_F64LE, space, H5P_DEFAULT,
                               H5P_DEFAULT, H5P_DEFAULT);
         H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, edges);
-        set_string_attr(ds, "units", "rad");
-        set_string_attr(ds, "description", "contact-angle bin edges over [0, pi]");
+        h5_attr_string(ds, "units", "rad");
+        h5_attr_string(ds, "description", "contact-angle bin edges over [0, pi]");
         H5Dclose(ds);
         H5Sclose(space);
         free(edges);
@@ -183,7 +153,7 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
 static void replace_attr_double(hid_t obj, const char *name, double v)
 {
     H5Adelete(obj, name);
-    set_double_attr(obj, name, v);
+    h5_attr_double(obj, name, v);
 }
 
 char *timeseries_read_config(const char *path)
@@ -288,7 +258,7 @@ timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, cons
         double t_sample = s->dt * (double)s->steps_per_sample;
         replace_attr_double(file, "measure_end_time", t_sample * (double)(s->n_samples - 1));
         H5Adelete(file, "config");
-        set_string_attr(file, "config", config_ini);
+        h5_attr_string(file, "config", config_ini);
         if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) {
             snprintf(msg, msg_len, "%s: cannot write", path);
             bad = 1;
