@@ -53,6 +53,34 @@ typedef struct {
     int idx;
 } candidate;
 
+/* Cell layout of a grid: cells at least cell_size wide, covering the range. */
+typedef struct {
+    int ncx, ncy;
+    double csx, csy;
+} cell_layout;
+
+static cell_layout grid_layout(const neighbor_grid *g)
+{
+    cell_layout c;
+    c.ncx = (int)floor((g->x_hi - g->x_lo) / g->cell_size);
+    c.ncy = (int)floor((g->y_hi - g->y_lo) / g->cell_size);
+    if (c.ncx < 1) c.ncx = 1;
+    if (c.ncy < 1) c.ncy = 1;
+    c.csx = (g->x_hi - g->x_lo) / c.ncx;
+    c.csy = (g->y_hi - g->y_lo) / c.ncy;
+    return c;
+}
+
+/* Cell of a point at binning position (xb, y), clamped into the grid. */
+static inline int grid_cell(const neighbor_grid *g, const cell_layout *c, double xb, double y)
+{
+    int cx = (int)floor((xb - g->x_lo) / c->csx);
+    int cy = (int)floor((y - g->y_lo) / c->csy);
+    cx = cx < 0 ? 0 : cx >= c->ncx ? c->ncx - 1 : cx;
+    cy = cy < 0 ? 0 : cy >= c->ncy ? c->ncy - 1 : cy;
+    return cy * c->ncx + cx;
+}
+
 #define MAX_CANDIDATES 256
 
 void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid *g,
@@ -60,12 +88,8 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
 {
     const int n_local = discs_n_local(d), n_own = d->n_owned;
     const double L = g->length_x, skin = g->skin;
-    int ncx = (int)floor((g->x_hi - g->x_lo) / g->cell_size);
-    int ncy = (int)floor((g->y_hi - g->y_lo) / g->cell_size);
-    if (ncx < 1) ncx = 1;
-    if (ncy < 1) ncy = 1;
-    const double csx = (g->x_hi - g->x_lo) / ncx, csy = (g->y_hi - g->y_lo) / ncy;
-    const int n_cells = ncx * ncy;
+    const cell_layout cl = grid_layout(g);
+    const int ncx = cl.ncx, ncy = cl.ncy, n_cells = ncx * ncy;
 
     if (2 * (n_cells + 1) > nl->cap_cells) { /* offsets, then fill cursors */
         nl->cap_cells = 2 * (n_cells + 1);
@@ -78,11 +102,7 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
     int *cell_of = nl->cell_items + n_local;
     memset(nl->cell_start, 0, (size_t)(n_cells + 1) * sizeof(int));
     for (int j = 0; j < n_local; j++) {
-        int cx = (int)floor((binning_x(d, j, L) - g->x_lo) / csx);
-        int cy = (int)floor((d->y[j] - g->y_lo) / csy);
-        cx = cx < 0 ? 0 : cx >= ncx ? ncx - 1 : cx;
-        cy = cy < 0 ? 0 : cy >= ncy ? ncy - 1 : cy;
-        cell_of[j] = cy * ncx + cx;
+        cell_of[j] = grid_cell(g, &cl, binning_x(d, j, L), d->y[j]);
         nl->cell_start[cell_of[j] + 1]++;
     }
     for (int c = 0; c < n_cells; c++) nl->cell_start[c + 1] += nl->cell_start[c];
@@ -155,12 +175,8 @@ void neighbor_sort_owned(neighbor_list *nl, disc_arrays *d, const neighbor_grid 
 {
     const int n = d->n_owned;
     const double L = g->length_x;
-    int ncx = (int)floor((g->x_hi - g->x_lo) / g->cell_size);
-    int ncy = (int)floor((g->y_hi - g->y_lo) / g->cell_size);
-    if (ncx < 1) ncx = 1;
-    if (ncy < 1) ncy = 1;
-    const double csx = (g->x_hi - g->x_lo) / ncx, csy = (g->y_hi - g->y_lo) / ncy;
-    const int n_cells = ncx * ncy;
+    const cell_layout cl = grid_layout(g);
+    const int n_cells = cl.ncx * cl.ncy;
     if (n > nl->cap_order || n_cells + 1 > nl->cap_order) {
         nl->cap_order = (n > n_cells + 1 ? n : n_cells + 1) * 3 / 2 + 16;
         nl->order = sc_realloc(nl->order, 2 * (size_t)nl->cap_order * sizeof(int));
@@ -170,11 +186,7 @@ void neighbor_sort_owned(neighbor_list *nl, disc_arrays *d, const neighbor_grid 
     int *key = (int *)nl->tmp; /* the keys live in tmp until the order is known */
     memset(count, 0, (size_t)(n_cells + 1) * sizeof(int));
     for (int i = 0; i < n; i++) {
-        int cx = (int)floor((periodic_wrap(d->x[i], L) - g->x_lo) / csx);
-        int cy = (int)floor((d->y[i] - g->y_lo) / csy);
-        cx = cx < 0 ? 0 : cx >= ncx ? ncx - 1 : cx;
-        cy = cy < 0 ? 0 : cy >= ncy ? ncy - 1 : cy;
-        key[i] = cy * ncx + cx;
+        key[i] = grid_cell(g, &cl, periodic_wrap(d->x[i], L), d->y[i]);
         count[key[i] + 1]++;
     }
     for (int c = 0; c < n_cells; c++) count[c + 1] += count[c];

@@ -14,3 +14,9 @@ trap 'rm -rf "$TMP"' EXIT
 # a small dense frictional scene that shears in seconds
 SMALL=(--set system.n_discs=300 --set system.length_x=16 --set run.progress_seconds=0)
 fail() { echo "FAIL: $*" >&2; exit 1; }
+# expect_rc CODE LOG COMMAND...: runs COMMAND (output to LOG), fails unless it exits CODE
+expect_rc() {
+    local want=$1 log=$2; shift 2
+    set +e; "$@" > "$log" 2>&1; local rc=$?; set -e
+    [[ $rc -eq $want ]] || { cat "$log"; fail "exit code $rc, expected $want: $*"; }
+}

@@ -3,11 +3,6 @@
 # non-zero exit (2) from the job on 2 ranks; nothing written; existing
 # results never overwritten without --force.
 source "$(dirname "$0")/common.sh"
-expect_rc() { # expected_rc logfile command...
-    local want=$1 log=$2; shift 2
-    set +e; "$@" > "$log" 2>&1; local rc=$?; set -e
-    [[ $rc -eq $want ]] || { cat "$log"; fail "exit code $rc, expected $want: $*"; }
-}
 out="$TMP/never"
 expect_rc 2 "$TMP/e1" "${MPIRUN[@]}" -np 2 "$BIN" --set output.dir="$out" --set shear.J=0 \
     --set contact.mu_p=-1 --set foo.bar=1 --set system.polydispersity=1 --set integrator.dt_over_t0=0.9

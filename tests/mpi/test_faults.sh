@@ -9,11 +9,6 @@ source "$(dirname "$0")/common.sh"
 CASE=("${SMALL[@]}" --set shear.mode=steady --set shear.J=0.05 --set contact.mu_p=0.4
       --set run.pre_strain=0.02 --set run.sample_strain=0.005 --set output.snapshot_strain=0
       --set run.strain=0.05)
-expect_rc() { # code log command...
-    local want=$1 log=$2; shift 2
-    set +e; "$@" > "$log" 2>&1; local rc=$?; set -e
-    [[ $rc -eq $want ]] || { cat "$log"; fail "exit code $rc, expected $want: $*"; }
-}
 check_dump() { # dir fault-substring
     "$PY" - "$1" "$2" <<'PYEOF' || fail "fault snapshot in $1 unreadable or incomplete"
 import sys

@@ -7,11 +7,6 @@
 source "$(dirname "$0")/common.sh"
 CASE=("${SMALL[@]}" --set shear.mode=steady --set shear.J=0.05 --set contact.mu_p=0.4
       --set run.pre_strain=0.02 --set run.sample_strain=0.005 --set output.snapshot_strain=0)
-expect_rc() { # code log command...
-    local want=$1 log=$2; shift 2
-    set +e; "$@" > "$log" 2>&1; local rc=$?; set -e
-    [[ $rc -eq $want ]] || { cat "$log"; fail "exit code $rc, expected $want: $*"; }
-}
 # --- refused checkpoints (exit 2, clear message, nothing half-read)
 "${MPIRUN[@]}" -np 1 "$BIN" "${CASE[@]}" --set run.strain=0.02 --set output.dir="$TMP/k9" > "$TMP/a.log" 2>&1 \
     || { cat "$TMP/a.log"; fail "the run that makes the checkpoint"; }

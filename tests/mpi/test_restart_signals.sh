@@ -10,11 +10,6 @@
 source "$(dirname "$0")/common.sh"
 CASE=("${SMALL[@]}" --set shear.mode=steady --set shear.J=0.05 --set contact.mu_p=0.4
       --set run.pre_strain=0.02 --set run.sample_strain=0.005 --set output.snapshot_strain=0)
-expect_rc() { # code log command...
-    local want=$1 log=$2; shift 2
-    set +e; "$@" > "$log" 2>&1; local rc=$?; set -e
-    [[ $rc -eq $want ]] || { cat "$log"; fail "exit code $rc, expected $want: $*"; }
-}
 wait_for() { # pattern file seconds
     for _ in $(seq 1 $((10 * $3))); do grep -q "$1" "$2" 2>/dev/null && return 0; sleep 0.1; done
     cat "$2"; fail "timed out waiting for '$1' in $2"
