@@ -20,7 +20,6 @@ typedef struct {
 } overdamped_params;
 
 typedef struct {
-    double max_displacement; /* largest distance from the last build position */
     int n_faults;
     long long fault_gid;
     int fault_kind;          /* 3: escaped the channel, 4: runaway step */

@@ -22,8 +22,8 @@ _Noreturn void par_abort(int code);
 
 /* Exact, order-independent sums: integer addition is associative. */
 void par_sum_i64(int64_t *values, int n);
-/* One reduction per time step: n_sum integers summed and one double maxed. */
-void par_step_reduce(int64_t *sums, int n_sum, double *max_value);
+/* One reduction per time step: n_sum integers summed, n_max doubles maxed. */
+void par_step_reduce(int64_t *sums, int n_sum, double *max_values, int n_max);
 double par_max_double(double v);
 double par_min_double(double v);
 double par_sum_double(double v); /* diagnostics only (timers): order-dependent */

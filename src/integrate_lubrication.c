@@ -343,16 +343,12 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
         }
     }
 
-    /* positions, displacement since the last build, faults */
+    /* positions and faults */
     integrate_result *ir = &res->ires;
-    double max_d2 = 0;
     for (int i = 0; i < n; i++) {
         double sx = d->vx[i] * dt, sy = d->vy[i] * dt;
         d->x[i] += sx;
         d->y[i] += sy;
-        double ex = d->x[i] - d->x_build[i], ey = d->y[i] - d->y_build[i];
-        double d2 = ex * ex + ey * ey;
-        if (d2 > max_d2) max_d2 = d2;
         int kind = 0;
         if (!(sx * sx + sy * sy <= p->max_step * p->max_step)) kind = 4;
         else if (!(d->y[i] > p->y_min && d->y[i] < p->y_max)) kind = 3;
@@ -369,5 +365,4 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
         if (!ir->n_faults) ir->fault_kind = 6;
         ir->n_faults++;
     }
-    ir->max_displacement = sqrt(max_d2);
 }

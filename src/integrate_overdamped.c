@@ -6,7 +6,6 @@
 void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res)
 {
     const double inv_zeta = 1.0 / p->zeta, omega_f = -0.5 * p->gdot, dt = p->dt;
-    double max_d2 = 0;
     res->n_faults = 0;
     for (int i = 0; i < d->n_owned; i++) {
         double a = d->rad[i];
@@ -21,9 +20,6 @@ void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_
         double sx = vx * dt, sy = vy * dt;
         d->x[i] += sx;
         d->y[i] += sy;
-        double ex = d->x[i] - d->x_build[i], ey = d->y[i] - d->y_build[i];
-        double d2 = ex * ex + ey * ey;
-        if (d2 > max_d2) max_d2 = d2;
         int kind = 0;
         if (!(sx * sx + sy * sy <= p->max_step * p->max_step)) kind = 4;
         else if (!(d->y[i] > p->y_min && d->y[i] < p->y_max)) kind = 3;
@@ -35,5 +31,4 @@ void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_
             res->n_faults++;
         }
     }
-    res->max_displacement = sqrt(max_d2);
 }

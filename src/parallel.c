@@ -15,11 +15,11 @@ enum { TAG_TO_LEFT = 101, TAG_TO_RIGHT = 102, TAG_SIZE_LEFT = 103, TAG_SIZE_RIGH
 
 /* Step reduction payload: integer sums followed by one double max. */
 #define STEP_MAX_SUMS 64
+#define STEP_MAX_MAXES 4
 typedef struct {
     int64_t sums[STEP_MAX_SUMS];
-    double max_value;
-    int n_sum;
-    int pad;
+    double max_values[STEP_MAX_MAXES];
+    int n_sum, n_max;
 } step_payload;
 
 static void step_reduce_op(void *in, void *inout, int *len, MPI_Datatype *type)
@@ -28,7 +28,8 @@ static void step_reduce_op(void *in, void *inout, int *len, MPI_Datatype *type)
     step_payload *a = in, *b = inout;
     for (int k = 0; k < *len; k++) {
         for (int s = 0; s < a[k].n_sum; s++) b[k].sums[s] += a[k].sums[s];
-        if (a[k].max_value > b[k].max_value) b[k].max_value = a[k].max_value;
+        for (int m = 0; m < a[k].n_max; m++)
+            if (a[k].max_values[m] > b[k].max_values[m]) b[k].max_values[m] = a[k].max_values[m];
     }
 }
 
@@ -76,17 +77,20 @@ void par_sum_i64(int64_t *values, int n)
     if (n > 0) MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
 }
 
-void par_step_reduce(int64_t *sums, int n_sum, double *max_value)
+void par_step_reduce(int64_t *sums, int n_sum, double *max_values, int n_max)
 {
-    SC_CHECK(n_sum <= STEP_MAX_SUMS, "step reduction of %d sums exceeds %d", n_sum, STEP_MAX_SUMS);
+    SC_CHECK(n_sum <= STEP_MAX_SUMS && n_max <= STEP_MAX_MAXES,
+             "step reduction of %d sums and %d maxima exceeds %d and %d", n_sum, n_max,
+             STEP_MAX_SUMS, STEP_MAX_MAXES);
     step_payload local, global;
     memset(&local, 0, sizeof local);
     memcpy(local.sums, sums, (size_t)n_sum * sizeof *sums);
-    local.max_value = *max_value;
+    memcpy(local.max_values, max_values, (size_t)n_max * sizeof *max_values);
     local.n_sum = n_sum;
+    local.n_max = n_max;
     MPI_Allreduce(&local, &global, 1, g_step_type, g_step_op, MPI_COMM_WORLD);
     memcpy(sums, global.sums, (size_t)n_sum * sizeof *sums);
-    *max_value = global.max_value;
+    memcpy(max_values, global.max_values, (size_t)n_max * sizeof *max_values);
 }
 
 double par_max_double(double v)

@@ -152,6 +152,33 @@ static void rebuild(simulation *s, int *escaped)
     timers_stop(&s->tm, TIMER_NEIGHBOR);
 }
 
+/* Since the last build: the largest displacement of a disc (d_abs), and the
+ * largest departure from the affine map of the walls (d_nonaffine): the
+ * displacement field interpolated linearly in y between the two walls'
+ * displacements.  Sheared or compacting packings move mostly affinely, and
+ * only the departure (plus the affine strain across a pair) can bring a pair
+ * from outside the list into contact. */
+static void displacement_since_build(const simulation *s, double *d_abs, double *d_nonaffine)
+{
+    const walls *wl = &s->wl;
+    const disc_arrays *d = &s->d;
+    const double hb = wl->y_build[1] - wl->y_build[0];
+    const double bx = wl->X[0] - wl->X_build[0], by = wl->y[0] - wl->y_build[0];
+    const double gx = (wl->X[1] - wl->X_build[1] - bx) / hb;
+    const double gy = (wl->y[1] - wl->y_build[1] - by) / hb;
+    double a2 = 0, e2 = 0;
+    for (int i = 0; i < d->n_owned; i++) {
+        double ex = d->x[i] - d->x_build[i], ey = d->y[i] - d->y_build[i];
+        double sy = d->y_build[i] - wl->y_build[0];
+        double nx = ex - (bx + gx * sy), ny = ey - (by + gy * sy);
+        double a = ex * ex + ey * ey, e = nx * nx + ny * ny;
+        if (a > a2) a2 = a;
+        if (e > e2) e2 = e;
+    }
+    *d_abs = sqrt(a2);
+    *d_nonaffine = sqrt(e2);
+}
+
 static const char *fault_name(int kind)
 {
     switch (kind) {
@@ -220,8 +247,9 @@ int sim_step(simulation *s, const step_controls *ctl)
     int overflow = cres.overflow || (sample && sample->overflow);
     int64_t sums[5] = {cres.wall_force[0], cres.wall_force[1], cres.wall_force[2],
                        cres.wall_force[3], cres.n_faults + ires.n_faults + escaped + overflow};
-    double dmax = ires.max_displacement;
-    par_step_reduce(sums, 5, &dmax);
+    double moved[2];
+    displacement_since_build(s, &moved[0], &moved[1]);
+    par_step_reduce(sums, 5, moved, 2);
     timers_stop(&s->tm, TIMER_COMM);
     for (int k = 0; k < 4; k++) s->wall_force[k] = fixed_to_double(sums[k]);
 
@@ -275,13 +303,21 @@ int sim_step(simulation *s, const step_controls *ctl)
     halo_update(&s->halo, d);
     timers_stop(&s->tm, TIMER_COMM);
 
-    double dwall = 0;
-    for (int w = 0; w < 2; w++) {
-        double ex = wl->X[w] - wl->X_build[w], ey = wl->y[w] - wl->y_build[w];
-        double dw = sqrt(ex * ex + ey * ey);
-        if (dw > dwall) dwall = dw;
-    }
-    if (2.0 * dmax >= s->cfg.skin || dmax + dwall >= s->cfg.skin) s->need_rebuild = 1;
+    /* Rebuild when a pair from outside the lists could have come into range:
+     * two departures from the affine map (measured with the walls before
+     * this step's move, hence the 3 step_w margin) plus the affine strain g
+     * across the widest listed separation must stay below the skin; and
+     * before a disc can leave its strip by more than half a strip (it must
+     * migrate to a neighbour). */
+    double step_w = 0;
+    for (int w = 0; w < 2; w++) step_w = fmax(step_w, hypot(wl->vx[w], wl->vy[w]) * s->sched.dt);
+    const double hb = wl->y_build[1] - wl->y_build[0];
+    const double g = hypot(wl->X[1] - wl->X_build[1] - (wl->X[0] - wl->X_build[0]),
+                           wl->y[1] - wl->y_build[1] - (wl->y[0] - wl->y_build[0])) / hb;
+    const double strip = s->length_x / par_size();
+    if (2.0 * (moved[1] + 3.0 * step_w) + g * s->halo_width >= s->cfg.skin ||
+        (par_size() > 1 && moved[0] >= 0.5 * strip))
+        s->need_rebuild = 1;
     s->max_overlap = cres.max_overlap;
     return 0;
 }
