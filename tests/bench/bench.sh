@@ -21,8 +21,8 @@ steps_for() { case $1 in 1024) echo 20000;; 16384) echo 2000;; *) echo 200;; esa
 echo "# shearcell benchmark, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, $(grep -m1 'model name' /proc/cpuinfo | cut -d: -f2 | xargs)"
 echo "revision $("$BIN" --version | awk '{print $4}' | tr -d ')'), medians of $REPS alternating repetitions"
 echo
-echo "| N | mu_p | ranks | shearcell p-s/s | LAMMPS p-s/s | ratio | engine B/disc | forces | lists | integr. | comm | sampling | output |"
-echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
+echo "| N | mu_p | ranks | shearcell p-s/s | LAMMPS p-s/s | ratio | engine B/disc | forces | lists | integr. | comm | sampling | output | diagn. |"
+echo "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"
 for n in $SIZES; do
     lx=$(awk -v n="$n" 'BEGIN{printf "%d", sqrt(n)}')
     steps=$(steps_for "$n")

@@ -14,7 +14,7 @@ ours=() peer=()
 for r in $(seq "$REPS"); do
     # the default scene (1000 frictional discs); gamma0 shortened so that one
     # period is ~12k steps: the per-step work is the default scene's
-    v=$("$BIN" --set output.dir="$tmp/o$r" --set run.pre_strain=0 --set shear.gamma0=0.005 \
+    v=$("$BIN" --set output.dir="$tmp/o$r" --set run.pre_strain=0 --set shear.gamma0=0.005 --set run.strain=0.02 \
         --set run.progress_seconds=0 2>/dev/null | sed -n 's/^particle-steps\/s: //p')
     ours+=("$v")
     s=$(cd "$tmp" && lmp -in "$LMP_IN" -var nx 32 -var nsteps 20000 -log none 2>/dev/null \
