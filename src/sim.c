@@ -162,10 +162,18 @@ static void displacement_since_build(const simulation *s, double *d_abs, double 
 {
     const walls *wl = &s->wl;
     const disc_arrays *d = &s->d;
+    /* the discs have made this step's move, the walls not yet: compare with
+     * the walls moved on at their last velocity (the caller bounds the error) */
+    const double dt = s->sched.dt;
+    double X[2], Y[2];
+    for (int w = 0; w < 2; w++) {
+        X[w] = wl->X[w] + wl->vx[w] * dt;
+        Y[w] = wl->y[w] + wl->vy[w] * dt;
+    }
     const double hb = wl->y_build[1] - wl->y_build[0];
-    const double bx = wl->X[0] - wl->X_build[0], by = wl->y[0] - wl->y_build[0];
-    const double gx = (wl->X[1] - wl->X_build[1] - bx) / hb;
-    const double gy = (wl->y[1] - wl->y_build[1] - by) / hb;
+    const double bx = X[0] - wl->X_build[0], by = Y[0] - wl->y_build[0];
+    const double gx = (X[1] - wl->X_build[1] - bx) / hb;
+    const double gy = (Y[1] - wl->y_build[1] - by) / hb;
     double a2 = 0, e2 = 0;
     for (int i = 0; i < d->n_owned; i++) {
         double ex = d->x[i] - d->x_build[i], ey = d->y[i] - d->y_build[i];
@@ -284,6 +292,7 @@ int sim_step(simulation *s, const step_controls *ctl)
     }
 
     /* walls: imposed shear rate, then pressure (or prescribed) in y */
+    const double vx_prev[2] = {wl->vx[0], wl->vx[1]}, vy_prev[2] = {wl->vy[0], wl->vy[1]};
     wl->vx[WALL_BOTTOM] = -0.5 * ctl->gdot * H;
     wl->vx[WALL_TOP] = 0.5 * ctl->gdot * H;
     if (ctl->walls_follow_pressure) {
@@ -304,13 +313,15 @@ int sim_step(simulation *s, const step_controls *ctl)
     timers_stop(&s->tm, TIMER_COMM);
 
     /* Rebuild when a pair from outside the lists could have come into range:
-     * two departures from the affine map (measured with the walls before
-     * this step's move, hence the 3 step_w margin) plus the affine strain g
-     * across the widest listed separation must stay below the skin; and
-     * before a disc can leave its strip by more than half a strip (it must
-     * migrate to a neighbour). */
+     * two departures from the affine map (measured against walls moved at
+     * their previous velocity: the 3 step_w margin covers the change of wall
+     * velocity in this step) plus the affine strain g across the widest
+     * listed separation must stay below the skin; and before a disc can
+     * leave its strip by more than half a strip (it must migrate to a
+     * neighbour). */
     double step_w = 0;
-    for (int w = 0; w < 2; w++) step_w = fmax(step_w, hypot(wl->vx[w], wl->vy[w]) * s->sched.dt);
+    for (int w = 0; w < 2; w++)
+        step_w = fmax(step_w, hypot(wl->vx[w] - vx_prev[w], wl->vy[w] - vy_prev[w]) * s->sched.dt);
     const double hb = wl->y_build[1] - wl->y_build[0];
     const double g = hypot(wl->X[1] - wl->X_build[1] - (wl->X[0] - wl->X_build[0]),
                            wl->y[1] - wl->y_build[1] - (wl->y[0] - wl->y_build[0])) / hb;
