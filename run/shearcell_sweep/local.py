@@ -271,15 +271,15 @@ def run_queue(sd, jobs=None, ranks=None, launcher="auto", retry_failed=False, on
     ranks = ranks or sd.ranks
     ncpu = os.cpu_count() or 1
     jobs = jobs or max(1, ncpu // ranks)
-    todo, skipped = [], []
+    to_run, skipped = [], []
     for p in sd.select(only):
         st = state(p["path"])
         if st == "done" or (st == "failed" and not retry_failed):
             skipped.append((p, st))
         else:
-            todo.append(p)
+            to_run.append(p)
     if max_points is not None:
-        todo = todo[:max_points]
+        to_run = to_run[:max_points]
     for p, st in skipped:
         print(f"[{p['index']}] {p['name']}: {st}, skipped" + (" (--retry-failed reruns it)" if st == "failed" else ""),
               file=out, flush=True)
@@ -297,7 +297,7 @@ def run_queue(sd, jobs=None, ranks=None, launcher="auto", retry_failed=False, on
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)}
     failed = 0
     try:
-        queue = list(todo)
+        queue = list(to_run)
         while queue or running:
             while queue and len(running) < jobs and not stop.is_set():
                 p = queue.pop(0)
@@ -333,7 +333,7 @@ def run_queue(sd, jobs=None, ranks=None, launcher="auto", retry_failed=False, on
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-    unfinished = [p for p in todo if state(p["path"]) not in ("done", "failed")]
+    unfinished = [p for p in to_run if state(p["path"]) not in ("done", "failed")]
     if stop.is_set() or unfinished:
         print("shearcell-sweep: interrupted; run the same command again to resume "
               "(finished points are skipped, checkpointed ones restart)", file=out, flush=True)
