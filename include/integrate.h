@@ -22,7 +22,7 @@ typedef struct {
 typedef struct {
     int n_faults;
     long long fault_gid;
-    int fault_kind;          /* 3: escaped the channel, 4: runaway step */
+    int fault_kind;          /* 3: escaped the channel, 4: runaway step, 8: non-finite x */
 } integrate_result;
 
 void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res);

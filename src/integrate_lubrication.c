@@ -352,6 +352,7 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
         int kind = 0;
         if (!(sx * sx + sy * sy <= p->max_step * p->max_step)) kind = 4;
         else if (!(d->y[i] > p->y_min && d->y[i] < p->y_max)) kind = 3;
+        else if (!isfinite(d->x[i])) kind = 8;
         else if (!ok) kind = 7;
         if (kind) {
             if (!ir->n_faults) {

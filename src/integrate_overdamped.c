@@ -23,6 +23,7 @@ void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_
         int kind = 0;
         if (!(sx * sx + sy * sy <= p->max_step * p->max_step)) kind = 4;
         else if (!(d->y[i] > p->y_min && d->y[i] < p->y_max)) kind = 3;
+        else if (!isfinite(d->x[i])) kind = 8;
         if (kind) {
             if (!res->n_faults) {
                 res->fault_gid = d->gid[i];

@@ -197,6 +197,7 @@ static const char *fault_name(int kind)
     case 5: return "disc jumped further than one strip";
     case 6: return "sum too large for the fixed-point accumulators";
     case 7: return "lubrication solve did not converge";
+    case 8: return "non-finite position";
     default: return "unknown";
     }
 }

@@ -95,6 +95,28 @@ static void test_drag_coefficients(void **state)
     discs_free(&d);
 }
 
+/* A disc whose x is not finite is a fault even with no force on it (a disc
+ * with no partners would otherwise carry the NaN until the next rebuild). */
+static void test_nonfinite_position_is_a_fault(void **state)
+{
+    (void)state;
+    disc_arrays d;
+    discs_init(&d);
+    ts_push_disc(&d, 0, 1.0, 2.0, 0.5, 0, 0);
+    ts_push_disc(&d, 1, 4.0, 6.0, 0.5, 1, 0);
+    d.n_owned = 2;
+    for (int i = 0; i < 2; i++) d.fx[i] = d.fy[i] = d.tq[i] = 0.0;
+    d.x[1] = NAN;
+    overdamped_params p = {.dt = 1e-3, .zeta = 40.0, .zeta_r_coeff = 50.0, .y_min = -100,
+                           .y_max = 100, .max_step = 1.0};
+    integrate_result res;
+    integrate_overdamped(&d, &p, &res);
+    assert_int_equal(res.n_faults, 1);
+    assert_int_equal(res.fault_kind, 8);
+    assert_int_equal(res.fault_gid, 1);
+    discs_free(&d);
+}
+
 /* The same law inside sim_step, with the engine's own zeta and zeta_r: two
  * overlapping discs (friction on) between far walls, sheared.  After the
  * second step the springs are non-zero (the first step set the discs moving
@@ -142,6 +164,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_free_disc_follows_flow),
         cmocka_unit_test(test_drag_coefficients),
         cmocka_unit_test(test_drag_inside_step),
+        cmocka_unit_test(test_nonfinite_position_is_a_fault),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     par_finalize();
