@@ -6,6 +6,8 @@
 #ifndef SHEARCELL_INTEGRATE_H
 #define SHEARCELL_INTEGRATE_H
 
+#include <math.h>
+
 #include "discs.h"
 
 typedef struct {
@@ -26,5 +28,25 @@ typedef struct {
 } integrate_result;
 
 void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res);
+
+/* Fault of one disc's move by (sx, sy) to (x, y), 0 if none; shared by both schemes. */
+static inline int integrate_move_fault(double max_step, double y_min, double y_max, double sx,
+                                       double sy, double x, double y)
+{
+    if (!(sx * sx + sy * sy <= max_step * max_step)) return 4;
+    if (!(y > y_min && y < y_max)) return 3;
+    if (!isfinite(x)) return 8;
+    return 0;
+}
+
+/* Counts a fault, keeping the first one's disc and kind. */
+static inline void integrate_record_fault(integrate_result *res, long long gid, int kind)
+{
+    if (!res->n_faults) {
+        res->fault_gid = gid;
+        res->fault_kind = kind;
+    }
+    res->n_faults++;
+}
 
 #endif

@@ -349,18 +349,9 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
         double sx = d->vx[i] * dt, sy = d->vy[i] * dt;
         d->x[i] += sx;
         d->y[i] += sy;
-        int kind = 0;
-        if (!(sx * sx + sy * sy <= p->max_step * p->max_step)) kind = 4;
-        else if (!(d->y[i] > p->y_min && d->y[i] < p->y_max)) kind = 3;
-        else if (!isfinite(d->x[i])) kind = 8;
-        else if (!ok) kind = 7;
-        if (kind) {
-            if (!ir->n_faults) {
-                ir->fault_gid = d->gid[i];
-                ir->fault_kind = kind;
-            }
-            ir->n_faults++;
-        }
+        int kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, sx, sy, d->x[i], d->y[i]);
+        if (!kind && !ok) kind = 7;
+        if (kind) integrate_record_fault(ir, d->gid[i], kind);
     }
     if (overflow) {
         if (!ir->n_faults) ir->fault_kind = 6;

@@ -20,16 +20,7 @@ void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_
         double sx = vx * dt, sy = vy * dt;
         d->x[i] += sx;
         d->y[i] += sy;
-        int kind = 0;
-        if (!(sx * sx + sy * sy <= p->max_step * p->max_step)) kind = 4;
-        else if (!(d->y[i] > p->y_min && d->y[i] < p->y_max)) kind = 3;
-        else if (!isfinite(d->x[i])) kind = 8;
-        if (kind) {
-            if (!res->n_faults) {
-                res->fault_gid = d->gid[i];
-                res->fault_kind = kind;
-            }
-            res->n_faults++;
-        }
+        int kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, sx, sy, d->x[i], d->y[i]);
+        if (kind) integrate_record_fault(res, d->gid[i], kind);
     }
 }
