@@ -221,6 +221,20 @@ static char *read_attr_string(reader *r, hid_t f, const char *name)
 
 /* Reads a 1-D dataset of exactly `rows` elements of the expected class,
  * checks its checksum (and finiteness for floats). */
+/* Length of a 1-D dataset; -1 if it is missing or not 1-D. */
+static int64_t dataset_length_1d(hid_t f, const char *name)
+{
+    hid_t ds = H5Dopen2(f, name, H5P_DEFAULT);
+    if (ds < 0) return -1;
+    hsize_t dim = 0;
+    hid_t sp = H5Dget_space(ds);
+    int ok = H5Sget_simple_extent_ndims(sp) == 1;
+    if (ok) H5Sget_simple_extent_dims(sp, &dim, NULL);
+    H5Sclose(sp);
+    H5Dclose(ds);
+    return ok ? (int64_t)dim : -1;
+}
+
 static void *read_1d(reader *r, hid_t f, const char *name, int is_float, int64_t rows)
 {
     if (r->failed) return NULL;
@@ -320,20 +334,13 @@ int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg
     free(wy); free(wX); free(wvx); free(wvy);
     static const char *wn[2] = {"/walls/diameter_bottom", "/walls/diameter_top"};
     for (int w = 0; w < 2 && !r.failed; w++) {
-        hid_t ds = H5Dopen2(f, wn[w], H5P_DEFAULT);
-        hsize_t dim = 0;
-        if (ds >= 0) {
-            hid_t sp = H5Dget_space(ds);
-            if (H5Sget_simple_extent_ndims(sp) == 1) H5Sget_simple_extent_dims(sp, &dim, NULL);
-            H5Sclose(sp);
-            H5Dclose(ds);
-        }
-        if (dim < 2 || dim > (hsize_t)1 << 30) {
+        int64_t dim = dataset_length_1d(f, wn[w]);
+        if (dim < 2 || dim > (int64_t)1 << 30) {
             fail(&r, "dataset '%s' is missing or has an implausible size", wn[w]);
             break;
         }
         cd->n_wall[w] = (int)dim;
-        cd->wall_diam[w] = read_1d(&r, f, wn[w], 1, (int64_t)dim);
+        cd->wall_diam[w] = read_1d(&r, f, wn[w], 1, dim);
         for (int k = 0; !r.failed && k < cd->n_wall[w]; k++)
             if (!(cd->wall_diam[w][k] > 0)) fail(&r, "%s[%d] is not positive", wn[w], k);
     }
@@ -356,14 +363,11 @@ int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg
             read_attr_int(&r, g, "n_total", &nt);
             H5Gclose(g);
         }
-        hid_t ds = r.failed ? -1 : H5Dopen2(f, "/snapshots/index", H5P_DEFAULT);
-        hsize_t dim = 0;
-        if (ds >= 0) {
-            hid_t sp = H5Dget_space(ds);
-            if (H5Sget_simple_extent_ndims(sp) == 1) H5Sget_simple_extent_dims(sp, &dim, NULL);
-            H5Sclose(sp);
-            H5Dclose(ds);
-        } else fail(&r, "dataset '/snapshots/index' is missing");
+        int64_t dim = r.failed ? 0 : dataset_length_1d(f, "/snapshots/index");
+        if (dim < 0) {
+            fail(&r, "dataset '/snapshots/index' is missing");
+            dim = 0;
+        }
         cd->cat.index = read_1d(&r, f, "/snapshots/index", 0, (int64_t)dim);
         cd->cat.time = read_1d(&r, f, "/snapshots/time", 1, (int64_t)dim);
         cd->cat.n_contacts = read_1d(&r, f, "/snapshots/n_contacts", 0, (int64_t)dim);
