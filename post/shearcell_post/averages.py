@@ -76,11 +76,36 @@ def _check_finite(run, rows):
             raise BadInput(f"{run.path}: dataset '{name}' has {bad} non-finite values in the measured window")
 
 
-def select_window(run: Run, block_strain: float = 1.0) -> Window:
-    """Drop the pre-shear, keep whole periods (oscillatory) and define blocks."""
+def skip_strain(run: Run, meas: np.ndarray, from_strain: float, notes: list) -> np.ndarray:
+    """Drop the measured samples in the first `from_strain` absolute strain of
+    the measured stretch (the window then starts at the first sample with
+    strain_abs - strain_abs[first measured] >= from_strain). Oscillatory runs
+    skip whole periods: ceil(from_strain / (4 gamma0)) of them."""
+    if not from_strain or from_strain <= 0:
+        return meas
     a = run.attrs
-    meas = _measured_rows(run)
+    if run.mode == "oscillatory":
+        spp = a["samples_per_period"]
+        k = int(math.ceil(from_strain / (4.0 * a["gamma0"]) - 1e-9))
+        out = meas[k * spp:]
+        what = f"{k} period(s)"
+    else:
+        s = run.data["strain_abs"][meas]
+        out = meas[s - s[0] >= from_strain - 1e-9 * max(1.0, from_strain)]
+        what = f"{meas.size - out.size} samples"
+    if out.size == 0:
+        raise BadInput(f"{run.path}: --from-strain {from_strain:g} leaves no measured sample "
+                       f"(measured stretch: {run.data['strain_abs'][meas[-1]] - run.data['strain_abs'][meas[0]]:.4g} strain)")
+    notes.append(f"window starts {from_strain:g} strain into the measured stretch ({what} skipped)")
+    return out
+
+
+def select_window(run: Run, block_strain: float = 1.0, from_strain: float = 0.0) -> Window:
+    """Drop the pre-shear (and the first `from_strain` measured strain), keep
+    whole periods (oscillatory) and define blocks."""
+    a = run.attrs
     notes = []
+    meas = skip_strain(run, _measured_rows(run), from_strain, notes)
     if run.mode == "oscillatory":
         spp = a["samples_per_period"]
         omega, gamma0 = a["omega"], a["gamma0"]

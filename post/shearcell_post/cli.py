@@ -72,7 +72,7 @@ def _print_summary(s, out):
 
 def cmd_summary(args):
     from .summary import summarize
-    s = summarize(args.run, block_strain=args.block_strain, p_tol=args.p_tol)
+    s = summarize(args.run, block_strain=args.block_strain, p_tol=args.p_tol, from_strain=args.from_strain)
     for n in s["notes"]:
         _err(f"note: {s['run']}: {n}")
     if not s["steady_state"]:
@@ -91,7 +91,7 @@ def cmd_table(args):
     rows = []
     for run in args.runs:
         try:
-            s = summarize(run, block_strain=args.block_strain, p_tol=args.p_tol)
+            s = summarize(run, block_strain=args.block_strain, p_tol=args.p_tol, from_strain=args.from_strain)
         except BadInput as exc:
             if args.skip_bad:
                 _err(f"skipped: {exc}")
@@ -198,6 +198,10 @@ def build_parser():
                         help="steady runs: absolute strain per error block (default 1)")
         sp.add_argument("--p-tol", type=float, default=0.01,
                         help="tolerance floor for |<P> - P_ext| (default 0.01)")
+        sp.add_argument("--from-strain", type=float, default=0.0, metavar="S",
+                        help="skip the first S absolute strain of the measured stretch (steady: samples; "
+                             "oscillatory: ceil(S/(4 gamma0)) whole periods), e.g. a drift before a "
+                             "continued run reached steady state (default 0)")
 
     sp = sub.add_parser("summary", help="averages, errors, steady-state check, harmonics, fabric of one run")
     sp.add_argument("run", metavar="RUN_DIR", help="run directory holding timeseries.h5 (or the file)")

@@ -21,12 +21,13 @@ def _f(x):
     return x if math.isfinite(x) else None
 
 
-def summarize(run_dir, block_strain=1.0, p_tol=steady.P_TOL, alpha=steady.ALPHA, run=None):
+def summarize(run_dir, block_strain=1.0, p_tol=steady.P_TOL, alpha=steady.ALPHA, run=None,
+              from_strain=0.0):
     """-> summary dict (JSON-ready: NaN -> None). Raises io.BadInput."""
     run = run if run is not None else read_run(run_dir)
     a = run.attrs
     notes = list(run.notes)
-    win = averages.select_window(run, block_strain=block_strain)
+    win = averages.select_window(run, block_strain=block_strain, from_strain=from_strain)
     notes.extend(win.notes)
     osc = run.mode == "oscillatory"
     s = {
@@ -39,7 +40,7 @@ def summarize(run_dir, block_strain=1.0, p_tol=steady.P_TOL, alpha=steady.ALPHA,
         "n_periods": win.n_periods, "strain_used": win.strain_used,
         "n_samples_measured": win.n_measured, "n_samples_used": win.n,
         "trimmed": win.trimmed, "trimmed_samples": win.trimmed_samples,
-        "n_error_blocks": len(win.blocks),
+        "n_error_blocks": len(win.blocks), "from_strain": float(from_strain or 0.0),
     }
     if osc:
         vals, errs = averages.oscillatory_averages(run, win, notes)
