@@ -47,6 +47,9 @@ typedef struct {
     /* [measure] */
     double bulk_margin;
     int64_t fabric_bins;
+    /* [pressure] a step of the imposed pressure (docs/model.md) */
+    double pressure_step_factor; /* P_ext after the step over P_ext before (1: no step) */
+    double pressure_step_strain; /* absolute strain of the step (0: none) */
     /* [safety] */
     double max_overlap;
     /* [output] */

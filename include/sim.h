@@ -38,6 +38,10 @@ typedef struct {
     int64_t step;           /* steps since shear start */
     double wall_force[4];   /* last step: bottom fx, fy, top fx, fy */
     double max_overlap;     /* last step, all ranks */
+    double max_overlap_run; /* largest max_overlap since it was last reset (sim_create, run_shear) */
+    double p_ext;           /* imposed pressure on the walls this step (1, or pressure.step_factor after the step) */
+    double prep_phi;        /* packing fraction the preparation's compression reached */
+    int prep_jammed;        /* 1: compression stopped early, the packing jammed (sim_create) */
     timers tm;
     lub_workspace lub;      /* scheme 2 scratch */
     lub_result lub_last;    /* scheme 2: the last step's solve (iterations, smallest gap) */

@@ -53,6 +53,8 @@ static const key_spec KEYS[] = {
     {"run", "progress_seconds", K_DOUBLE, OFF(progress_seconds), "10", 0, INF, 0, 1, "s", "wall seconds between progress lines (0: none)"},
     {"measure", "bulk_margin", K_DOUBLE, OFF(bulk_margin), "5", 0, INF, 0, 1, "d", "layers excluded next to each wall"},
     {"measure", "fabric_bins", K_INT, OFF(fabric_bins), "36", 1, 3600, 0, 0, "1", "contact-angle bins over [0, pi)"},
+    {"pressure", "step_factor", K_DOUBLE, OFF(pressure_step_factor), "1", 0.1, 10, 0, 0, "P_ext", "imposed wall pressure after the step, in units of the initial P_ext (1: no step; docs/model.md)"},
+    {"pressure", "step_strain", K_DOUBLE, OFF(pressure_step_strain), "0", 0, INF, 0, 1, "1", "absolute strain at which the pressure steps to step_factor (0: no step)"},
     {"safety", "max_overlap", K_DOUBLE, OFF(max_overlap), "0.1", 0, 1, 1, 1, "d", "overlap that stops the run as numerical trouble"},
     {"output", "dir", K_STRING, OFF(dir), "shearcell-out", 0, 0, 0, 0, "", "output directory (never overwritten without --force)"},
     {"output", "snapshot_strain", K_DOUBLE, OFF(snapshot_strain), "0.5", 0, INF, 0, 1, "1", "absolute strain between HDF5 snapshots + XDMF (0: no snapshots)"},
@@ -356,6 +358,10 @@ void config_validate(const sc_config *c, int n_ranks, config_errors *errs)
     if (c->length_x < 2.0 * halo + 1e-12)
         config_errors_add(errs, "system.length_x = %g is too short (allowed: >= %.3g, twice the "
                                 "interaction range plus skin)", c->length_x, 2.0 * halo);
+    if (c->pressure_step_factor != 1.0 && !(c->pressure_step_strain > 0))
+        config_errors_add(errs, "pressure.step_factor = %g needs pressure.step_strain > 0, the absolute "
+                                "strain at which P_ext changes (allowed: step_factor = 1 with step_strain = 0 "
+                                "for no step)", c->pressure_step_factor);
     /* The bulk region must exist: estimate H from the start packing. */
     double p = c->polydispersity;
     double mean_area = M_PI / 4.0 * (1.0 + p * p / 3.0);

@@ -378,8 +378,10 @@ int main(int argc, char **argv)
     if (status == EXIT_NUMERICAL) run_fault_dump(&sim, cfg.dir, 0, 0);
     if (status) finish(status);
     if (root)
-        fprintf(stderr, "shearcell: packing ready in %.1f s (H %.3f); dt/t0 %.4g, %lld steps per sample, %lld samples\n",
-                par_wtime() - t_prep, walls_height(&sim.wl), sim.sched.dt / config_t0(&cfg),
+        fprintf(stderr, "shearcell: packing ready in %.1f s (H %.3f, phi %.4g, largest overlap while preparing %.3g d); "
+                        "dt/t0 %.4g, %lld steps per sample, %lld samples\n",
+                par_wtime() - t_prep, walls_height(&sim.wl), sim.prep_phi, sim.max_overlap_run,
+                sim.sched.dt / config_t0(&cfg),
                 (long long)sim.sched.steps_per_sample, (long long)sim.sched.n_samples);
 
     if (root) {
@@ -408,6 +410,8 @@ shear:
     if (root) {
         fprintf(stderr, "shearcell: %lld steps in %.2f s, %lld neighbour-list builds\n", stats.steps,
                 stats.loop_seconds, (long long)sim.n_rebuilds);
+        fprintf(stderr, "shearcell: largest overlap during shear: %.6g d (last step %.6g d; safety.max_overlap %g)\n",
+                sim.max_overlap_run, sim.max_overlap, cfg.max_overlap);
         if (stats.n_snapshots)
             fprintf(stderr, "shearcell: snapshots: %d written, %.3f MB in %.3f s (%.1f MB/s), %.2f%% of the loop\n",
                     stats.n_snapshots, stats.snapshot_bytes / 1e6, stats.snapshot_seconds,

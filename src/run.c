@@ -116,6 +116,16 @@ static void parse_nan_hook(long long *step, long long *gid)
     if (*end == ':') *gid = strtoll(end + 1, NULL, 10);
 }
 
+/* Imposed wall pressure for the step starting at time t: P_ext = 1 until the
+ * absolute strain reaches pressure.step_strain, pressure.step_factor from
+ * then on (docs/model.md).  A function of t alone, so a restart needs no state. */
+static double run_p_ext(const simulation *s, double t)
+{
+    const sc_config *c = &s->cfg;
+    if (!(c->pressure_step_strain > 0)) return 1.0;
+    return shear_abs_strain(&s->sched, t) >= c->pressure_step_strain - 1e-12 ? c->pressure_step_factor : 1.0;
+}
+
 int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapshot_catalog *cat,
               run_stats *stats)
 {
@@ -130,6 +140,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
     sample_values sv = {.fabric_count = fabric, .fabric_fn = fabric + nb, .fabric_ft = fabric + 2 * nb};
     memset(&s->tm, 0, sizeof s->tm); /* time the shear loop only */
     memset(stats, 0, sizeof *stats);
+    s->max_overlap_run = 0; /* the largest overlap of this run's shear steps */
     const double t0 = par_wtime();
     double last_progress = t0, last_checkpoint = t0;
     int rc = 0;
@@ -150,6 +161,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
                             nan_gid, nan_step);
                     s->d.x[i] = NAN;
                 }
+        s->p_ext = run_p_ext(s, t);
         rc = sim_step(s, &ctl);
         if (rc) break;
         s->step = n + 1;

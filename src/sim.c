@@ -19,6 +19,9 @@
  * without drag, friction off; then PREP_RELAX_STEPS with the walls still. */
 #define PREP_DH_PER_STEP 6e-5 /* relative: dH/H per step, the same for any N */
 #define PREP_RELAX_STEPS 2000
+/* jammed before phi_start: wall pressure (P_ext) and overlap (fraction of safety.max_overlap) */
+#define PREP_JAM_PRESSURE 10.0
+#define PREP_JAM_OVERLAP 0.5
 
 static void sim_common_init(simulation *s, const sc_config *c)
 {
@@ -41,6 +44,7 @@ static void sim_common_init(simulation *s, const sc_config *c)
     s->cp.friction = c->mu_p > 0;
     s->cp.max_overlap = c->max_overlap;
     s->need_rebuild = 1;
+    s->p_ext = 1.0;
 }
 
 void sim_setup_direct(simulation *s, const sc_config *c, int64_t n, const double *x,
@@ -256,9 +260,10 @@ int sim_step(simulation *s, const step_controls *ctl)
     int overflow = cres.overflow || (sample && sample->overflow);
     int64_t sums[5] = {cres.wall_force[0], cres.wall_force[1], cres.wall_force[2],
                        cres.wall_force[3], cres.n_faults + ires.n_faults + escaped + overflow};
-    double moved[2];
+    double moved[3];
     displacement_since_build(s, &moved[0], &moved[1]);
-    par_step_reduce(sums, 5, moved, 2);
+    moved[2] = cres.max_overlap; /* the step's largest overlap, all ranks */
+    par_step_reduce(sums, 5, moved, 3);
     timers_stop(&s->tm, TIMER_COMM);
     for (int k = 0; k < 4; k++) s->wall_force[k] = fixed_to_double(sums[k]);
 
@@ -297,7 +302,7 @@ int sim_step(simulation *s, const step_controls *ctl)
     wl->vx[WALL_BOTTOM] = -0.5 * ctl->gdot * H;
     wl->vx[WALL_TOP] = 0.5 * ctl->gdot * H;
     if (ctl->walls_follow_pressure) {
-        const double load = 1.0 * s->length_x; /* P_ext L_x */
+        const double load = s->p_ext * s->length_x; /* P_ext L_x */
         wl->vy[WALL_BOTTOM] = (s->wall_force[1] + load) / wl->zeta_w[WALL_BOTTOM];
         wl->vy[WALL_TOP] = (s->wall_force[3] - load) / wl->zeta_w[WALL_TOP];
     } else {
@@ -330,7 +335,8 @@ int sim_step(simulation *s, const step_controls *ctl)
     if (2.0 * (moved[1] + 3.0 * step_w) + g * s->halo_width >= s->cfg.skin ||
         (par_size() > 1 && moved[0] >= 0.5 * strip))
         s->need_rebuild = 1;
-    s->max_overlap = cres.max_overlap;
+    s->max_overlap = moved[2];
+    if (moved[2] > s->max_overlap_run) s->max_overlap_run = moved[2];
     return 0;
 }
 
@@ -353,6 +359,9 @@ int sim_create(simulation *s, const sc_config *c)
     /* compress to the start packing fraction, walls approaching symmetrically */
     step_controls ctl = {.gdot = 0, .walls_follow_pressure = 0, .compaction = 1, .friction = 0,
                          .force_overdamped = 1};
+    /* disc area, from the scene's h_target = (area / phi_start + wall area) / L_x */
+    const double disc_area = config_phi_start(c) * (c->length_x * h_target - walls_inner_area(&s->wl));
+    s->max_overlap_run = 0;
     while (walls_height(&s->wl) > h_target) {
         double remaining = walls_height(&s->wl) - h_target;
         double dh = PREP_DH_PER_STEP * walls_height(&s->wl);
@@ -362,7 +371,28 @@ int sim_create(simulation *s, const sc_config *c)
         int rc = sim_step(s, &ctl);
         if (rc) return rc;
         if (remaining < dh) break;
+        /* A phi_start above jamming: the walls meet a solid packing and every
+         * further step only deepens the overlaps, until safety.max_overlap
+         * stops the run.  Stop compressing once the packing resists (wall
+         * pressure PREP_JAM_PRESSURE P_ext) and its largest overlap reached
+         * PREP_JAM_OVERLAP of safety.max_overlap; shear under P_ext then lets
+         * the walls push out (docs/stability.md).  Both values are all-rank
+         * reductions, so every rank stops at the same step. */
+        const double p_walls = (s->wall_force[3] - s->wall_force[1]) / (2.0 * s->length_x);
+        if (p_walls > PREP_JAM_PRESSURE && s->max_overlap > PREP_JAM_OVERLAP * c->max_overlap) {
+            s->prep_jammed = 1;
+            break;
+        }
     }
+    s->prep_phi = disc_area / (s->length_x * walls_height(&s->wl) - walls_inner_area(&s->wl));
+    if (s->prep_jammed && par_rank() == 0)
+        fprintf(stderr, "shearcell: note: system.phi_start = %.4g lies above the jamming point of this "
+                        "packing: compression stopped at phi = %.4g, where the wall pressure reached "
+                        "%.3g P_ext and the largest overlap %.3g d (%.0f%% of safety.max_overlap = %g); "
+                        "under P_ext the walls push out\n",
+                config_phi_start(c), s->prep_phi,
+                (s->wall_force[3] - s->wall_force[1]) / (2.0 * s->length_x), s->max_overlap,
+                100 * PREP_JAM_OVERLAP, c->max_overlap);
     step_controls relax = {.gdot = 0, .walls_follow_pressure = 0, .compaction = 0, .friction = 0,
                            .force_overdamped = 1};
     for (int k = 0; k < PREP_RELAX_STEPS; k++) {

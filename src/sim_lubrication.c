@@ -47,7 +47,7 @@ void sim_lubrication_step(simulation *s, const step_controls *ctl, const overdam
         /* zeta_w V = F_y(contacts, all ranks) + F_y(lubrication) +/- P_ext L_x */
         int64_t f[2] = {cres->wall_force[1], cres->wall_force[3]};
         par_sum_i64(f, 2);
-        const double load = 1.0 * s->length_x;
+        const double load = s->p_ext * s->length_x; /* P_ext L_x */
         lp.wall_rhs[0] = fixed_to_double(f[0]) + load;
         lp.wall_rhs[1] = fixed_to_double(f[1]) - load;
         for (int w = 0; w < 2; w++) {

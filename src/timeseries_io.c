@@ -112,6 +112,8 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
     h5_attr_double(file, "sample_strain", s->mode == SHEAR_STEADY ? c->sample_strain : 0.0);
     h5_attr_int(file, "n_fabric_bins", w->n_bins);
     h5_attr_double(file, "bulk_margin", c->bulk_margin);
+    h5_attr_double(file, "pressure_step_factor", c->pressure_step_factor);
+    h5_attr_double(file, "pressure_step_strain", c->pressure_step_strain);
 
     for (int k = 0; k < N_COLUMNS; k++)
         w->columns[k] = create_growing(file, COLUMNS[k].name, H5T_IEEE_F64LE, 0, COLUMNS[k].units,
