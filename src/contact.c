@@ -59,56 +59,140 @@ static void record_fault(contact_result *res, int kind, int64_t gid, double valu
     res->n_faults++;
 }
 
+/* Entries k_begin..k_end-1 of owned disc i, one by one, added to f (fx, fy,
+ * torque); sample steps also add the bulk sums. */
+static void entries_scalar(disc_arrays *d, neighbor_list *nl, const contact_params *p,
+                           sample_accum *sample, contact_result *res, int i, int k_begin,
+                           int k_end, double f[3])
+{
+    const double L = p->length_x;
+    double *restrict xi_all = p->friction ? nl->xi : NULL;
+    const double *restrict X = d->x, *restrict Y = d->y;
+    const double xi_ = d->x[i], yi = d->y[i], ai = d->rad[i];
+    const double vxi = d->vx[i], vyi = d->vy[i], wi = d->w[i];
+    const int64_t gi = d->gid[i];
+    const int in_bulk = sample && yi > sample->y_lo && yi < sample->y_hi;
+    for (int k = k_begin; k < k_end; k++) {
+        int j = nl->idx[k];
+        double dx = periodic_dx(X[j] - xi_, L), dy = Y[j] - yi;
+        pair_force pf;
+        if (!contact_pair(p, dx, dy, ai, d->rad[j], vxi, vyi, wi, d->vx[j], d->vy[j], d->w[j],
+                          xi_all ? &xi_all[k] : NULL, &pf))
+            continue;
+        f[0] += pf.fx;
+        f[1] += pf.fy;
+        f[2] += pf.torque_i;
+        if (pf.delta > res->max_overlap) res->max_overlap = pf.delta;
+        if (pf.delta > p->max_overlap) record_fault(res, 1, gi, pf.delta);
+        int64_t gj = d->gid[j];
+        int is_wall = gj >= p->first_wall_gid;
+        if (is_wall) {
+            int w = gj >= p->first_top_gid ? 2 : 0; /* force by i on the wall: -f */
+            res->wall_force[w] += fixed_from_double(-pf.fx, &res->overflow);
+            res->wall_force[w + 1] += fixed_from_double(-pf.fy, &res->overflow);
+        }
+        if (sample) {
+            if (in_bulk) {
+                sample->v[ACC_CONTACTS] += 1;
+                sample->v[ACC_SLIDING] += pf.sliding;
+            }
+            if (gi < gj) { /* each contact once; walls are never owners */
+                double cy = yi + (ai - 0.5 * pf.delta) * pf.ny;
+                sample_add_pair(sample, -pf.fx, -pf.fy, dx, dy, cy, pf.nx, pf.ny, pf.fn, pf.ft);
+            }
+        }
+    }
+}
+
+/* Stores disc i's sums; a non-finite one is a fault. */
+static void store_disc(disc_arrays *d, contact_result *res, int i, const double f[3])
+{
+    /* x - x is 0 for finite x and NaN otherwise: one test for all three */
+    if (!((f[0] - f[0]) + (f[1] - f[1]) + (f[2] - f[2]) == 0)) record_fault(res, 2, d->gid[i], f[0]);
+    d->fx[i] = f[0];
+    d->fy[i] = f[1];
+    d->tq[i] = f[2];
+}
+
+/* The stepping kernel (every step that does not sample): the arithmetic of
+ * contact_pair without data-dependent branches.  Whether a list entry is in
+ * contact is a 0/1 factor on its force (an entry out of contact adds a zero,
+ * which leaves the sum unchanged, and resets its spring), and the Coulomb cap
+ * is a min/max: the sliding test of the scalar loop mispredicts about one
+ * contact in three, the contact test one entry in two.  Same bits as
+ * the sampling loop, entries_scalar (tested).  Wall partners have the largest ids, so they
+ * close each disc's list; they go through the scalar path, which also adds
+ * their force to the walls' fixed-point sums. */
+static void disc_forces_stepping(disc_arrays *d, neighbor_list *nl, const contact_params *p,
+                                 contact_result *res, int i)
+{
+    const double *restrict X = d->x, *restrict Y = d->y, *restrict R = d->rad;
+    const double *restrict VX = d->vx, *restrict VY = d->vy, *restrict W = d->w;
+    const int *restrict idx = nl->idx;
+    double *restrict xi = p->friction ? nl->xi : NULL;
+    const double L = p->length_x, inv_L = 1.0 / L, kn = p->kn, kt = p->kt, dt = p->dt;
+    const double mu_over_kt = p->mu_p / p->kt;
+    const double xi_ = X[i], yi = Y[i], ai = R[i], vxi = VX[i], vyi = VY[i], wi = W[i];
+    const int k0 = nl->start[i], k1 = nl->start[i + 1];
+    int kw = k1; /* first wall entry */
+    while (kw > k0 && d->gid[idx[kw - 1]] >= p->first_wall_gid) kw--;
+    double fx = 0, fy = 0, tq = 0, dmax = 0;
+    for (int k = k0; k < kw; k++) {
+        const int j = idx[k];
+        double dx = X[j] - xi_;
+        dx = dx - L * rint(dx * inv_L);
+        const double dy = Y[j] - yi, rs = ai + R[j];
+        const double r2 = dx * dx + dy * dy;
+        const double on = r2 < rs * rs; /* 1 in contact, else 0: a factor, not a branch */
+        const double r = sqrt(r2), inv_r = 1.0 / r;
+        const double nx = dx * inv_r, ny = dy * inv_r;
+        const double delta = rs - r, fn = kn * delta;
+        double fxk = -fn * nx, fyk = -fn * ny, ft = 0.0;
+        if (xi) { /* the same for every entry: predicted */
+            const double tx = -ny, ty = nx;
+            const double vt = (vxi - VX[j]) * tx + (vyi - VY[j]) * ty + (ai * wi + R[j] * W[j]);
+            double sp = xi[k] + vt * dt;
+            const double cap = mu_over_kt * fn;
+            sp = cap < sp ? cap : sp; /* minsd/maxsd: copysign(cap, sp) when |sp| > cap */
+            sp = -cap > sp ? -cap : sp;
+            sp *= on; /* out of contact: the spring is deleted */
+            xi[k] = sp;
+            ft = -kt * sp;
+            fxk += ft * tx;
+            fyk += ft * ty;
+        }
+        fx += fxk * on;
+        fy += fyk * on;
+        tq += ai * ft;
+        const double dk = delta * on;
+        dmax = dk > dmax ? dk : dmax;
+    }
+    if (dmax > res->max_overlap) res->max_overlap = dmax;
+    if (dmax > p->max_overlap) /* name the contacts (rare: the run stops) */
+        for (int k = k0; k < kw; k++) {
+            int j = idx[k];
+            double dx = periodic_dx(X[j] - xi_, L), dy = Y[j] - yi, rs = ai + R[j];
+            double delta = rs - sqrt(dx * dx + dy * dy);
+            if (dx * dx + dy * dy < rs * rs && delta > p->max_overlap) record_fault(res, 1, d->gid[i], delta);
+        }
+    double f[3] = {fx, fy, tq};
+    entries_scalar(d, nl, p, NULL, res, i, kw, k1, f); /* the wall partners */
+    store_disc(d, res, i, f);
+}
+
 void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
                     sample_accum *sample, contact_result *res)
 {
     memset(res, 0, sizeof *res);
     const contact_params P = *p; /* a local copy: no aliasing with the arrays written below */
-    p = &P;
-    const double L = P.length_x;
-    double *restrict xi_all = p->friction ? nl->xi : NULL;
-    const double *restrict X = d->x, *restrict Y = d->y;
-    for (int i = 0; i < d->n_owned; i++) {
-        double fx = 0, fy = 0, tq = 0;
-        const double xi_ = d->x[i], yi = d->y[i], ai = d->rad[i];
-        const double vxi = d->vx[i], vyi = d->vy[i], wi = d->w[i];
-        const int64_t gi = d->gid[i];
-        const int in_bulk = sample && yi > sample->y_lo && yi < sample->y_hi;
-        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
-            int j = nl->idx[k];
-            double dx = periodic_dx(X[j] - xi_, L), dy = Y[j] - yi;
-            pair_force pf;
-            if (!contact_pair(p, dx, dy, ai, d->rad[j], vxi, vyi, wi, d->vx[j], d->vy[j], d->w[j],
-                              xi_all ? &xi_all[k] : NULL, &pf))
-                continue;
-            fx += pf.fx;
-            fy += pf.fy;
-            tq += pf.torque_i;
-            if (pf.delta > res->max_overlap) res->max_overlap = pf.delta;
-            if (pf.delta > p->max_overlap) record_fault(res, 1, gi, pf.delta);
-            int64_t gj = d->gid[j];
-            int is_wall = gj >= p->first_wall_gid;
-            if (is_wall) {
-                int w = gj >= p->first_top_gid ? 2 : 0; /* force by i on the wall: -f */
-                res->wall_force[w] += fixed_from_double(-pf.fx, &res->overflow);
-                res->wall_force[w + 1] += fixed_from_double(-pf.fy, &res->overflow);
-            }
-            if (sample) {
-                if (in_bulk) {
-                    sample->v[ACC_CONTACTS] += 1;
-                    sample->v[ACC_SLIDING] += pf.sliding;
-                }
-                if (gi < gj) { /* each contact once; walls are never owners */
-                    double cy = yi + (ai - 0.5 * pf.delta) * pf.ny;
-                    sample_add_pair(sample, -pf.fx, -pf.fy, dx, dy, cy, pf.nx, pf.ny, pf.fn, pf.ft);
-                }
-            }
+    if (sample)
+        for (int i = 0; i < d->n_owned; i++) {
+            double f[3] = {0, 0, 0};
+            entries_scalar(d, nl, &P, sample, res, i, nl->start[i], nl->start[i + 1], f);
+            store_disc(d, res, i, f);
         }
-        if (!isfinite(fx) || !isfinite(fy) || !isfinite(tq)) record_fault(res, 2, gi, fx);
-        d->fx[i] = fx;
-        d->fy[i] = fy;
-        d->tq[i] = tq;
-    }
+    else
+        for (int i = 0; i < d->n_owned; i++) disc_forces_stepping(d, nl, &P, res, i);
 }
 
 void contact_forces_brute_force(const disc_arrays *d, const contact_params *p, double *fx,

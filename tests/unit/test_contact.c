@@ -250,6 +250,96 @@ static void test_lists_equal_brute_force_frictionless(void **state)
     check_lists_vs_brute(0);
 }
 
+/* The stepping kernel (no sample) and the sampling loop compute the same
+ * forces, torques, springs, wall sums, largest overlap and faults, bit for
+ * bit: they are two codings of one force law, and which one runs depends
+ * only on whether the step samples.  Random velocities and springs (some
+ * beyond the Coulomb cap, some on pairs out of contact) exercise every
+ * branch of the scalar loop; max_overlap is set so that some contacts fault. */
+static void check_stepping_equals_sampling(int friction)
+{
+    sc_config c = ts_default_config();
+    c.length_x = 16;
+    if (!friction) c.mu_p = 0;
+    const double L = c.length_x, halo = config_halo_width(&c), H = 10;
+    const int n = 200, n_wall = 16;
+    disc_arrays d;
+    ts_random_discs(&d, n, L, 0.3, H - 0.3, c.polydispersity, 1.0, 11 + (uint64_t)friction);
+    const double yw[2] = {0.0, H};
+    ts_add_ghosts_and_walls(&d, L, halo, n_wall, yw, n);
+    ts_rng rng = {5};
+    for (int i = 0; i < discs_n_local(&d); i++) {
+        d.vx[i] = ts_uniform(&rng) - 0.5;
+        d.vy[i] = ts_uniform(&rng) - 0.5;
+        d.w[i] = ts_uniform(&rng) - 0.5;
+    }
+    contact_params p = ts_contact_params(&c, 1e-3);
+    p.first_wall_gid = n;
+    p.first_top_gid = n + n_wall;
+    p.max_overlap = 0.2;
+    neighbor_list nl;
+    neighbor_init(&nl, friction);
+    neighbor_grid g = {.length_x = L, .x_lo = -halo, .x_hi = L + halo, .y_lo = -halo,
+                       .y_hi = H + halo, .cell_size = halo, .skin = c.skin};
+    neighbor_build(&nl, &d, &g, NULL);
+    const int n_entries = nl.start[n];
+    double *xi0 = NULL;
+    if (friction) {
+        xi0 = malloc((size_t)n_entries * sizeof *xi0);
+        for (int k = 0; k < n_entries; k++) xi0[k] = nl.xi[k] = 0.1 * (ts_uniform(&rng) - 0.5);
+    }
+    contact_result a, b;
+    contact_forces(&d, &nl, &p, NULL, &a);
+    double *f = malloc(3 * (size_t)n * sizeof *f), *xi_a = NULL;
+    memcpy(f, d.fx, (size_t)n * sizeof *f);
+    memcpy(f + n, d.fy, (size_t)n * sizeof *f);
+    memcpy(f + 2 * n, d.tq, (size_t)n * sizeof *f);
+    if (friction) {
+        xi_a = malloc((size_t)n_entries * sizeof *xi_a);
+        memcpy(xi_a, nl.xi, (size_t)n_entries * sizeof *xi_a);
+        memcpy(nl.xi, xi0, (size_t)n_entries * sizeof *xi0);
+    }
+    sample_accum sample;
+    sample_init(&sample, 8);
+    sample_clear(&sample, 2.0, H - 2.0);
+    contact_forces(&d, &nl, &p, &sample, &b);
+    for (int i = 0; i < n; i++) {
+        assert_memory_equal(&f[i], &d.fx[i], sizeof(double));
+        assert_memory_equal(&f[n + i], &d.fy[i], sizeof(double));
+        assert_memory_equal(&f[2 * n + i], &d.tq[i], sizeof(double));
+    }
+    int n_sliding = 0;
+    for (int k = 0; friction && k < n_entries; k++) {
+        assert_true(xi_a[k] == nl.xi[k]);
+        n_sliding += xi0[k] != 0 && nl.xi[k] != 0 && fabs(nl.xi[k] - xi0[k]) > 0.01;
+    }
+    if (friction) assert_true(n_sliding > 10); /* the cap was hit */
+    for (int w = 0; w < 4; w++) assert_true(a.wall_force[w] == b.wall_force[w]);
+    assert_true(a.wall_force[1] != 0 && a.wall_force[3] != 0);
+    assert_true(a.max_overlap == b.max_overlap);
+    assert_true(a.n_faults > 0 && a.n_faults == b.n_faults);
+    for (int q = 0; q < CONTACT_MAX_FAULTS && q < a.n_faults; q++) {
+        assert_true(a.fault_gid[q] == b.fault_gid[q] && a.fault_kind[q] == b.fault_kind[q]);
+        assert_true(a.fault_value[q] == b.fault_value[q]);
+    }
+    sample_free(&sample);
+    free(f); free(xi0); free(xi_a);
+    neighbor_free(&nl);
+    discs_free(&d);
+}
+
+static void test_stepping_kernel_equals_sampling_friction(void **state)
+{
+    (void)state;
+    check_stepping_equals_sampling(1);
+}
+
+static void test_stepping_kernel_equals_sampling_frictionless(void **state)
+{
+    (void)state;
+    check_stepping_equals_sampling(0);
+}
+
 int main(int argc, char **argv)
 {
     ts_mpi_init(&argc, &argv);
@@ -261,6 +351,8 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_newton_third_law_bitwise),
         cmocka_unit_test(test_lists_equal_brute_force_friction),
         cmocka_unit_test(test_lists_equal_brute_force_frictionless),
+        cmocka_unit_test(test_stepping_kernel_equals_sampling_friction),
+        cmocka_unit_test(test_stepping_kernel_equals_sampling_frictionless),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     par_finalize();
