@@ -93,6 +93,13 @@ PY
 run_case pstep "${STEADY[@]}" --set system.phi_start=0.78 --set run.strain=0.015 \
     --set pressure.step_factor=2 --set pressure.step_strain=0.01
 "${CHECK[@]}" "$TMP/pstep" "$TMP/pstep.log" --window 8 --force-tol 0.05 --h-tol 5e-4 --step
+# P_ext is a function of the step's time alone: a run stopped before the step
+# and restarted on 2 ranks across it gives the same bits as the run above
+expect_rc 0 "$TMP/ps_half.log" "${MPIRUN[@]}" -np 1 "$BIN" "${STEADY[@]}" --set system.phi_start=0.78 \
+    --set run.strain=0.0045 --set pressure.step_factor=2 --set pressure.step_strain=0.01 --set output.dir="$TMP/ps_half"
+expect_rc 0 "$TMP/ps_restart.log" "${MPIRUN[@]}" -np 2 "$BIN" --restart "$TMP/ps_half/checkpoint.h5" --set run.strain=0.015
+"$PY" "$ROOT/tests/mpi/h5_equal.py" "$TMP/pstep/timeseries.h5" "$TMP/ps_half/timeseries.h5" --min-rows 40 \
+    || fail "pressure step: the restart across the step (1 -> 2 ranks) differs"
 # a factor without a strain, or out of range: refused up front, key and range named
 expect_rc 2 "$TMP/bad.log" "${MPIRUN[@]}" -np 1 "$BIN" "${BASE[@]}" --set pressure.step_factor=2 \
     --set output.dir="$TMP/never"
