@@ -135,3 +135,18 @@ check-valgrind: all
 # The long reliability loops (kill -9 x 20, full disk, a rank dying).
 check-reliability: all
 	@set -e; for t in tests/mpi/test_faults.sh tests/mpi/test_reliability*.sh; do echo "== $$t"; bash $$t; done
+
+# ---- validation against MODEL.md's reference laws (docs/validation.md); not part of make test.
+# validate-quick: minutes on 2 cores, pass/fail tolerances; validate: the full tier (about an
+# hour on one core, resumable: run it again to continue); validate-mutants: every patch in
+# tests/validation/mutants/ must make the quick tier fail. VALIDATE_ARGS e.g. --deadline 20:40.
+VALIDATE_OUT ?= validation-out
+.PHONY: validate validate-quick validate-mutants
+validate-quick: all
+	.venv/bin/python tests/validation/validate.py quick --fresh --out $(VALIDATE_OUT)/quick $(VALIDATE_ARGS)
+
+validate: all
+	.venv/bin/python tests/validation/validate.py full --out $(VALIDATE_OUT)/full $(VALIDATE_ARGS)
+
+validate-mutants: all
+	bash tests/validation/mutants.sh

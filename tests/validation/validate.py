@@ -1,0 +1,672 @@
+#!/usr/bin/env python3
+"""Validation driver: steady-shear sweep against MODEL.md's reference laws,
+Cox-Merz check of large-amplitude oscillation, quick tier with pass/fail
+tolerances (docs/validation.md).
+
+    .venv/bin/python tests/validation/validate.py quick [--out DIR]
+    .venv/bin/python tests/validation/validate.py full  [--out DIR] [--deadline HH:MM]
+
+Runs one simulation at a time (1 MPI rank: bin/shearcell directly), points
+one after another in the order of the tier's list (the most expensive first),
+and is resumable: a point with `point.json` state "done" is skipped, a point
+whose run was interrupted continues from its checkpoint.
+
+Equilibration method (per steady point): start at MODEL.md's phi(J)
+(system.phi_start = 0), pre-shear `pre` strain with run.pre_shear_compaction
+= true, measure `strain`. If shearcell_post's steady-state check (drift of H,
+phi, P and bulk P = P_ext) fails, continue the same run with `--restart` by
+`extend` more strain and measure only on the continuation (summarize(...,
+from_strain=<strain measured before>)); at most `max_ext` times and only if
+the deadline allows. The equilibration cost of a point is the strain (and the
+wall time) sheared before its measured window.
+
+All averages, errors, steady-state checks and fits come from shearcell_post.
+"""
+
+from __future__ import annotations
+
+import argparse
+import datetime as dt
+import json
+import math
+import os
+import subprocess
+import sys
+import time
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+REPO = os.path.dirname(os.path.dirname(HERE))
+sys.path.insert(0, os.path.join(REPO, "post"))
+os.environ.setdefault("MPLBACKEND", "Agg")
+
+import numpy as np  # noqa: E402
+
+from shearcell_post import fits  # noqa: E402
+from shearcell_post.averages import select_window  # noqa: E402
+from shearcell_post.io import read_run  # noqa: E402
+from shearcell_post.plots import Z_ref, mu_ref, phi_ref  # noqa: E402
+from shearcell_post.summary import summarize  # noqa: E402
+
+# ------------------------------------------------------------------ tiers
+# Steady points: (J, pre-shear strain, measured strain, extension, max extensions).
+# Oscillatory points: (gamma0, peak J, pre-shear strain, measured periods).
+# Cost: one strain unit at J is N/(1.31e-4 J S) s, S the speed in particle-steps/s
+# (6e6 to 1e7 on one core of this shared machine): 0.4/J to 0.64/J s for N = 500,
+# x pi/2 in oscillation (J the peak value).
+TIERS = {
+    "quick": {
+        "base": {"system.n_discs": 250, "system.length_x": 16, "contact.mu_p": 0.4,
+                 "system.seed": 1},
+        # cheapest first, so that --fail-fast (make validate-mutants) stops early
+        "steady": [(1e-1, 2.0, 4.0, 0.0, 0), (3e-2, 2.0, 4.0, 0.0, 0), (1e-2, 2.0, 3.0, 0.0, 0)],
+        "osc": [(3.0, 1e-1, 1.0, 1)],
+    },
+    "full": {
+        "base": {"system.n_discs": 500, "system.length_x": 20, "contact.mu_p": 0.4,
+                 "system.seed": 1},
+        # Lowest J first. Strains chosen for ~45 min of one shared core (measured
+        # 6e6 particle-steps/s with the machine loaded): MODEL.md gives a relaxation
+        # under 1 strain at J = 1e-3 and ~15 at 1e-2 without acceleration;
+        # pre_shear_compaction from phi(J) brings it to a few units (checked below by
+        # the drift test, continuing the run when it fails).
+        "steady": [(1e-3, 0.3, 1.0, 0.5, 1), (2e-3, 0.4, 1.4, 0.7, 1), (4e-3, 0.8, 2.0, 1.0, 1),
+                   (7e-3, 1.2, 2.8, 1.5, 1), (2e-2, 2.5, 4.5, 4.5, 1), (5e-2, 3.0, 5.0, 5.0, 1),
+                   (1e-1, 4.0, 6.0, 6.0, 1)],
+        # peak J = 0.1: the cheapest peak J that still spans the steady curve (J' ~ 0.08);
+        # gamma0 = 3: 2 periods (24 strain), gamma0 = 10: 1 period (40 strain)
+        "osc": [(3.0, 1e-1, 0.5, 2), (10.0, 1e-1, 0.5, 1)],
+    },
+}
+# Quick-tier tolerances (justified in docs/validation.md "Quick tier").
+TOL = {"mu_rel": 0.15, "phi_abs": 0.02, "Z_abs": 0.4, "P_abs": 0.1, "cm_rel": 0.10, "inst_rel": 0.20,
+       "visc": 0.10}
+# ((observable, J), low, high): regression bands at J above the laws' range (quick tier,
+# N = 250, seed 1), centred on this code's values at commit 5184f30 (J = 0.1: mu 0.738 +- 0.012,
+# phi 0.5908 +- 0.0008, Z 1.516 +- 0.019; J = 0.03: mu 0.675 +- 0.015, phi 0.6628 +- 0.0016),
+# half-widths max(4 err, 0.05 mu / 0.012 phi / 0.08 Z): docs/validation.md "Quick tier".
+HIGHJ_BANDS = ((("mu", 1e-1), 0.69, 0.79), (("phi", 1e-1), 0.579, 0.603), (("Z", 1e-1), 1.43, 1.60),
+               (("mu", 3e-2), 0.615, 0.735), (("phi", 3e-2), 0.651, 0.675))
+SPEED_GUESS = 6.0e6  # particle-steps/s, replaced by the measured speed after the first point
+DT = 1.309e-4        # dt at the defaults (dt_over_t0 0.1, k_n/P 3e4, phi0 0.76)
+
+
+def steady_name(J):
+    return f"steady_J{J:g}"
+
+
+def osc_name(g0, J):
+    return f"osc_g{g0:g}_J{J:g}"
+
+
+def est_seconds(n, J, strain, osc=False):
+    steps = strain / (J * DT) * (math.pi / 2 if osc else 1.0)
+    return n * steps / SPEED_GUESS
+
+
+# ------------------------------------------------------------------ running
+
+def log(msg):
+    print(f"[{dt.datetime.utcnow():%H:%M:%S}] {msg}", flush=True)
+
+
+def run_sim(args, pdir, logname="shearcell.log"):
+    env = dict(os.environ, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    t0 = time.time()
+    with open(os.path.join(pdir, logname), "a") as fh:
+        fh.write("=== " + " ".join(args) + "\n")
+        fh.flush()
+        rc = subprocess.call(args, stdout=fh, stderr=subprocess.STDOUT, env=env, cwd=REPO)
+    wall = time.time() - t0
+    speed = None
+    try:
+        with open(os.path.join(pdir, logname)) as fh:
+            for line in fh:
+                if line.startswith("particle-steps/s:"):
+                    speed = float(line.split(":")[1])
+    except (OSError, ValueError):
+        pass
+    return rc, wall, speed
+
+
+def load_state(pdir):
+    try:
+        with open(os.path.join(pdir, "point.json")) as fh:
+            return json.load(fh)
+    except (OSError, ValueError):
+        return None
+
+
+def save_state(pdir, st):
+    tmp = os.path.join(pdir, "point.json.tmp")
+    with open(tmp, "w") as fh:
+        json.dump(st, fh, indent=1)
+    os.replace(tmp, os.path.join(pdir, "point.json"))
+
+
+def sets(d):
+    out = []
+    for k, v in d.items():
+        out += ["--set", f"{k}={v}"]
+    return out
+
+
+class Driver:
+    def __init__(self, tier, out, binary, deadline, block_strain_max=1.0):
+        self.tier, self.out, self.bin, self.deadline = tier, out, binary, deadline
+        self.cfg = TIERS[tier]
+        self.block_strain_max = block_strain_max
+        os.makedirs(out, exist_ok=True)
+
+    def time_left(self):
+        return math.inf if self.deadline is None else self.deadline - time.time()
+
+    def point(self, name, conf, pre, strain, ext, max_ext, osc=False, J=None, period_strain=None):
+        """Run (or resume) one point; -> state dict (with 'summary' when measured)."""
+        global SPEED_GUESS
+        pdir = os.path.join(self.out, name)
+        os.makedirs(pdir, exist_ok=True)
+        st = load_state(pdir) or {"name": name, "state": "pending", "attempts": [], "conf": conf,
+                                  "pre_strain": pre, "strain": strain, "from_strain": 0.0,
+                                  "extensions": 0}
+        if st["state"] in ("done", "not_steady", "failed"):
+            log(f"{name}: {st['state']} (skipped)")
+            return st
+        n = conf["system.n_discs"]
+        total_strain = pre + st["strain"]
+        need = est_seconds(n, J, total_strain, osc)
+        if st["state"] in ("pending", "not_run") and need > self.time_left():
+            log(f"{name}: not run (estimated {need:.0f} s > {self.time_left():.0f} s left)")
+            st["state"] = "not_run"
+            st["reason"] = f"estimated {need:.0f} s, {max(0, self.time_left()):.0f} s left before the deadline"
+            save_state(pdir, st)
+            return st
+        ck = os.path.join(pdir, "checkpoint.h5")
+        ts = os.path.join(pdir, "timeseries.h5")
+        while True:
+            if st["state"] in ("pending", "not_run"):
+                args = [self.bin] + sets(conf) + sets({
+                    "run.pre_strain": pre, "run.strain": st["strain"], "system.phi_start": 0,
+                    "run.pre_shear_compaction": "true", "output.dir": pdir,
+                    "output.snapshot_strain": 0, "output.checkpoint_minutes": 3,
+                    "run.progress_seconds": 60})
+                if os.path.exists(ts):
+                    args.append("--force")
+                st["state"] = "running"
+            elif st["state"] in ("running", "extending"):
+                if not os.path.exists(ck):  # killed before any checkpoint: start again
+                    st["state"] = "pending"
+                    st["extensions"], st["from_strain"], st["strain"] = 0, 0.0, strain
+                    continue
+                args = [self.bin, "--restart", ck] + sets({"run.strain": st["strain"], "output.dir": pdir})
+            else:
+                break
+            log(f"{name}: {' '.join(args[1:])}  (estimate {need:.0f} s)")
+            save_state(pdir, st)
+            rc, wall, speed = run_sim(args, pdir)
+            st["attempts"].append({"args": args, "rc": rc, "wall_s": round(wall, 1),
+                                   "particle_steps_per_s": speed,
+                                   "end": dt.datetime.utcnow().isoformat(timespec="seconds")})
+            if speed:
+                SPEED_GUESS = speed
+            if rc != 0:
+                st["state"] = "failed" if rc != 75 else "running"
+                st["reason"] = f"bin/shearcell exit {rc}"
+                save_state(pdir, st)
+                log(f"{name}: exit {rc} after {wall:.0f} s")
+                if rc == 75:
+                    sys.exit(75)
+                return st
+            bs = min(self.block_strain_max, (st["strain"] - st["from_strain"]) / 8.0)
+            s = summarize(pdir, block_strain=bs, from_strain=st["from_strain"])
+            st["block_strain"] = bs
+            st["summary"] = s
+            st["wall_s"] = round(sum(a["wall_s"] for a in st["attempts"]), 1)
+            total = pre + st["strain"]
+            eq = pre + st["from_strain"]
+            st["equilibration_strain"] = eq
+            st["equilibration_wall_s"] = round(st["wall_s"] * eq / total, 1)
+            log(f"{name}: {wall:.0f} s, steady={s['steady_state']} "
+                + (f"mu={s['mu']:.4f}+-{s['mu_err'] or float('nan'):.4f}" if not osc else
+                   f"|eta*|={s['eta_abs']:.3f} J'={s['J_prime']:.4g}"))
+            if s["steady_state"] or osc:
+                st["state"] = "done"
+                break
+            more = est_seconds(n, J, ext)
+            if st["extensions"] >= max_ext or ext <= 0 or more > self.time_left():
+                st["state"] = "not_steady"
+                st["reason"] = s["steady_state_reason"]
+                break
+            st["extensions"] += 1
+            st["from_strain"] = st["strain"]
+            st["strain"] = st["strain"] + ext
+            st["state"] = "extending"
+            need = more
+            log(f"{name}: not steady ({s['steady_state_reason']}); continuing to {st['strain']:g} measured strain")
+        save_state(pdir, st)
+        return st
+
+    def run_all(self, stop=None):
+        """Every point in order; stop(res) -> True ends the tier early (--fail-fast)."""
+        base = self.cfg["base"]
+        res = {"steady": [], "osc": []}
+        for (J, pre, strain, ext, max_ext) in self.cfg["steady"]:
+            conf = dict(base, **{"shear.mode": "steady", "shear.J": J})
+            res["steady"].append((J, self.point(steady_name(J), conf, pre, strain, ext, max_ext, J=J)))
+            if stop and stop(res):
+                return res
+        for (g0, J, pre, periods) in self.cfg["osc"]:
+            conf = dict(base, **{"shear.mode": "oscillatory", "shear.J": J, "shear.gamma0": g0})
+            res["osc"].append(((g0, J), self.point(osc_name(g0, J), conf, pre, 4.0 * g0 * periods, 0, 0,
+                                                   osc=True, J=J)))
+            if stop and stop(res):
+                return res
+        return res
+
+
+# ------------------------------------------------------------------ analysis
+
+def steady_curve(steady_pts):
+    """Measured steady mu(J) (sorted by J) from measured points."""
+    pts = [(s["J"], s["mu"]) for _, st in steady_pts if (s := st.get("summary"))]
+    pts.sort()
+    return np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
+
+
+def mu_interp(Jc, muc, J):
+    """mu(J) from the measured steady curve: linear in log J between points,
+    linear extrapolation in log J beyond the ends."""
+    lj, lJ = np.log(Jc), np.log(np.maximum(np.asarray(J, float), 1e-12))
+    out = np.interp(lJ, lj, muc)
+    lo, hi = lJ < lj[0], lJ > lj[-1]
+    if len(lj) >= 2:
+        s0 = (muc[1] - muc[0]) / (lj[1] - lj[0])
+        s1 = (muc[-1] - muc[-2]) / (lj[-1] - lj[-2])
+        out = np.where(lo, muc[0] + s0 * (lJ - lj[0]), out)
+        out = np.where(hi, muc[-1] + s1 * (lJ - lj[-1]), out)
+    return np.maximum(out, 0.0)
+
+
+def cox_merz(pdir, st, Jc, muc):
+    """Compare the oscillation with the steady curve; -> dict of numbers and arrays."""
+    s = st["summary"]
+    run = read_run(pdir)
+    win = select_window(run, from_strain=st.get("from_strain", 0.0))
+    r = win.rows
+    sig, P, gdot, gamma, t = (run.data[k][r] for k in ("sigma_xy", "P", "gdot", "gamma", "time"))
+    gdot0, g0, w = s["gdot0"], s["gamma0"], s["omega"]
+    mu_t = np.where(P > 0, sig / np.where(P > 0, P, 1.0), 0.0)
+    J_t = np.abs(gdot) / np.where(P > 0, P, np.inf)
+    pred_ss = np.sign(gdot) * mu_interp(Jc, muc, J_t)
+    pred_ref = np.sign(gdot) * mu_ref(J_t)
+    wt = np.abs(gdot)
+    # quasi-steady prediction of mu' (MODEL.md's definition applied to the prediction)
+    mu_p_pred = float(np.sum(pred_ss * gdot) / np.sum(wt))
+    mu_pp_pred = float(np.sum(pred_ss * gamma) / np.sum(np.abs(gamma)))
+    # the same with the stress sigma_pred(t) = mu_ss(J(t)) P(t): the oscillation's own P(t)
+    sig_pred = pred_ss * P
+    eta_p_pred = float(np.sum(sig_pred * gdot) / np.sum(gdot ** 2))
+    eta_pp_pred = float(np.sum(sig_pred * gamma) / np.sum(gamma ** 2) / w)
+    eta_pred = math.hypot(eta_p_pred, eta_pp_pred)
+    mu_abs_pred = math.hypot(mu_p_pred, mu_pp_pred)
+    Jp = s["J_prime"]
+    eta_ss = float(mu_interp(Jc, muc, Jp) / Jp)
+    eta_ref = float(mu_ref(Jp) / Jp)
+    # instantaneous agreement: |gdot|-weighted RMS of sigma/P - prediction, relative to |mu*|
+    rms = float(np.sqrt(np.sum(wt * (mu_t - pred_ss) ** 2) / np.sum(wt)))
+    return {
+        "gamma0": g0, "J_peak": s["J"], "J_prime": Jp, "n_periods": s["n_periods"],
+        "strain_used": s["strain_used"],
+        "eta_abs": s["eta_abs"], "eta_abs_err": s["eta_abs_err"],
+        "eta_prime": s["eta_prime"], "eta_dprime": s["eta_dprime"],
+        "mu_abs": s["mu_abs"], "mu_abs_err": s["mu_abs_err"], "mu_prime": s["mu_prime"],
+        "mu_dprime": s["mu_dprime"],
+        "eta_ss_at_Jp": eta_ss, "eta_ref_at_Jp": eta_ref,
+        "dev_eta_ss_pct": 100 * (s["eta_abs"] / eta_ss - 1), "dev_eta_ref_pct": 100 * (s["eta_abs"] / eta_ref - 1),
+        "mu_prime_pred": mu_p_pred, "dev_mu_prime_pct": 100 * (s["mu_prime"] / mu_p_pred - 1),
+        "mu_abs_pred": mu_abs_pred, "dev_mu_abs_pct": 100 * (s["mu_abs"] / mu_abs_pred - 1),
+        "eta_abs_pred": eta_pred, "dev_eta_pred_pct": 100 * (s["eta_abs"] / eta_pred - 1),
+        "P_mean": float(np.mean(P)), "P_min": float(np.min(P)), "P_max": float(np.max(P)),
+        "rms_inst": rms, "rms_inst_rel_pct": 100 * rms / s["mu_abs"],
+        "steady_state": s["steady_state"],
+        "_series": {"t": t, "gdot": gdot, "gamma": gamma, "mu_t": mu_t, "pred_ss": pred_ss,
+                    "pred_ref": pred_ref, "omega": w, "gdot0": gdot0, "gamma0": g0},
+    }
+
+
+def jamming_fits(steady_pts):
+    rows = [st["summary"] for _, st in steady_pts if st.get("summary") and st["state"] == "done"]
+    low = [s for s in rows if 0 < s["J"] < fits.J_MAX]
+    J = np.array([s["J"] for s in low])
+    out = {}
+    for kind, key in (("phi", "phi"), ("mu", "mu"), ("Z", "Z")):
+        y = np.array([s[key] for s in low])
+        e = np.array([s[key + "_err"] if s[key + "_err"] else np.nan for s in low])
+        out[kind] = fits.power_fit(J, y, e, kind=kind)
+    out["n_points"] = len(low)
+    return out
+
+
+REF = {"mu_c": 0.28, "a_mu": 2.5, "n_mu": 0.5, "phi_c": 0.812, "a_phi": 0.79, "n_phi": 0.5,
+       "Z_c": 3.18, "a_Z": 5.2, "n_Z": 0.41}
+
+
+# ------------------------------------------------------------------ figures
+
+def figures(steady_pts, cms, figdir):
+    """mu(J), phi(J), Z(J), eta(phi) with MODEL.md's laws; per oscillation sigma(t)/P
+    against mu(J(t)) and the Lissajous curves. -> list of PNG paths."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    os.makedirs(figdir, exist_ok=True)
+    rows = [st["summary"] for _, st in steady_pts if st.get("summary")]
+    made = []
+
+    def new():
+        return plt.subplots(figsize=(3.4, 2.6))
+
+    def finish(fig, ax, xlabel, ylabel, name, title=None):
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel(ylabel)
+        if title:
+            ax.set_title(title, fontsize=8)
+        ax.legend(fontsize=6)
+        fig.tight_layout()
+        path = os.path.join(figdir, name + ".png")
+        fig.savefig(path, dpi=200)
+        plt.close(fig)
+        made.append(path)
+
+    def col(key):
+        return np.array([s[key] for s in rows]), np.array([s[key + "_err"] or 0.0 for s in rows])
+
+    if rows:
+        J = np.array([s["J"] for s in rows])
+        Jr = np.logspace(np.log10(min(J.min(), 1e-3) * 0.7), np.log10(max(J.max(), 1e-1) * 1.3), 200)
+        ok = np.array([s["steady_state"] for s in rows])
+        for key, ref, ylab in (("mu", mu_ref, r"$\mu$"), ("phi", phi_ref, r"$\phi$"), ("Z", Z_ref, r"$Z$")):
+            y, e = col(key)
+            fig, ax = new()
+            ax.plot(Jr, ref(Jr), "k-", lw=0.8, label="MODEL.md law")
+            ax.axvspan(1e-2, Jr[-1], color="0.92", lw=0)  # outside the laws' range
+            ax.errorbar(J[ok], y[ok], e[ok], fmt="o", ms=3, capsize=2, label="steady")
+            if (~ok).any():
+                ax.errorbar(J[~ok], y[~ok], e[~ok], fmt="x", ms=4, capsize=2, label="flagged not steady")
+            for c in cms:
+                if key == "mu":
+                    ax.errorbar([c["J_prime"]], [c["mu_abs"]], [c["mu_abs_err"] or 0.0], fmt="s", ms=3,
+                                mfc="none", label=rf"$|\mu^*|$ vs $J'$, $\gamma_0$ = {c['gamma0']:g}")
+            ax.set_xscale("log")
+            finish(fig, ax, r"$J$", ylab, f"{key}_J")
+        fig, ax = new()
+        ax.plot(phi_ref(Jr), mu_ref(Jr) / Jr, "k-", lw=0.8, label=r"$\mu(J)/J$ vs $\phi(J)$ (laws)")
+        (eta, eta_e), (phi, phi_e) = col("eta"), col("phi")
+        ax.errorbar(phi, eta, eta_e, phi_e, fmt="o", ms=3, capsize=2, label="steady")
+        ax.set_yscale("log")
+        finish(fig, ax, r"$\phi$", r"$\eta/\eta_f$", "eta_phi")
+    for c in cms:
+        sr = c["_series"]
+        g0 = sr["gamma0"]
+        tt = (sr["t"] - sr["t"][0]) * sr["omega"] / (2 * np.pi)
+        fig, ax = new()
+        ax.plot(tt, sr["mu_t"], "-", lw=0.6, label=r"$\sigma(t)/P(t)$")
+        ax.plot(tt, sr["pred_ss"], "--", lw=0.9, label=r"$\mu(J(t))$, steady sweep")
+        ax.plot(tt, sr["pred_ref"], ":", lw=0.9, label=r"$\mu(J(t))$, MODEL.md law")
+        finish(fig, ax, r"$t/T$", r"$\sigma/P$", f"osc_g{g0:g}_sigma_t",
+               rf"$\gamma_0$ = {g0:g}, peak $J$ = {c['J_peak']:g}")
+        fig, axs = plt.subplots(1, 2, figsize=(6.0, 2.6), sharey=True)
+        for ax, x, lab in ((axs[0], sr["gdot"] / sr["gdot0"], r"$\dot\gamma/\dot\gamma_0$"),
+                           (axs[1], sr["gamma"] / g0, r"$\gamma/\gamma_0$")):
+            ax.plot(x, sr["mu_t"], "-", lw=0.6, label=r"$\sigma/P$")
+            ax.plot(x, sr["pred_ss"], "--", lw=0.8, label=r"$\mu(J(t))$, steady sweep")
+            ax.set_xlabel(lab)
+        axs[0].set_ylabel(r"$\sigma/P$")
+        axs[0].legend(fontsize=6)
+        axs[0].set_title(rf"Lissajous, $\gamma_0$ = {g0:g}, peak $J$ = {c['J_peak']:g}", fontsize=8)
+        fig.tight_layout()
+        path = os.path.join(figdir, f"osc_g{g0:g}_lissajous.png")
+        fig.savefig(path, dpi=200)
+        plt.close(fig)
+        made.append(path)
+    return made
+
+
+# ------------------------------------------------------------------ quick-tier checks
+
+def quick_checks(steady_pts, cms, osc_pts=()):
+    """-> list of (name, ok, text) over the points measured so far.
+    Tolerances: docs/validation.md "Quick tier"."""
+    by = {J: st.get("summary") for J, st in steady_pts}
+    out = []
+
+    def chk(name, ok, text):
+        out.append((name, bool(ok), text))
+
+    for J, st in list(steady_pts) + [(k, st) for k, st in osc_pts]:
+        if st["state"] == "failed":
+            chk(f"run {st['name']}", False, st.get("reason", "failed"))
+    s1, s3, s10 = by.get(1e-2), by.get(3e-2), by.get(1e-1)
+    if s1 is not None:
+        J = s1["J"]
+        dmu = s1["mu"] / mu_ref(J) - 1
+        chk("mu(J=1e-2) vs law", abs(dmu) <= TOL["mu_rel"],
+            f"mu = {fmt(s1['mu'], s1['mu_err'])} at J = {J:.4g}; law {mu_ref(J):.4f}; {100 * dmu:+.1f}% "
+            f"(tol {100 * TOL['mu_rel']:g}%)")
+        dphi = s1["phi"] - phi_ref(J)
+        chk("phi(J=1e-2) vs law", abs(dphi) <= TOL["phi_abs"],
+            f"phi = {fmt(s1['phi'], s1['phi_err'])} at J = {J:.4g}; law {phi_ref(J):.4f}; {dphi:+.4f} "
+            f"(tol {TOL['phi_abs']:g})")
+        dZ = s1["Z"] - Z_ref(J)
+        chk("Z(J=1e-2) vs law", abs(dZ) <= TOL["Z_abs"],
+            f"Z = {fmt(s1['Z'], s1['Z_err'])} at J = {J:.4g}; law {Z_ref(J):.3f}; {dZ:+.3f} (tol {TOL['Z_abs']:g})")
+        chk("P(J=1e-2) = P_ext", abs(s1["P"] - 1) <= TOL["P_abs"],
+            f"bulk P = {fmt(s1['P'], s1['P_err'])} (tol {TOL['P_abs']:g})")
+    if s1 is not None and s3 is not None and s10 is not None:
+        mus = [s1["mu"], s3["mu"], s10["mu"]]
+        phis = [s1["phi"], s3["phi"], s10["phi"]]
+        chk("mu rises with J", mus[0] < mus[1] < mus[2], "mu(1e-2, 3e-2, 1e-1) = " + ", ".join(f"{m:.3f}" for m in mus))
+        chk("phi falls with J", phis[0] > phis[1] > phis[2],
+            "phi(1e-2, 3e-2, 1e-1) = " + ", ".join(f"{p:.4f}" for p in phis))
+    for key, lo, hi in HIGHJ_BANDS:
+        sJ = by.get(key[1])
+        if sJ is not None:
+            v = sJ[key[0]]
+            chk(f"{key[0]}(J={key[1]:g}) in band", lo <= v <= hi,
+                f"{key[0]} = {fmt(v, sJ[key[0] + '_err'])}, band [{lo:g}, {hi:g}]")
+    for c in cms:
+        chk(f"quasi-steady |eta*| gamma0={c['gamma0']:g}", abs(c["dev_eta_pred_pct"]) <= 100 * TOL["cm_rel"],
+            f"|eta*| = {c['eta_abs']:.3f} vs quasi-steady {c['eta_abs_pred']:.3f} (sigma = mu_ss(J(t)) P(t)): "
+            f"{c['dev_eta_pred_pct']:+.1f}% (tol {100 * TOL['cm_rel']:g}%); steady eta(J'={c['J_prime']:.4g}) = "
+            f"{c['eta_ss_at_Jp']:.3f} ({c['dev_eta_ss_pct']:+.1f}%, not checked: P(t) varies)")
+        chk(f"quasi-steady |mu*| gamma0={c['gamma0']:g}", abs(c["dev_mu_abs_pct"]) <= 100 * TOL["cm_rel"],
+            f"|mu*| = {c['mu_abs']:.4f} vs quasi-steady {c['mu_abs_pred']:.4f}: {c['dev_mu_abs_pct']:+.1f}% "
+            f"(tol {100 * TOL['cm_rel']:g}%)")
+        chk(f"instantaneous sigma/P gamma0={c['gamma0']:g}", c["rms_inst_rel_pct"] <= 100 * TOL["inst_rel"],
+            f"|gdot|-weighted RMS of sigma/P - mu(J(t)) = {c['rms_inst']:.4f} = {c['rms_inst_rel_pct']:.1f}% "
+            f"of |mu*| (tol {100 * TOL['inst_rel']:g}%)")
+        chk(f"viscous response gamma0={c['gamma0']:g}", abs(c["mu_dprime"]) <= TOL["visc"] * c["mu_abs"],
+            f"mu'' = {c['mu_dprime']:+.4f}, |mu*| = {c['mu_abs']:.4f} (tol |mu''| <= {TOL['visc']:g} |mu*|)")
+    return out
+
+
+# ------------------------------------------------------------------ report
+
+def fmt(v, e=None, p=4):
+    if v is None or (isinstance(v, float) and not math.isfinite(v)):
+        return "-"
+    if e is None:
+        return f"{v:.{p}g}"
+    return f"{v:.{p}g} ± {e:.2g}"
+
+
+def report(tier, res, cms, fitres, checks, made, out, t_start, t_end, binary=None):
+    L = [f"# shearcell validation, tier `{tier}`", "",
+         f"Generated by `tests/validation/validate.py {tier}` ({t_start:%Y-%m-%d %H:%M}–{t_end:%H:%M} UTC), "
+         f"base configuration {TIERS[tier]['base']}, one rank, points one after another.", ""]
+    revs = sorted({str(st["summary"].get("code_revision")) for _, st in res["steady"] + res["osc"]
+                   if st.get("summary")})
+    L += [f"Binary: `{binary}`, code revision(s) recorded in the runs: {', '.join(revs) or '-'}.", ""]
+    L += ["## Steady shear: every point against MODEL.md's laws at its measured J", "",
+          "Deviations in units of the point's error (n_sigma = (x - law)/err); the laws are fits "
+          "for J < 1e-2 (N ~ 1000): points above J = 1e-2 are outside their range.", "",
+          "| J imposed | J measured | mu | law | dev % (n_sigma) | phi | law | dev | Z | law | dev | P | steady | "
+          "strain pre+eq / meas | eq. cost s | wall s |",
+          "|" + "---|" * 16]
+    for J, st in res["steady"]:
+        s = st.get("summary")
+        if not s:
+            L.append(f"| {J:g} | not run: {st.get('reason', st['state'])} |" + " |" * 14)
+            continue
+        Jm = s["J"]
+        mr, pr, zr = mu_ref(Jm), phi_ref(Jm), Z_ref(Jm)
+
+        def dev(x, e, r, rel=False):
+            d = (x / r - 1) * 100 if rel else x - r
+            ns = (x - r) / e if e else float("nan")
+            return (f"{d:+.1f}% ({ns:+.1f})" if rel else f"{d:+.4f} ({ns:+.1f})")
+        L.append(f"| {J:g} | {Jm:.4g} | {fmt(s['mu'], s['mu_err'])} | {mr:.4f} | {dev(s['mu'], s['mu_err'], mr, True)} "
+                 f"| {fmt(s['phi'], s['phi_err'])} | {pr:.4f} | {dev(s['phi'], s['phi_err'], pr)} "
+                 f"| {fmt(s['Z'], s['Z_err'])} | {zr:.3f} | {dev(s['Z'], s['Z_err'], zr)} "
+                 f"| {fmt(s['P'], s['P_err'], 3)} | {'yes' if s['steady_state'] else 'NO: ' + str(s['steady_state_reason'])} "
+                 f"| {st['pre_strain']:g}+{st['from_strain']:g} / {s['strain_used']:.3g} "
+                 f"| {st['equilibration_wall_s']:.0f} | {st['wall_s']:.0f} |")
+    L += ["", "Relative statistical error on mu reached per point: " + ", ".join(
+        f"J={J:g}: {100 * st['summary']['mu_err'] / st['summary']['mu']:.1f}%"
+        for J, st in res["steady"] if st.get("summary") and st["summary"]["mu_err"]), ""]
+    if fitres is not None:
+        L += ["## Jamming fits of the low-J branch (J < 1e-2, shearcell_post.fits.power_fit)", "",
+              f"{fitres['n_points']} steady points with J < 1e-2.", "",
+              "| parameter | fit | reference | dev (n_sigma) |", "|---|---|---|---|"]
+        for kind in ("mu", "phi", "Z"):
+            f = fitres[kind]
+            if not f.get("ok"):
+                L.append(f"| {kind} | refused: {f.get('reason')} | | |")
+                continue
+            for name in fits.NAMES[kind]:
+                v, e, r = f["params"][name], f["errors"][name], REF[name]
+                L.append(f"| {name} | {fmt(v, e)} | {r:g} | {v - r:+.3g} ({(v - r) / e if e else float('nan'):+.1f}) |")
+            L.append(f"| ({kind}: chi2_red {f['chi2_red']:.2g}, weighted {f['weighted']}) | | | |")
+        L.append("")
+    if cms:
+        L += ["## Cox-Merz: large-amplitude oscillation against the steady curve", "",
+              "eta_ss(J') interpolates the measured steady mu(J) linearly in log J (extrapolated "
+              "linearly in log J outside the sweep); instantaneous: sigma(t)/P(t) against "
+              "sign(gdot) mu_ss(J(t)), J(t) = |gdot(t)|/P(t), RMS weighted by |gdot|.", "",
+              "| gamma0 | peak J | J' | periods (strain) | abs(eta*) | eta_ss(J') | dev | eta_law(J') | dev | "
+              "quasi-steady abs(eta*) | dev | abs(mu*) | quasi-steady | dev | mu' | predicted | dev | mu'' | "
+              "RMS inst. (% of abs(mu*)) | P mean [min, max] | steady |",
+              "|" + "---|" * 21]
+        for c in cms:
+            L.append(f"| {c['gamma0']:g} | {c['J_peak']:g} | {c['J_prime']:.4g} | {c['n_periods']} ({c['strain_used']:g}) "
+                     f"| {fmt(c['eta_abs'], c['eta_abs_err'])} | {c['eta_ss_at_Jp']:.4g} | {c['dev_eta_ss_pct']:+.1f}% "
+                     f"| {c['eta_ref_at_Jp']:.4g} | {c['dev_eta_ref_pct']:+.1f}% "
+                     f"| {c['eta_abs_pred']:.4g} | {c['dev_eta_pred_pct']:+.1f}% | {fmt(c['mu_abs'], c['mu_abs_err'])} "
+                     f"| {c['mu_abs_pred']:.4f} | {c['dev_mu_abs_pct']:+.1f}% | {c['mu_prime']:.4f} "
+                     f"| {c['mu_prime_pred']:.4f} | {c['dev_mu_prime_pct']:+.1f}% | {c['mu_dprime']:+.4f} "
+                     f"| {c['rms_inst']:.4f} ({c['rms_inst_rel_pct']:.1f}%) "
+                     f"| {c['P_mean']:.3f} [{c['P_min']:.2f}, {c['P_max']:.2f}] | {c['steady_state']} |")
+        L.append("")
+    for (g0, J), st in res["osc"]:
+        if not st.get("summary"):
+            L.append(f"- oscillation gamma0 = {g0:g}, peak J = {J:g}: not run ({st.get('reason', st['state'])})")
+    if checks is not None:
+        npass = sum(ok for _, ok, _ in checks)
+        L += ["## Quick-tier checks", "", f"{npass}/{len(checks)} passed.", "", "| check | result | detail |",
+              "|---|---|---|"]
+        L += [f"| {n.replace('|', chr(92) + '|')} | {'PASS' if ok else 'FAIL'} | {t.replace('|', chr(92) + '|')} |"
+              for n, ok, t in checks]
+        L.append("")
+    tot = sum(st.get("wall_s", 0) or 0 for _, st in res["steady"] + res["osc"])
+    L += ["## Cost", "", f"Simulation wall time in all: {tot:.0f} s ({tot / 60:.1f} min) on one core of the shared "
+          "2-core machine; per point in the tables (`wall s`; equilibration = pre-shear + strain "
+          "skipped before the window, pro rata).", ""]
+    speeds = [a["particle_steps_per_s"] for _, st in res["steady"] + res["osc"] for a in st.get("attempts", [])
+              if a.get("particle_steps_per_s")]
+    if speeds:
+        L.append(f"Speed: {min(speeds):.3g} to {max(speeds):.3g} particle-steps/s per run.")
+        L.append("")
+    if made:
+        L += ["## Figures", ""] + [f"- `{os.path.relpath(p, out)}`" for p in made] + [""]
+    with open(os.path.join(out, "report.md"), "w") as fh:
+        fh.write("\n".join(L) + "\n")
+    return "\n".join(L)
+
+
+def strip(obj):
+    if isinstance(obj, dict):
+        return {k: strip(v) for k, v in obj.items() if not k.startswith("_")}
+    if isinstance(obj, list):
+        return [strip(v) for v in obj]
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    return obj
+
+
+def main(argv=None):
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("tier", choices=sorted(TIERS))
+    ap.add_argument("--out", help="output directory (default validation-out/TIER)")
+    ap.add_argument("--bin", default=os.path.join(REPO, "bin", "shearcell"))
+    ap.add_argument("--deadline", help="UTC HH:MM: start no point or continuation estimated to end after it")
+    ap.add_argument("--analyse-only", action="store_true", help="run nothing, analyse what is there")
+    ap.add_argument("--fresh", action="store_true", help="remove the output directory first (no resumption)")
+    ap.add_argument("--fail-fast", action="store_true",
+                    help="quick tier: stop at the first failed check (make validate-mutants)")
+    a = ap.parse_args(argv)
+    out = os.path.abspath(a.out or os.path.join(REPO, "validation-out", a.tier))
+    deadline = None
+    if a.deadline:
+        now = dt.datetime.utcnow()
+        h, m = map(int, a.deadline.split(":"))
+        d = now.replace(hour=h, minute=m, second=0, microsecond=0)
+        if d < now:
+            d += dt.timedelta(days=1)
+        deadline = time.time() + (d - now).total_seconds()
+    if a.fresh and os.path.isdir(out):
+        import shutil
+        shutil.rmtree(out)
+    t_start = dt.datetime.utcnow()
+    drv = Driver(a.tier, out, a.bin, 0 if a.analyse_only else deadline)
+    if a.analyse_only:
+        drv.deadline = time.time() - 1
+
+    def analyse(res):
+        Jc, muc = steady_curve(res["steady"])
+        cms = []
+        for (g0, J), st in res["osc"]:
+            if st.get("summary") and len(Jc) >= 2:
+                cms.append(cox_merz(os.path.join(out, osc_name(g0, J)), st, Jc, muc))
+        checks = quick_checks(res["steady"], cms, res["osc"]) if a.tier == "quick" else None
+        return cms, checks
+
+    def stop(res):
+        _, checks = analyse(res)
+        bad = [n for n, ok, _ in checks if not ok]
+        if bad:
+            log(f"fail-fast: {', '.join(bad)} failed; the remaining points are not run")
+        return bool(bad)
+
+    res = drv.run_all(stop=stop if (a.fail_fast and a.tier == "quick") else None)
+    cms, checks = analyse(res)
+    fitres = jamming_fits(res["steady"]) if a.tier == "full" else None
+    made = figures(res["steady"], cms, os.path.join(out, "figures"))
+    text = report(a.tier, res, cms, fitres, checks, made, out, t_start, dt.datetime.utcnow(), a.bin)
+    with open(os.path.join(out, "results.json"), "w") as fh:
+        json.dump(strip({"tier": a.tier, "steady": [{"J": J, **{k: v for k, v in st.items() if k != "summary"},
+                                                      "summary": {k: v for k, v in (st.get("summary") or {}).items()
+                                                                  if k not in ("fabric", "steady_checks")}}
+                                                     for J, st in res["steady"]],
+                         "cox_merz": cms, "fits": fitres,
+                         "checks": checks}), fh, indent=1, default=str)
+    print(text)
+    if checks is not None:
+        bad = [n for n, ok, _ in checks if not ok]
+        if bad:
+            print(f"validate quick: FAILED: {', '.join(bad)}", file=sys.stderr)
+            return 1
+        print("validate quick: all checks passed", file=sys.stderr)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
