@@ -18,6 +18,7 @@ typedef struct {
     int *idx;      /* local index of the partner */
     double *xi;    /* tangential spring per entry (NULL when frictionless) */
     int cap_start, cap_entries;
+    int last_entries; /* entries of the last build: the next one is sized from it */
     int with_history;
     /* cell grid scratch, reused from build to build */
     int *cell_start, *cell_items;
@@ -54,6 +55,10 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
  * force loop; results do not depend on the local order. */
 void neighbor_sort_owned(neighbor_list *nl, disc_arrays *d, const neighbor_grid *grid,
                          contact_history *hist, contact_history *scratch);
+/* Frees the cell grid and sort scratch (needed only while rebuilding). */
+void neighbor_release_scratch(neighbor_list *nl);
+/* Frees the entries and springs (after neighbor_extract_history). */
+void neighbor_release_entries(neighbor_list *nl);
 /* Stores the live springs of the current lists as a per-disc history. */
 void neighbor_extract_history(const neighbor_list *nl, const disc_arrays *d,
                               contact_history *hist);

@@ -35,6 +35,7 @@ typedef struct {
     int need_rebuild;
     int history_valid;      /* restart: hist holds the owned discs' history for the next rebuild */
     int64_t n_rebuilds;
+    double engine_peak_bytes; /* largest engine footprint so far (inside a rebuild) */
     int64_t step;           /* steps since shear start */
     double wall_force[4];   /* last step: bottom fx, fy, top fx, fy */
     double max_overlap;     /* last step, all ranks */
@@ -65,8 +66,9 @@ int sim_create(simulation *s, const sc_config *c);
 void sim_free(simulation *s);
 /* One step; returns 0, or EXIT_NUMERICAL on every rank with fault_text set. */
 int sim_step(simulation *s, const step_controls *ctl);
-/* Bytes this rank holds in the engine's arrays (discs, lists, history, halo
- * buffers), by capacity: the memory that grows with N. */
+/* Bytes this rank held in the engine's arrays (discs, lists, history, cell
+ * grid, halo buffers), by capacity, at their largest (inside a rebuild): the
+ * memory that grows with N. */
 double sim_memory_bytes(const simulation *s);
 /* Scheme 2 velocity and position update of one step (sim_lubrication.c):
  * called by sim_step after the contact forces; adds the lubrication force on

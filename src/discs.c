@@ -13,8 +13,7 @@ void discs_init(disc_arrays *d) { memset(d, 0, sizeof *d); }
 void discs_reserve(disc_arrays *d, int n)
 {
     if (n <= d->capacity) return;
-    int cap = d->capacity ? d->capacity : 256;
-    while (cap < n) cap += cap / 2 + 16;
+    int cap = n + n / 8 + 64; /* ghosts and migrants come and go: a little headroom */
     GROW(x, cap); GROW(y, cap); GROW(vx, cap); GROW(vy, cap); GROW(w, cap); GROW(rad, cap);
     GROW(gid, cap); GROW(shift, cap); GROW(wall_index, cap);
     GROW(fx, cap); GROW(fy, cap); GROW(tq, cap); GROW(x_build, cap); GROW(y_build, cap);

@@ -431,7 +431,7 @@ shear:
         double engine = par_sum_double(sim_memory_bytes(&sim));
         double rss = par_sum_double((double)ru.ru_maxrss * 1024.0);
         if (root)
-            fprintf(stderr, "shearcell: memory: engine arrays %.0f bytes/disc; peak resident set %.1f MB "
+            fprintf(stderr, "shearcell: memory: engine arrays %.0f bytes/disc at their peak; peak resident set %.1f MB "
                             "over %d rank(s) (%.0f bytes/disc)\n", engine / (double)cfg.n_discs,
                     rss / 1048576.0, par_size(), rss / (double)cfg.n_discs);
     }

@@ -22,6 +22,28 @@ void neighbor_free(neighbor_list *nl)
     memset(nl, 0, sizeof *nl);
 }
 
+/* Between rebuilds the force loop needs only the lists: the cell grid and
+ * the sort scratch are freed (memory per disc is what limits N per node). */
+void neighbor_release_scratch(neighbor_list *nl)
+{
+    free(nl->cell_start); free(nl->cell_items);
+    free(nl->order); free(nl->tmp);
+    nl->cell_start = nl->cell_items = nl->order = NULL;
+    nl->tmp = NULL;
+    nl->cap_cells = nl->cap_items = nl->cap_order = 0;
+}
+
+/* The entries (and springs), once the history holds the springs: the build
+ * rewrites all of them, sized from this build's count. */
+void neighbor_release_entries(neighbor_list *nl)
+{
+    nl->last_entries = nl->start ? nl->start[nl->n_owned] : 0;
+    free(nl->idx); free(nl->xi);
+    nl->idx = NULL;
+    nl->xi = NULL;
+    nl->cap_entries = 0;
+}
+
 void history_init(contact_history *h) { memset(h, 0, sizeof *h); }
 
 void history_free(contact_history *h)
@@ -33,11 +55,11 @@ void history_free(contact_history *h)
 void history_reserve(contact_history *h, int n_discs, int n_entries)
 {
     if (n_discs + 1 > h->cap_start) {
-        h->cap_start = n_discs + 1 + n_discs / 2;
+        h->cap_start = n_discs + 1 + n_discs / 8;
         h->start = sc_realloc(h->start, (size_t)h->cap_start * sizeof *h->start);
     }
     if (n_entries > h->cap_entries) {
-        h->cap_entries = n_entries + n_entries / 2 + 16;
+        h->cap_entries = n_entries + n_entries / 8 + 16;
         h->gid = sc_realloc(h->gid, (size_t)h->cap_entries * sizeof *h->gid);
         h->xi = sc_realloc(h->xi, (size_t)h->cap_entries * sizeof *h->xi);
     }
@@ -83,6 +105,13 @@ static inline int grid_cell(const neighbor_grid *g, const cell_layout *c, double
 
 #define MAX_CANDIDATES 256
 
+static void grow_entries(neighbor_list *nl, int cap)
+{
+    nl->cap_entries = cap;
+    nl->idx = sc_realloc(nl->idx, (size_t)cap * sizeof(int));
+    if (nl->with_history) nl->xi = sc_realloc(nl->xi, (size_t)cap * sizeof(double));
+}
+
 void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid *g,
                     const contact_history *hist)
 {
@@ -96,7 +125,7 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
         nl->cell_start = sc_realloc(nl->cell_start, (size_t)nl->cap_cells * sizeof(int));
     }
     if (2 * n_local > nl->cap_items) { /* items, then each entry's cell */
-        nl->cap_items = 2 * n_local + 64;
+        nl->cap_items = 2 * n_local + n_local / 8 + 64;
         nl->cell_items = sc_realloc(nl->cell_items, (size_t)nl->cap_items * sizeof(int));
     }
     int *cell_of = nl->cell_items + n_local;
@@ -114,11 +143,13 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
     }
 
     if (n_own + 1 > nl->cap_start) {
-        nl->cap_start = n_own + 1 + n_own / 2;
+        nl->cap_start = n_own + 1 + n_own / 8;
         nl->start = sc_realloc(nl->start, (size_t)nl->cap_start * sizeof(int));
     }
     nl->n_owned = n_own;
     int n_entries = 0;
+    if (nl->last_entries + nl->last_entries / 16 + 1024 > nl->cap_entries) /* the last build's count */
+        grow_entries(nl, nl->last_entries + nl->last_entries / 16 + 1024);
     candidate cand[MAX_CANDIDATES];
     for (int i = 0; i < n_own; i++) {
         nl->start[i] = n_entries;
@@ -150,12 +181,7 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
                 }
             }
         }
-        if (n_entries + nc > nl->cap_entries) {
-            nl->cap_entries = (n_entries + nc) * 2 + 1024;
-            nl->idx = sc_realloc(nl->idx, (size_t)nl->cap_entries * sizeof(int));
-            if (nl->with_history)
-                nl->xi = sc_realloc(nl->xi, (size_t)nl->cap_entries * sizeof(double));
-        }
+        if (n_entries + nc > nl->cap_entries) grow_entries(nl, n_entries + nc + (n_entries + nc) / 8 + 1024);
         int h = hist ? hist->start[i] : 0, h_end = hist ? hist->start[i + 1] : 0;
         for (int q = 0; q < nc; q++) {
             nl->idx[n_entries + q] = cand[q].idx;
@@ -168,6 +194,7 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
         n_entries += nc;
     }
     nl->start[n_own] = n_entries;
+    nl->last_entries = n_entries;
 }
 
 void neighbor_sort_owned(neighbor_list *nl, disc_arrays *d, const neighbor_grid *g,
@@ -178,7 +205,7 @@ void neighbor_sort_owned(neighbor_list *nl, disc_arrays *d, const neighbor_grid 
     const cell_layout cl = grid_layout(g);
     const int n_cells = cl.ncx * cl.ncy;
     if (n > nl->cap_order || n_cells + 1 > nl->cap_order) {
-        nl->cap_order = (n > n_cells + 1 ? n : n_cells + 1) * 3 / 2 + 16;
+        nl->cap_order = (n > n_cells + 1 ? n : n_cells + 1) + 16;
         nl->order = sc_realloc(nl->order, 2 * (size_t)nl->cap_order * sizeof(int));
         nl->tmp = sc_realloc(nl->tmp, (size_t)nl->cap_order * sizeof(double));
     }

@@ -85,7 +85,8 @@ void sim_free(simulation *s)
     lub_workspace_free(&s->lub);
 }
 
-double sim_memory_bytes(const simulation *s)
+/* Bytes held now by the engine's arrays. */
+static double engine_bytes(const simulation *s)
 {
     const disc_arrays *d = &s->d;
     const neighbor_list *nl = &s->nl;
@@ -103,10 +104,24 @@ double sim_memory_bytes(const simulation *s)
     return b;
 }
 
+double sim_memory_bytes(const simulation *s)
+{
+    double now = engine_bytes(s);
+    return now > s->engine_peak_bytes ? now : s->engine_peak_bytes;
+}
+
 void sim_bulk_region(const simulation *s, double *y_lo, double *y_hi)
 {
     *y_lo = s->wl.y[0] + s->cfg.bulk_margin;
     *y_hi = s->wl.y[1] - s->cfg.bulk_margin;
+}
+
+/* The largest engine footprint is reached inside a rebuild, while the
+ * history, the grid and the lists coexist: record it there. */
+static void note_engine_peak(simulation *s)
+{
+    double b = engine_bytes(s);
+    if (b > s->engine_peak_bytes) s->engine_peak_bytes = b;
 }
 
 static void rebuild(simulation *s, int *escaped)
@@ -116,6 +131,7 @@ static void rebuild(simulation *s, int *escaped)
         s->history_valid = 0; /* restart: hist was loaded from a checkpoint */
     } else if (s->n_rebuilds) {
         neighbor_extract_history(&s->nl, d, &s->hist);
+        neighbor_release_entries(&s->nl); /* the build rewrites them all */
     } else {
         history_reserve(&s->hist, d->n_owned, 0);
         memset(s->hist.start, 0, (size_t)(d->n_owned + 1) * sizeof(int));
@@ -136,6 +152,8 @@ static void rebuild(simulation *s, int *escaped)
     timers_stop(&s->tm, TIMER_COMM);
     timers_start(&s->tm, TIMER_NEIGHBOR);
     neighbor_sort_owned(&s->nl, d, &g, &s->hist, &s->halo.scratch);
+    note_engine_peak(s);
+    history_free(&s->halo.scratch); /* the history before the sort */
     timers_stop(&s->tm, TIMER_NEIGHBOR);
     timers_start(&s->tm, TIMER_COMM);
     halo_build_ghosts(&s->halo, d);
@@ -143,6 +161,10 @@ static void rebuild(simulation *s, int *escaped)
     timers_start(&s->tm, TIMER_NEIGHBOR);
     walls_append_images(&s->wl, d, s->halo.x_lo - s->halo_width, s->halo.x_hi + s->halo_width);
     neighbor_build(&s->nl, d, &g, &s->hist);
+    note_engine_peak(s);
+    /* Between rebuilds only the lists are needed: the springs now live in them. */
+    history_free(&s->hist);
+    neighbor_release_scratch(&s->nl);
     for (int i = 0; i < d->n_owned; i++) {
         d->x_build[i] = d->x[i];
         d->y_build[i] = d->y[i];
