@@ -81,11 +81,14 @@ TIERS = {
 TOL = {"mu_rel": 0.15, "phi_abs": 0.02, "Z_abs": 0.4, "P_abs": 0.1, "cm_rel": 0.10, "inst_rel": 0.20,
        "visc": 0.10}
 # ((observable, J), low, high): regression bands at J above the laws' range (quick tier,
-# N = 250, seed 1), centred on this code's values at commit 5184f30 (J = 0.1: mu 0.738 +- 0.012,
-# phi 0.5908 +- 0.0008, Z 1.516 +- 0.019; J = 0.03: mu 0.675 +- 0.015, phi 0.6628 +- 0.0016),
-# half-widths max(4 err, 0.05 mu / 0.012 phi / 0.08 Z): docs/validation.md "Quick tier".
+# N = 250, seed 1), centred on this code's values at commit 7fc1912 (J = 0.1: mu 0.738 +- 0.012,
+# phi 0.5908 +- 0.0008, Z 1.516 +- 0.019, chi_s 0.444 +- 0.017; J = 0.03: mu 0.675 +- 0.015,
+# phi 0.6628 +- 0.0016, chi_s 0.394 +- 0.006), half-widths max(4 err, 0.05 mu / 0.012 phi /
+# 0.08 Z / 0.06 chi_s): docs/validation.md "Quick tier". chi_s (sliding fraction) is the
+# sharpest probe of the torque terms (a wrong torque sign makes nearly every contact slide).
 HIGHJ_BANDS = ((("mu", 1e-1), 0.69, 0.79), (("phi", 1e-1), 0.579, 0.603), (("Z", 1e-1), 1.43, 1.60),
-               (("mu", 3e-2), 0.615, 0.735), (("phi", 3e-2), 0.651, 0.675))
+               (("chi_s", 1e-1), 0.38, 0.51),
+               (("mu", 3e-2), 0.615, 0.735), (("phi", 3e-2), 0.651, 0.675), (("chi_s", 3e-2), 0.334, 0.454))
 SPEED_GUESS = 6.0e6  # particle-steps/s, replaced by the measured speed after the first point
 DT = 1.309e-4        # dt at the defaults (dt_over_t0 0.1, k_n/P 3e4, phi0 0.76)
 
