@@ -1,0 +1,453 @@
+#!/usr/bin/env python3
+"""Speed against error (issue 6): vary dt/t_0, k_n/P, N and the Verlet skin
+around one steady point (J = 1e-2, mu_p = 0.4) and one oscillatory point
+(gamma_0 = 0.1, peak J = 3e-2) and report CPU time against the deviation of
+mu (|mu*|, mu'), phi and Z from a converged reference.  docs/accuracy.md
+describes the study and its results.
+
+    .venv/bin/python tests/validation/accuracy.py run [--only GROUP,...] [--dry-run]
+    .venv/bin/python tests/validation/accuracy.py report   # table + figure
+
+Resumable: a run whose directory holds `result.json` is skipped; a run that
+was interrupted is started again from scratch (its directory is replaced).
+Every run is single-rank and started under `nice -n 10`, one at a time.
+Outputs go to accuracy-runs/ (gitignored) unless --out says otherwise;
+`report` writes accuracy-runs/table.md, accuracy-runs/results.json and
+docs/figures/accuracy-cost-error.png.
+
+Run lengths were chosen for a CPU budget of about one hour on one shared core
+(docs/accuracy.md); they are in RUNS below.
+"""
+import argparse
+import json
+import math
+import os
+import resource
+import shutil
+import subprocess
+import sys
+import time
+
+ROOT = os.path.abspath(os.path.join(os.path.dirname(__file__), "..", ".."))
+SIM = os.path.join(ROOT, "bin", "shearcell")
+POST = os.path.join(ROOT, "bin", "shearcell-post")
+
+# ---------------------------------------------------------------- the study
+STEADY = {"shear.mode": "steady", "shear.J": "1e-2", "contact.mu_p": "0.4",
+          "run.sample_strain": "0.01"}
+# phi_start 0.78: from the automatic start (phi(J) of steady shear, 0.68 here)
+# the small-amplitude oscillation compacts by ~0.1 over tens of periods
+# (docs/accuracy.md); starting near the dense oscillatory state avoids that.
+OSC = {"shear.mode": "oscillatory", "shear.J": "3e-2", "shear.gamma0": "0.1",
+       "contact.mu_p": "0.4", "run.samples_per_period": "60", "system.phi_start": "0.78"}
+BASE = {"system.n_discs": "250", "system.length_x": "16", "system.seed": "1",
+        "integrator.dt_over_t0": "0.1", "contact.kn_over_P": "3e4",
+        "integrator.skin": "0.15", "output.snapshot_strain": "0",
+        "run.progress_seconds": "0", "output.checkpoint_minutes": "0"}
+
+
+def lx_for(n):
+    """Channel length at the base aspect ratio (N = 1000 <-> L_x = 32)."""
+    return "%.4g" % (32.0 * math.sqrt(n / 1000.0))
+
+
+def make_runs():
+    runs = []  # (name, point, scan, value, overrides)
+
+    def add(point, scan, value, pre, strain, **over):
+        proto = STEADY if point == "steady" else OSC
+        o = dict(BASE)
+        o.update(proto)
+        o.update({k.replace("__", "."): str(v) for k, v in over.items()})
+        o["run.pre_strain"] = str(pre)
+        o["run.strain"] = str(strain)
+        name = "%s-%s-%s" % (point, scan, value)
+        runs.append({"name": name, "point": point, "scan": scan, "value": value, "set": o})
+
+    # steady point: pre-strain 1, measured 3 (absolute strain)
+    add("steady", "base", "ref", 1, 3)
+    # the two references (most expensive) measure 2 instead of 3
+    for dt in ("0.5", "0.4", "0.3", "0.25", "0.05", "0.02"):
+        add("steady", "dt", dt, 1, 2 if dt == "0.02" else 3, integrator__dt_over_t0=dt)
+    for kn in ("1e3", "3e3", "1e4", "1e5"):
+        add("steady", "kn", kn, 1, 2 if kn == "1e5" else 3, contact__kn_over_P=kn)
+    # skin: speed only (physics bitwise identical, checked on these runs)
+    for sk in ("0.05", "0.1", "0.15", "0.3", "0.6"):
+        add("steady", "skin", sk, 0, 0.5, integrator__skin=sk)
+    # oscillatory point: pre-strain 2 (5 periods), 8 measured periods; the
+    # references measure 6
+    add("osc", "base", "ref", 2, 3.2)
+    for dt in ("0.5", "0.4", "0.3", "0.25", "0.05", "0.02"):
+        add("osc", "dt", dt, 2, 2.4 if dt == "0.02" else 3.2, integrator__dt_over_t0=dt)
+    for kn in ("1e3", "3e3", "1e4", "1e5"):
+        add("osc", "kn", kn, 2, 2.4 if kn == "1e5" else 3.2, contact__kn_over_P=kn)
+    # system size at the base aspect ratio (L_x = 32 sqrt(N/1000)); the large
+    # ones are short (CPU budget) and their error bars large
+    for n, pre, strain in ((1000, 1, 1), (4000, 0.3, 0.3)):
+        add("steady", "N", str(n), pre, strain, system__n_discs=n, system__length_x=lx_for(n))
+    for n, pre, strain in ((1000, 2, 1.6), (4000, 0.4, 0.8)):
+        add("osc", "N", str(n), pre, strain, system__n_discs=n, system__length_x=lx_for(n))
+    return runs
+
+
+def stability_runs():
+    """dt/t_0 above the config cap needs a build with a larger DT_OVER_T0_MAX
+    (include/config.h); --sim points at it.  Short steady runs from the same
+    packing; 'eig' writes contact snapshots for the lambda_max estimate."""
+    runs = []
+    for dt in ("0.3", "0.35", "0.4", "0.45", "0.5", "0.6", "0.7", "0.8", "0.9", "1.0", "1.5"):
+        o = dict(BASE)
+        o.update(STEADY)
+        o.update({"integrator.dt_over_t0": dt, "run.pre_strain": "0.5", "run.strain": "0.5"})
+        runs.append({"name": "stab-dt-%s" % dt, "point": "steady", "scan": "stab", "value": dt, "set": o})
+    o = dict(BASE)
+    o.update(STEADY)
+    o.update({"integrator.dt_over_t0": "0.4", "run.pre_strain": "1", "run.strain": "0.4",
+              "output.snapshot_strain": "0.1", "output.contacts": "true"})
+    runs.append({"name": "stab-eig", "point": "steady", "scan": "eig", "value": "0.4", "set": o})
+    return runs
+
+
+# ---------------------------------------------------------------- running
+def run_one(r, out, dry, sim=SIM):
+    d = os.path.join(out, r["name"])
+    res_path = os.path.join(d, "result.json")
+    if os.path.exists(res_path):
+        print("skip (done): %s" % r["name"])
+        return
+    s = dict(r["set"])
+    s["output.dir"] = d
+    cmd = ["nice", "-n", "10", sim, "--force"] + [a for k, v in s.items() for a in ("--set", "%s=%s" % (k, v))]
+    print("run: %s" % r["name"], flush=True)
+    if dry:
+        print("  " + " ".join(cmd))
+        return
+    if os.path.exists(d):
+        shutil.rmtree(d)
+    os.makedirs(d)
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    t0 = time.time()
+    with open(os.path.join(d, "stdout.txt"), "w") as f:
+        rc = subprocess.call(cmd, stdout=f, stderr=subprocess.STDOUT)
+    wall = time.time() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+    cpu = (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
+    log = open(os.path.join(d, "stdout.txt")).read()
+    pss = None
+    nl_time = None
+    for line in log.splitlines():
+        w = line.split()
+        try:
+            if line.startswith("particle-steps/s:"):
+                pss = float(w[1])
+            if "time neighbour lists" in line:
+                nl_time = float(w[w.index("avg") + 1])
+        except (ValueError, IndexError):
+            pass
+    result = {"name": r["name"], "point": r["point"], "scan": r["scan"], "value": r["value"],
+              "set": r["set"], "rc": rc, "cpu_s": cpu, "wall_s": wall,
+              "particle_steps_per_s": pss, "neighbour_time_s": nl_time}
+    if rc == 0:
+        strain = float(r["set"]["run.strain"])
+        bs = min(0.5, strain / 4.0) if r["point"] == "steady" else 0.5
+        p = subprocess.run([POST, "summary", "--json", "--block-strain", str(bs), d],
+                           capture_output=True, text=True)
+        if p.returncode == 0:
+            result["summary"] = json.loads(p.stdout)
+        else:
+            result["summary_error"] = p.stderr[-2000:]
+    else:
+        result["log_tail"] = log[-3000:]
+    print("  rc %d, cpu %.1f s, wall %.1f s" % (rc, cpu, wall), flush=True)
+    with open(res_path + ".tmp", "w") as f:
+        json.dump(result, f, indent=1)
+    os.replace(res_path + ".tmp", res_path)
+
+
+# ---------------------------------------------------------------- report
+OBS = {"steady": [("mu", "mu"), ("phi", "phi"), ("Z", "Z")],
+       "osc": [("mu_abs", "|mu*|"), ("mu_prime", "mu'"), ("phi", "phi"), ("Z", "Z")]}
+
+
+def load(out):
+    res = {}
+    for name in sorted(os.listdir(out)):
+        p = os.path.join(out, name, "result.json")
+        if os.path.exists(p):
+            res[name] = json.load(open(p))
+    return res
+
+
+def strain_total(r):
+    return float(r["set"]["run.pre_strain"]) + float(r["set"]["run.strain"])
+
+
+def reference_for(res, point, scan):
+    """The converged reference of a scan: smallest dt, largest k_n, largest N;
+    the base run for the skin scan (speed only)."""
+    if scan == "dt":
+        return res.get("%s-dt-0.02" % point)
+    if scan == "kn":
+        return res.get("%s-kn-1e5" % point)
+    if scan == "N":
+        return res.get("%s-N-4000" % point)
+    return res.get("%s-base-ref" % point)
+
+
+def scan_members(res, point, scan):
+    base = res.get("%s-base-ref" % point)
+    members = [r for r in res.values() if r["point"] == point and r["scan"] == scan]
+    if scan != "skin" and base is not None:
+        b = dict(base)
+        b["value"] = {"dt": "0.1", "kn": "3e4", "N": "250"}[scan]
+        members.append(b)
+    return sorted(members, key=lambda r: float(r["value"]))
+
+
+def bitwise_skin(out):
+    """Compare every sampled dataset of the skin runs with the base skin 0.15."""
+    import h5py
+    import numpy as np
+
+    def datasets(path):
+        out_ = {}
+        with h5py.File(path, "r") as f:
+            def visit(name, obj):
+                if isinstance(obj, h5py.Dataset) and obj.dtype.kind in "fiu":
+                    out_[name] = obj[()]
+            f.visititems(visit)
+        return out_
+
+    ref_path = os.path.join(out, "steady-skin-0.15", "timeseries.h5")
+    if not os.path.exists(ref_path):
+        return None
+    ref = datasets(ref_path)
+    verdict = {}
+    for sk in ("0.05", "0.1", "0.3", "0.6"):
+        p = os.path.join(out, "steady-skin-%s" % sk, "timeseries.h5")
+        if not os.path.exists(p):
+            continue
+        other = datasets(p)
+        diff = [k for k in ref if k not in other or ref[k].shape != other[k].shape
+                or not np.array_equal(ref[k].view(np.uint8) if ref[k].size else ref[k],
+                                      other[k].view(np.uint8) if other[k].size else other[k])]
+        verdict[sk] = {"n_datasets": len(ref), "differing": diff}
+    return verdict
+
+
+def report(out, fig_path):
+    res = load(out)
+    lines = []
+    rows_json = []
+    for point in ("steady", "osc"):
+        obs = OBS[point]
+        hdr = "| point | scan | value | rc | steady | CPU s | CPU s / strain | " + \
+              " | ".join("%s (dev +- err)" % lab for _, lab in obs) + " |"
+        lines.append(hdr)
+        lines.append("|" + " --- |" * (7 + len(obs)))
+        for scan in ("dt", "kn", "N", "skin"):
+            ref = reference_for(res, point, scan)
+            for r in scan_members(res, point, scan):
+                cps = r["cpu_s"] / strain_total(r)
+                cells = []
+                row = {"point": point, "scan": scan, "value": r["value"], "rc": r["rc"],
+                       "cpu_s": r["cpu_s"], "cpu_per_strain": cps,
+                       "particle_steps_per_s": r.get("particle_steps_per_s"),
+                       "neighbour_time_s": r.get("neighbour_time_s")}
+                s = r.get("summary")
+                st = "-" if s is None else ("yes" if s.get("steady_state") else "no")
+                for key, lab in obs:
+                    if s is None or scan == "skin":
+                        cells.append("-")
+                        continue
+                    v, e = s[key], s[key + "_err"]
+                    row[key] = v
+                    row[key + "_err"] = e
+                    if ref is None or ref.get("summary") is None:
+                        cells.append("%.4g +- %.2g" % (v, e))
+                        continue
+                    if ref is r or ref["name"] == r["name"]:
+                        cells.append("**ref %.4g +- %.2g**" % (v, e))
+                        row[key + "_dev"] = 0.0
+                        row[key + "_dev_err"] = e
+                        continue
+                    rv, re_ = ref["summary"][key], ref["summary"][key + "_err"]
+                    dv = v - rv
+                    de = math.sqrt(e * e + re_ * re_)
+                    row[key + "_dev"] = dv
+                    row[key + "_dev_err"] = de
+                    sig = " *" if abs(dv) > 2 * de else ""
+                    cells.append("%+.4f +- %.4f%s" % (dv, de, sig))
+                if scan == "skin":
+                    extra = "%.3g Mps/s, nl %.2f s" % (
+                        (r.get("particle_steps_per_s") or 0) / 1e6, r.get("neighbour_time_s") or 0)
+                    cells[0] = extra
+                rows_json.append(row)
+                lines.append("| %s | %s | %s | %d | %s | %.1f | %.1f | %s |" % (
+                    point, scan, r["value"], r["rc"], st, r["cpu_s"], cps, " | ".join(cells)))
+        lines.append("")
+    bw = bitwise_skin(out)
+    lines.append("skin bitwise check (vs skin 0.15): %s" % json.dumps(bw))
+    text = "\n".join(lines)
+    print(text)
+    open(os.path.join(out, "table.md"), "w").write(text + "\n")
+    json.dump({"rows": rows_json, "skin_bitwise": bw}, open(os.path.join(out, "results.json"), "w"), indent=1)
+    plot(rows_json, fig_path)
+
+
+def plot(rows, fig_path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7.5))
+    marks = {"dt": ("o", "C0", "dt/t0"), "kn": ("s", "C1", "k_n/P"), "N": ("^", "C2", "N")}
+    for i, point in enumerate(("steady", "osc")):
+        keys = [("mu", "mu"), ("phi", "phi"), ("Z", "Z")] if point == "steady" else \
+               [("mu_abs", "|mu*|"), ("phi", "phi"), ("Z", "Z")]
+        for j, (key, lab) in enumerate(keys):
+            ax = axes[i][j]
+            for scan, (m, c, sl) in marks.items():
+                pts = [r for r in rows if r["point"] == point and r["scan"] == scan
+                       and key + "_dev" in r and r[key + "_dev"] != 0.0]
+                if not pts:
+                    continue
+                x = [r["cpu_per_strain"] for r in pts]
+                y = [abs(r[key + "_dev"]) for r in pts]
+                e = [r[key + "_dev_err"] for r in pts]
+                ax.errorbar(x, y, yerr=e, fmt=m, color=c, label=sl, capsize=2)
+                for xx, yy, r in zip(x, y, pts):
+                    ax.annotate(r["value"], (xx, yy), textcoords="offset points", xytext=(4, 3), fontsize=7, color=c)
+                # the 2-sigma noise floor of each point, dashed
+                ax.plot(x, [2 * ee for ee in e], ls="none", marker="_", color=c, alpha=0.5)
+            ax.set_xscale("log")
+            ax.set_yscale("symlog", linthresh=1e-4)
+            ax.set_xlabel("CPU s per unit absolute strain (1 core)")
+            ax.set_ylabel("|%s - %s_ref|" % (lab, lab))
+            ax.set_title("%s: %s" % ("steady J=1e-2" if point == "steady" else "osc gamma0=0.1, J=3e-2", lab))
+            ax.grid(alpha=0.3)
+            if i == 0 and j == 0:
+                ax.legend(fontsize=8)
+    fig.suptitle("shearcell: cost against deviation from the converged reference "
+                 "(bars: 1 sigma; ticks: 2 sigma noise)", fontsize=10)
+    fig.tight_layout()
+    os.makedirs(os.path.dirname(fig_path), exist_ok=True)
+    fig.savefig(fig_path, dpi=110)
+    print("wrote %s" % fig_path)
+
+
+def lambda_max(snap, with_sliding_kt):
+    """Largest eigenvalue of M^-1 K in units of k_n/zeta for one snapshot:
+    K the linear stiffness of the contact network (normal k_n n n^T on the
+    relative translation; tangential k_t on s = (x_i - x_j).t + a_i th_i +
+    a_j th_j for sticking contacts, also for sliding ones if with_sliding_kt),
+    the geometric (force/length) term neglected (delta/d ~ 1e-4); wall discs
+    fixed; M = diag(zeta, zeta, zeta_r,i) with zeta_r,i = zeta d_i^2/3.
+    Explicit Euler x += -dt M^-1 K x is stable iff dt lambda_max < 2."""
+    import h5py
+    import numpy as np
+    import scipy.sparse as sp
+    import scipy.sparse.linalg as sla
+
+    with h5py.File(snap, "r") as f:
+        pos = f["discs/position"][()]
+        dia = f["discs/diameter"][()]
+        wall = f["discs/wall"][()]
+        pairs = f["contacts/pairs"][()]
+        sliding = f["contacts/sliding"][()]
+        lx = float(f.attrs["length_x"])
+        cfg = f.attrs["config"]
+    cfg = cfg.decode() if isinstance(cfg, bytes) else str(cfg)
+    ktkn = 0.5
+    for line in cfg.splitlines():
+        if line.strip().startswith("kt_over_kn"):
+            ktkn = float(line.split("=")[1])
+    nf = int(np.sum(wall == 0))
+    rows, cols, vals = [], [], []
+
+    def add_form(idx, vec, k):
+        # k * (vec . q)(vec . q) over the free coordinates idx
+        for a_, va in zip(idx, vec):
+            if a_ < 0:
+                continue
+            for b_, vb in zip(idx, vec):
+                if b_ < 0:
+                    continue
+                rows.append(a_)
+                cols.append(b_)
+                vals.append(k * va * vb)
+
+    for (i, j), sl in zip(pairs, sliding):
+        d = pos[j] - pos[i]
+        d[0] -= lx * round(d[0] / lx)
+        n = d / np.linalg.norm(d)
+        t = np.array([-n[1], n[0]])
+        ai, aj = dia[i] / 2, dia[j] / 2
+        fi = wall[i] == 0
+        fj = wall[j] == 0
+        ix = [3 * i, 3 * i + 1, 3 * i + 2] if fi else [-1, -1, -1]
+        jx = [3 * j, 3 * j + 1, 3 * j + 2] if fj else [-1, -1, -1]
+        add_form(ix[:2] + jx[:2], [n[0], n[1], -n[0], -n[1]], 1.0)
+        if with_sliding_kt or not sl:
+            add_form(ix + jx, [t[0], t[1], ai, -t[0], -t[1], aj], ktkn)
+    K = sp.coo_matrix((vals, (rows, cols)), shape=(3 * nf, 3 * nf)).tocsr()
+    minv = np.ones(3 * nf)
+    minv[2::3] = 3.0 / dia[:nf] ** 2
+    s = np.sqrt(minv)
+    A = sp.diags(s) @ K @ sp.diags(s)
+    lam = sla.eigsh(A, k=1, which="LA", return_eigenvectors=False)[0]
+    zc = 2.0 * len(pairs) / nf
+    return float(lam), zc
+
+
+def lambda_report(out):
+    import glob
+    d = os.path.join(out, "stab-eig")
+    snaps = sorted(glob.glob(os.path.join(d, "snapshot_*.h5")))
+    res = []
+    for sn in snaps:
+        l1, zc = lambda_max(sn, False)
+        l2, _ = lambda_max(sn, True)
+        res.append({"snapshot": os.path.basename(sn), "contacts_per_disc_all": zc,
+                    "lambda_max_sticking": l1, "lambda_max_all_kt": l2,
+                    "dt_crit_over_t0_sticking": 2 / l1, "dt_crit_over_t0_all_kt": 2 / l2})
+        print(json.dumps(res[-1]))
+    json.dump(res, open(os.path.join(out, "lambda.json"), "w"), indent=1)
+    return 0
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("command", choices=("run", "report", "list", "stability", "lambda"))
+    ap.add_argument("--sim", default=SIM, help="stability: a shearcell built with a larger DT_OVER_T0_MAX")
+    ap.add_argument("--out", default=os.path.join(ROOT, "accuracy-runs"))
+    ap.add_argument("--only", default="", help="comma list of point-scan prefixes, e.g. steady-dt,osc-base")
+    ap.add_argument("--dry-run", action="store_true")
+    ap.add_argument("--figure", default=os.path.join(ROOT, "docs", "figures", "accuracy-cost-error.png"))
+    a = ap.parse_args()
+    runs = stability_runs() if a.command == "stability" else make_runs()
+    if a.command == "lambda":
+        return lambda_report(a.out)
+    if a.only:
+        pre = tuple(a.only.split(","))
+        runs = [r for r in runs if r["name"].startswith(pre)]
+    if a.command == "list":
+        for r in runs:
+            print(r["name"], r["set"]["run.pre_strain"], r["set"]["run.strain"])
+        return 0
+    if a.command == "stability":
+        os.makedirs(a.out, exist_ok=True)
+        for r in runs:
+            run_one(r, a.out, a.dry_run, a.sim)
+        return 0
+    if a.command == "run":
+        os.makedirs(a.out, exist_ok=True)
+        for r in runs:
+            run_one(r, a.out, a.dry_run)
+        return 0
+    report(a.out, a.figure)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
