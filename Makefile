@@ -23,7 +23,7 @@ MPI_SRC  := $(wildcard tests/mpi/*.c)
 MPI_BIN  := $(MPI_SRC:tests/mpi/%.c=$(BUILD)/tests/%)
 TEST_BIN := $(UNIT_BIN) $(MPI_BIN)
 
-.PHONY: all deps run test test-unit test-mpi test-python bench bench-scaling clean
+.PHONY: all deps run test test-unit test-mpi test-python bench clean
 all: bin/shearcell bin/shearcell-post bin/shearcell-sweep
 
 deps:
@@ -86,11 +86,6 @@ test-python: all
 bench: all
 	@command -v lmp >/dev/null || bash run/install-deps.sh --bench
 	@bash tests/bench/bench.sh
-
-# Scaling with N and 1 -> 2 ranks from one prepared packing per N (SIZES, REPS, MU).
-bench-scaling: all
-	@command -v lmp >/dev/null || bash run/install-deps.sh --bench
-	@bash tests/bench/scaling.sh
 
 clean:
 	rm -rf $(BUILD) bin
