@@ -64,17 +64,18 @@ TIERS = {
     "full": {
         "base": {"system.n_discs": 500, "system.length_x": 20, "contact.mu_p": 0.4,
                  "system.seed": 1},
-        # Lowest J first. Strains chosen for ~45 min of one shared core (measured
-        # 6e6 particle-steps/s with the machine loaded): MODEL.md gives a relaxation
+        # Lowest J first. Strains chosen for ~1 h of one shared core (measured
+        # 4e6-6e6 particle-steps/s with the machine loaded): MODEL.md gives a relaxation
         # under 1 strain at J = 1e-3 and ~15 at 1e-2 without acceleration;
         # pre_shear_compaction from phi(J) brings it to a few units (checked below by
         # the drift test, continuing the run when it fails).
-        "steady": [(1e-3, 0.3, 1.0, 0.5, 1), (2e-3, 0.4, 1.4, 0.7, 1), (4e-3, 0.8, 2.0, 1.0, 1),
-                   (7e-3, 1.2, 2.8, 1.5, 1), (2e-2, 2.5, 4.5, 4.5, 1), (5e-2, 3.0, 5.0, 5.0, 1),
-                   (1e-1, 4.0, 6.0, 6.0, 1)],
+        # As run on 2026-12-13 with the shared cores loaded by 6-8 other runs (2-4e6
+        # particle-steps/s for this one): the strains were cut to fit ~1 h (docs/validation.md).
+        "steady": [(1e-3, 0.3, 0.6, 0.3, 1), (2e-3, 0.3, 0.7, 0.35, 1), (4e-3, 0.4, 1.0, 0.5, 1),
+                   (8e-3, 0.8, 1.5, 0.75, 1), (3e-2, 1.5, 2.5, 2.5, 1), (1e-1, 2.0, 4.0, 4.0, 1)],
         # peak J = 0.1: the cheapest peak J that still spans the steady curve (J' ~ 0.08);
-        # gamma0 = 3: 2 periods (24 strain), gamma0 = 10: 1 period (40 strain)
-        "osc": [(3.0, 1e-1, 0.5, 2), (10.0, 1e-1, 0.5, 1)],
+        # gamma0 = 3: 1 period (12 strain), gamma0 = 10: 1 period (40 strain)
+        "osc": [(3.0, 1e-1, 0.5, 1), (10.0, 1e-1, 0.5, 1)],
     },
 }
 # Quick-tier tolerances (justified in docs/validation.md "Quick tier").
@@ -131,6 +132,19 @@ def run_sim(args, pdir, logname="shearcell.log"):
     return rc, wall, speed
 
 
+def record_wall(pdir):
+    """Sum of the simulator's own wall seconds over its runs (run-record.txt 'end' lines)."""
+    tot = 0.0
+    try:
+        with open(os.path.join(pdir, "run-record.txt")) as fh:
+            for line in fh:
+                if line.startswith("end ") and "wall_s=" in line:
+                    tot += float(line.split("wall_s=")[1].split()[0])
+    except (OSError, ValueError):
+        return None
+    return tot
+
+
 def load_state(pdir):
     try:
         with open(os.path.join(pdir, "point.json")) as fh:
@@ -158,6 +172,8 @@ class Driver:
         self.tier, self.out, self.bin, self.deadline = tier, out, binary, deadline
         self.cfg = TIERS[tier]
         self.block_strain_max = block_strain_max
+        self.reserve = 0.0  # estimated seconds of the points after the current one
+        self.analyse_only = False
         os.makedirs(out, exist_ok=True)
 
     def time_left(self):
@@ -173,6 +189,11 @@ class Driver:
                                   "extensions": 0}
         if st["state"] in ("done", "not_steady", "failed"):
             log(f"{name}: {st['state']} (skipped)")
+            return st
+        if self.analyse_only:
+            if not st.get("summary"):
+                st["state"] = "not_run"
+                st.setdefault("reason", "not run")
             return st
         n = conf["system.n_discs"]
         total_strain = pre + st["strain"]
@@ -223,7 +244,7 @@ class Driver:
             s = summarize(pdir, block_strain=bs, from_strain=st["from_strain"])
             st["block_strain"] = bs
             st["summary"] = s
-            st["wall_s"] = round(sum(a["wall_s"] for a in st["attempts"]), 1)
+            st["wall_s"] = round(record_wall(pdir) or sum(a["wall_s"] for a in st["attempts"]), 1)
             total = pre + st["strain"]
             eq = pre + st["from_strain"]
             st["equilibration_strain"] = eq
@@ -235,7 +256,7 @@ class Driver:
                 st["state"] = "done"
                 break
             more = est_seconds(n, J, ext)
-            if st["extensions"] >= max_ext or ext <= 0 or more > self.time_left():
+            if st["extensions"] >= max_ext or ext <= 0 or more + self.reserve > self.time_left():
                 st["state"] = "not_steady"
                 st["reason"] = s["steady_state_reason"]
                 break
@@ -251,13 +272,18 @@ class Driver:
     def run_all(self, stop=None):
         """Every point in order; stop(res) -> True ends the tier early (--fail-fast)."""
         base = self.cfg["base"]
+        n = base["system.n_discs"]
+        costs = [est_seconds(n, J, pre + strain) for (J, pre, strain, _, _) in self.cfg["steady"]]
+        costs += [est_seconds(n, J, pre + 4 * g0 * k, True) for (g0, J, pre, k) in self.cfg["osc"]]
         res = {"steady": [], "osc": []}
-        for (J, pre, strain, ext, max_ext) in self.cfg["steady"]:
+        for i, (J, pre, strain, ext, max_ext) in enumerate(self.cfg["steady"]):
+            self.reserve = sum(costs[i + 1:])  # a continuation must leave time for the rest
             conf = dict(base, **{"shear.mode": "steady", "shear.J": J})
             res["steady"].append((J, self.point(steady_name(J), conf, pre, strain, ext, max_ext, J=J)))
             if stop and stop(res):
                 return res
         for (g0, J, pre, periods) in self.cfg["osc"]:
+            self.reserve = 0.0
             conf = dict(base, **{"shear.mode": "oscillatory", "shear.J": J, "shear.gamma0": g0})
             res["osc"].append(((g0, J), self.point(osc_name(g0, J), conf, pre, 4.0 * g0 * periods, 0, 0,
                                                    osc=True, J=J)))
@@ -336,8 +362,11 @@ def cox_merz(pdir, st, Jc, muc):
     }
 
 
-def jamming_fits(steady_pts):
-    rows = [st["summary"] for _, st in steady_pts if st.get("summary") and st["state"] == "done"]
+def jamming_fits(steady_pts, include_unsteady=False):
+    """fits.power_fit over the steady points with measured J < 1e-2 (by default only
+    those that passed the steady-state test, as `shearcell-post fit` does)."""
+    rows = [st["summary"] for _, st in steady_pts
+            if st.get("summary") and (st["state"] == "done" or include_unsteady)]
     low = [s for s in rows if 0 < s["J"] < fits.J_MAX]
     J = np.array([s["J"] for s in low])
     out = {}
@@ -346,6 +375,7 @@ def jamming_fits(steady_pts):
         e = np.array([s[key + "_err"] if s[key + "_err"] else np.nan for s in low])
         out[kind] = fits.power_fit(J, y, e, kind=kind)
     out["n_points"] = len(low)
+    out["include_unsteady"] = include_unsteady
     return out
 
 
@@ -536,14 +566,16 @@ def report(tier, res, cms, fitres, checks, made, out, t_start, t_end, binary=Non
     L += ["", "Relative statistical error on mu reached per point: " + ", ".join(
         f"J={J:g}: {100 * st['summary']['mu_err'] / st['summary']['mu']:.1f}%"
         for J, st in res["steady"] if st.get("summary") and st["summary"]["mu_err"]), ""]
-    if fitres is not None:
-        L += ["## Jamming fits of the low-J branch (J < 1e-2, shearcell_post.fits.power_fit)", "",
-              f"{fitres['n_points']} steady points with J < 1e-2.", "",
-              "| parameter | fit | reference | dev (n_sigma) |", "|---|---|---|---|"]
+    for fr in fitres or []:
+        L += ["## Jamming fits of the low-J branch (J < 1e-2, shearcell_post.fits.power_fit)"
+              + (", including points flagged not steady" if fr["include_unsteady"] else ""), "",
+              f"{fr['n_points']} points with measured J < 1e-2"
+              + (" (any steady-state flag)." if fr["include_unsteady"] else " that passed the steady-state test."),
+              "", "| parameter | fit | reference | dev (n_sigma) |", "|---|---|---|---|"]
         for kind in ("mu", "phi", "Z"):
-            f = fitres[kind]
+            f = fr[kind]
             if not f.get("ok"):
-                L.append(f"| {kind} | refused: {f.get('reason')} | | |")
+                L.append(f"| {kind} | {f.get('reason')} | | |")
                 continue
             for name in fits.NAMES[kind]:
                 v, e, r = f["params"][name], f["errors"][name], REF[name]
@@ -630,8 +662,7 @@ def main(argv=None):
         shutil.rmtree(out)
     t_start = dt.datetime.utcnow()
     drv = Driver(a.tier, out, a.bin, 0 if a.analyse_only else deadline)
-    if a.analyse_only:
-        drv.deadline = time.time() - 1
+    drv.analyse_only = a.analyse_only
 
     def analyse(res):
         Jc, muc = steady_curve(res["steady"])
@@ -651,7 +682,7 @@ def main(argv=None):
 
     res = drv.run_all(stop=stop if (a.fail_fast and a.tier == "quick") else None)
     cms, checks = analyse(res)
-    fitres = jamming_fits(res["steady"]) if a.tier == "full" else None
+    fitres = [jamming_fits(res["steady"]), jamming_fits(res["steady"], True)] if a.tier == "full" else None
     made = figures(res["steady"], cms, os.path.join(out, "figures"))
     text = report(a.tier, res, cms, fitres, checks, made, out, t_start, dt.datetime.utcnow(), a.bin)
     with open(os.path.join(out, "results.json"), "w") as fh:
