@@ -80,12 +80,12 @@ def make_runs():
     for dt in ("0.5", "0.4", "0.3", "0.25", "0.05", "0.02"):
         add("osc", "dt", dt, 2, 2.4 if dt == "0.02" else 3.2, integrator__dt_over_t0=dt)
     for kn in ("1e3", "3e3", "1e4", "1e5"):
-        add("osc", "kn", kn, 2, 2.4 if kn == "1e5" else 3.2, contact__kn_over_P=kn)
+        add("osc", "kn", kn, 2, 1.6 if kn == "1e5" else 3.2, contact__kn_over_P=kn)
     # system size at the base aspect ratio (L_x = 32 sqrt(N/1000)); the large
     # ones are short (CPU budget) and their error bars large
     for n, pre, strain in ((1000, 1, 1), (4000, 0.3, 0.3)):
         add("steady", "N", str(n), pre, strain, system__n_discs=n, system__length_x=lx_for(n))
-    for n, pre, strain in ((1000, 2, 1.6), (4000, 0.4, 0.8)):
+    for n, pre, strain in ((1000, 1.2, 1.2), (4000, 0.4, 0.8)):
         add("osc", "N", str(n), pre, strain, system__n_discs=n, system__length_x=lx_for(n))
     return runs
 
@@ -175,7 +175,19 @@ def load(out):
         p = os.path.join(out, name, "result.json")
         if os.path.exists(p):
             res[name] = json.load(open(p))
+            res[name]["_dir"] = os.path.join(out, name)
     return res
+
+
+def particle_steps(r):
+    """Flowing discs x steps of the shear loop (from the log): the cost
+    measure that does not depend on the machine's load or the build."""
+    steps = None
+    for line in open(os.path.join(r["_dir"], "stdout.txt")).read().splitlines():
+        w = line.split()
+        if len(w) > 3 and w[0] == "shearcell:" and w[2] == "steps" and w[3] == "in":
+            steps = int(w[1])
+    return None if steps is None else steps * int(r["set"]["system.n_discs"])
 
 
 def strain_total(r):
@@ -183,15 +195,13 @@ def strain_total(r):
 
 
 def reference_for(res, point, scan):
-    """The converged reference of a scan: smallest dt, largest k_n, largest N;
-    the base run for the skin scan (speed only)."""
-    if scan == "dt":
-        return res.get("%s-dt-0.02" % point)
-    if scan == "kn":
-        return res.get("%s-kn-1e5" % point)
-    if scan == "N":
-        return res.get("%s-N-4000" % point)
-    return res.get("%s-base-ref" % point)
+    """The converged reference of a scan: the finished run with the smallest
+    dt, the largest k_n, the largest N; the base run for the skin scan (speed
+    only)."""
+    members = [r for r in scan_members(res, point, scan) if r["rc"] == 0 and r.get("summary")]
+    if scan == "skin" or not members:
+        return res.get("%s-base-ref" % point)
+    return members[0] if scan == "dt" else members[-1]
 
 
 def scan_members(res, point, scan):
@@ -235,23 +245,66 @@ def bitwise_skin(out):
     return verdict
 
 
+def stability_table(res):
+    """Short runs across the stability limit (a build with a larger cap)."""
+    stab = sorted((r for r in res.values() if r["scan"] == "stab"), key=lambda r: float(r["value"]))
+    if not stab:
+        return []
+    lines = ["| dt/t_0 | rc | neighbour-list builds | mu | phi | Z | what happened |",
+             "| --- | --- | --- | --- | --- | --- | --- |"]
+    for r in stab:
+        log = open(os.path.join(r["_dir"], "stdout.txt")).read()
+        builds = "-"
+        what = "ran to the end"
+        for line in log.splitlines():
+            if "neighbour-list builds" in line and " steps in " in line:
+                builds = line.split(",")[-1].split()[0]
+            if "numerical trouble" in line:
+                what = line.split(":", 2)[-1].strip()[:90]
+        s = r.get("summary")
+        cells = ["-", "-", "-"] if s is None else [
+            "%.3f +- %.3f" % (s[k], s[k + "_err"]) for k in ("mu", "phi", "Z")]
+        lines.append("| %s | %d | %s | %s | %s |" % (r["value"], r["rc"], builds, " | ".join(cells), what))
+    lines.append("")
+    return lines
+
+
+# runs that should agree (below the dt stability limit, k_n/P >= 1e4, N = 250):
+# their scatter is an empirical noise level, a check on the block errors
+EQUIVALENT = ("dt-0.05", "dt-0.1", "dt-0.25", "dt-0.3", "base-ref", "kn-1e4", "kn-1e5")
+
+
+def empirical_sigma(res, point, key):
+    v = [r["summary"][key] for n, r in res.items() if r.get("summary")
+         and n.startswith(point + "-") and n[len(point) + 1:] in EQUIVALENT]
+    if len(v) < 3:
+        return None, len(v)
+    m = sum(v) / len(v)
+    return math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1)), len(v)
+
+
 def report(out, fig_path):
     res = load(out)
     lines = []
     rows_json = []
     for point in ("steady", "osc"):
         obs = OBS[point]
-        hdr = "| point | scan | value | rc | steady | CPU s | CPU s / strain | " + \
+        semp = {key: empirical_sigma(res, point, key) for key, _ in obs}
+        hdr = "| point | scan | value | rc | steady | CPU s | particle-steps / strain | build | " + \
               " | ".join("%s (dev +- err)" % lab for _, lab in obs) + " |"
         lines.append(hdr)
-        lines.append("|" + " --- |" * (7 + len(obs)))
+        lines.append("|" + " --- |" * (8 + len(obs)))
         for scan in ("dt", "kn", "N", "skin"):
             ref = reference_for(res, point, scan)
             for r in scan_members(res, point, scan):
                 cps = r["cpu_s"] / strain_total(r)
+                ps = particle_steps(r)
+                pss = None if ps is None else ps / strain_total(r)
+                rev = (r.get("summary") or {}).get("code_revision", "-")
                 cells = []
                 row = {"point": point, "scan": scan, "value": r["value"], "rc": r["rc"],
-                       "cpu_s": r["cpu_s"], "cpu_per_strain": cps,
+                       "cpu_s": r["cpu_s"], "cpu_per_strain": cps, "psteps_per_strain": pss,
+                       "code_revision": rev,
                        "particle_steps_per_s": r.get("particle_steps_per_s"),
                        "neighbour_time_s": r.get("neighbour_time_s")}
                 s = r.get("summary")
@@ -267,7 +320,7 @@ def report(out, fig_path):
                         cells.append("%.4g +- %.2g" % (v, e))
                         continue
                     if ref is r or ref["name"] == r["name"]:
-                        cells.append("**ref %.4g +- %.2g**" % (v, e))
+                        cells.append("(ref) %.4g +- %.2g" % (v, e))
                         row[key + "_dev"] = 0.0
                         row[key + "_dev_err"] = e
                         continue
@@ -276,16 +329,27 @@ def report(out, fig_path):
                     de = math.sqrt(e * e + re_ * re_)
                     row[key + "_dev"] = dv
                     row[key + "_dev_err"] = de
+                    se = semp[key][0]
                     sig = " *" if abs(dv) > 2 * de else ""
+                    if sig and se is not None and abs(dv) > 2 * math.sqrt(2) * se:
+                        sig = " **"
                     cells.append("%+.4f +- %.4f%s" % (dv, de, sig))
                 if scan == "skin":
                     extra = "%.3g Mps/s, nl %.2f s" % (
                         (r.get("particle_steps_per_s") or 0) / 1e6, r.get("neighbour_time_s") or 0)
                     cells[0] = extra
                 rows_json.append(row)
-                lines.append("| %s | %s | %s | %d | %s | %.1f | %.1f | %s |" % (
-                    point, scan, r["value"], r["rc"], st, r["cpu_s"], cps, " | ".join(cells)))
+                lines.append("| %s | %s | %s | %d | %s | %.1f | %s | %s | %s |" % (
+                    point, scan, r["value"], r["rc"], st, r["cpu_s"],
+                    "-" if pss is None else "%.3g" % pss, rev.replace("-dirty", "+"), " | ".join(cells)))
         lines.append("")
+        lines.append("%s: scatter (standard deviation) of the runs that should agree (%s): %s. "
+                     "`*`: |dev| > 2 sigma of the block errors; `**`: also > 2 sqrt(2) x that scatter."
+                     % (point, ", ".join(EQUIVALENT), "; ".join(
+                         "%s %s (%d runs)" % (lab, "-" if semp[k][0] is None else "%.3g" % semp[k][0], semp[k][1])
+                         for k, lab in obs)))
+        lines.append("")
+    lines += stability_table(res)
     bw = bitwise_skin(out)
     lines.append("skin bitwise check (vs skin 0.15): %s" % json.dumps(bw))
     text = "\n".join(lines)
@@ -307,29 +371,28 @@ def plot(rows, fig_path):
                [("mu_abs", "|mu*|"), ("phi", "phi"), ("Z", "Z")]
         for j, (key, lab) in enumerate(keys):
             ax = axes[i][j]
-            for scan, (m, c, sl) in marks.items():
+            for k, (scan, (m, c, sl)) in enumerate(marks.items()):
                 pts = [r for r in rows if r["point"] == point and r["scan"] == scan
                        and key + "_dev" in r and r[key + "_dev"] != 0.0]
                 if not pts:
                     continue
-                x = [r["cpu_per_strain"] for r in pts]
-                y = [abs(r[key + "_dev"]) for r in pts]
+                # small multiplicative offsets so that points of equal cost stay apart
+                x = [r["psteps_per_strain"] * (1 + 0.04 * k) for r in pts]
+                y = [r[key + "_dev"] for r in pts]
                 e = [r[key + "_dev_err"] for r in pts]
                 ax.errorbar(x, y, yerr=e, fmt=m, color=c, label=sl, capsize=2)
                 for xx, yy, r in zip(x, y, pts):
                     ax.annotate(r["value"], (xx, yy), textcoords="offset points", xytext=(4, 3), fontsize=7, color=c)
-                # the 2-sigma noise floor of each point, dashed
-                ax.plot(x, [2 * ee for ee in e], ls="none", marker="_", color=c, alpha=0.5)
+            ax.axhline(0, color="k", lw=0.8)
             ax.set_xscale("log")
-            ax.set_yscale("symlog", linthresh=1e-4)
-            ax.set_xlabel("CPU s per unit absolute strain (1 core)")
-            ax.set_ylabel("|%s - %s_ref|" % (lab, lab))
+            ax.set_xlabel("particle-steps per unit strain (/1.7e7 = CPU s on a quiet core)")
+            ax.set_ylabel("%s - %s_ref" % (lab, lab))
             ax.set_title("%s: %s" % ("steady J=1e-2" if point == "steady" else "osc gamma0=0.1, J=3e-2", lab))
             ax.grid(alpha=0.3)
             if i == 0 and j == 0:
                 ax.legend(fontsize=8)
     fig.suptitle("shearcell: cost against deviation from the converged reference "
-                 "(bars: 1 sigma; ticks: 2 sigma noise)", fontsize=10)
+                 "(signed; bars: 1 sigma of the difference; N=250 unless N varies)", fontsize=10)
     fig.tight_layout()
     os.makedirs(os.path.dirname(fig_path), exist_ok=True)
     fig.savefig(fig_path, dpi=110)
