@@ -179,6 +179,25 @@ class Driver:
     def time_left(self):
         return math.inf if self.deadline is None else self.deadline - time.time()
 
+    def measure(self, pdir, st):
+        """Window rule: the measured stretch from its start if it passes the steady-state
+        test, else (a continued run) from the start of the last continuation. Blocks:
+        min(1, window/8) strain, so at least 8 blocks. Sets st's summary, from_strain,
+        block_strain, equilibration figures; -> summary."""
+        cont = st.get("cont_from") or (st["from_strain"] if st.get("extensions") else None)
+        starts = [0.0] + ([cont] if cont else [])
+        for fs in starts:
+            bs = min(self.block_strain_max, (st["strain"] - fs) / 8.0)
+            s = summarize(pdir, block_strain=bs, from_strain=fs)
+            if s["steady_state"]:
+                break
+        st.update(summary=s, from_strain=fs, block_strain=bs, cont_from=cont)
+        st["wall_s"] = round(record_wall(pdir) or sum(a["wall_s"] for a in st["attempts"]), 1)
+        total = st["pre_strain"] + st["strain"]
+        st["equilibration_strain"] = st["pre_strain"] + fs
+        st["equilibration_wall_s"] = round(st["wall_s"] * st["equilibration_strain"] / total, 1)
+        return s
+
     def point(self, name, conf, pre, strain, ext, max_ext, osc=False, J=None, period_strain=None):
         """Run (or resume) one point; -> state dict (with 'summary' when measured)."""
         global SPEED_GUESS
@@ -189,6 +208,9 @@ class Driver:
                                   "extensions": 0}
         if st["state"] in ("done", "not_steady", "failed"):
             log(f"{name}: {st['state']} (skipped)")
+            if self.analyse_only and st["state"] != "failed" and not osc:
+                self.measure(pdir, st)  # the current window rule on the stored run
+                st["state"] = "done" if st["summary"]["steady_state"] else "not_steady"
             return st
         if self.analyse_only:
             if not st.get("summary"):
@@ -240,15 +262,7 @@ class Driver:
                 if rc == 75:
                     sys.exit(75)
                 return st
-            bs = min(self.block_strain_max, (st["strain"] - st["from_strain"]) / 8.0)
-            s = summarize(pdir, block_strain=bs, from_strain=st["from_strain"])
-            st["block_strain"] = bs
-            st["summary"] = s
-            st["wall_s"] = round(record_wall(pdir) or sum(a["wall_s"] for a in st["attempts"]), 1)
-            total = pre + st["strain"]
-            eq = pre + st["from_strain"]
-            st["equilibration_strain"] = eq
-            st["equilibration_wall_s"] = round(st["wall_s"] * eq / total, 1)
+            s = self.measure(pdir, st)
             log(f"{name}: {wall:.0f} s, steady={s['steady_state']} "
                 + (f"mu={s['mu']:.4f}+-{s['mu_err'] or float('nan'):.4f}" if not osc else
                    f"|eta*|={s['eta_abs']:.3f} J'={s['J_prime']:.4g}"))
@@ -261,7 +275,7 @@ class Driver:
                 st["reason"] = s["steady_state_reason"]
                 break
             st["extensions"] += 1
-            st["from_strain"] = st["strain"]
+            st["cont_from"] = st["strain"]
             st["strain"] = st["strain"] + ext
             st["state"] = "extending"
             need = more
