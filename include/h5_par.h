@@ -56,6 +56,11 @@ int h5par_close_commit(hid_t file, const char *tmp_path, const char *path, int t
  * crashes in its own clean-up at MPI_Finalize, so the process must end
  * without finalizing (main.c's finish). */
 int h5par_unrecoverable(void);
+/* H5Fclose of a file this rank writes alone (the time series).  A failed
+ * close, or a close after a failed write (write_failed: HDF5 still holds
+ * the dirty metadata and retries it in its clean-up), marks the process
+ * unrecoverable like h5par_close_commit.  Returns 0 or -1. */
+int h5par_close_file(hid_t file, int write_failed);
 
 /* Rank 0 only (no MPI): the same atomic commit for a file written with stdio. */
 int file_commit_atomic(const char *tmp_path, const char *path);

@@ -28,10 +28,12 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
                                      const char *config_ini);
 /* Restart: opens an existing time series (schema checked), keeps its first
  * n_keep rows, drops any later ones (written after the checkpoint) and
- * updates the config and measure_end_time attributes.  NULL with msg set. */
+ * updates the config and measure_end_time attributes.  NULL with msg set;
+ * *io_error is 1 when the cause is the disk (under 1 MiB free: refused
+ * before anything is changed; or a write failed), 0 for a refused file. */
 timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, const sc_config *c,
                                           const shear_schedule *s, const char *config_ini,
-                                          char *msg, size_t msg_len);
+                                          char *msg, size_t msg_len, int *io_error);
 /* The `config` attribute of an existing time series (malloc'd), or NULL. */
 char *timeseries_read_config(const char *path);
 /* Optional float64 columns (diagnostics, docs/hdf5-schema.md), registered

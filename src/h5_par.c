@@ -19,6 +19,14 @@ static size_t g_rec_size; /* qsort has no context argument */
 static int g_unrecoverable; /* an H5Fclose failed: HDF5 cannot be shut down cleanly */
 
 int h5par_unrecoverable(void) { return g_unrecoverable; }
+
+int h5par_close_file(hid_t file, int write_failed)
+{
+    int bad = H5Fclose(file) < 0;
+    if (bad || write_failed) g_unrecoverable = 1;
+    return bad ? -1 : 0;
+}
+
 static int g_n_sort;
 
 static int compare_records(const void *a, const void *b)

@@ -334,8 +334,10 @@ int main(int argc, char **argv)
                          ts_path, why);
                 status = EXIT_USAGE;
             } else {
-                tw = timeseries_open_append(ts_path, ckpt.n_rows, &cfg, &sched, ini, msg, sizeof msg);
-                if (!tw) status = EXIT_USAGE;
+                int io_error = 0;
+                tw = timeseries_open_append(ts_path, ckpt.n_rows, &cfg, &sched, ini, msg, sizeof msg, &io_error);
+                /* a full disk is an I/O error, not a refused file */
+                if (!tw) status = io_error ? EXIT_RUNTIME : EXIT_USAGE;
             }
             free(ts_ini);
         }

@@ -6,6 +6,8 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <libgen.h>
+#include <sys/statvfs.h>
 
 #include "error.h"
 #include "h5_par.h"
@@ -15,6 +17,9 @@
 #endif
 
 const char *shearcell_revision(void) { return SHEARCELL_REVISION; }
+
+/* free bytes a restart needs before it rewrites the time series' metadata */
+#define TIMESERIES_REOPEN_MIN_FREE (1 << 20)
 
 typedef struct {
     const char *name, *units, *description;
@@ -57,6 +62,7 @@ struct timeseries_writer {
     hid_t *extra;
     double *buf_extra;     /* TIMESERIES_BLOCK x n_extra */
     double *next_extra;    /* values of the next row */
+    int write_failed;      /* a flush failed (disk full): see h5par_close_file */
 };
 
 static hid_t create_growing(hid_t file, const char *name, hid_t type, int n_cols, const char *units,
@@ -146,6 +152,7 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
         w->buf_fabric[f] = sc_malloc((size_t)TIMESERIES_BLOCK * (size_t)w->n_bins * sizeof(double));
     if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) {
         fprintf(stderr, "shearcell: cannot write %s\n", path);
+        w->write_failed = 1;
         timeseries_close(w);
         return NULL;
     }
@@ -183,8 +190,23 @@ char *timeseries_read_config(const char *path)
 
 timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, const sc_config *c,
                                           const shear_schedule *s, const char *config_ini,
-                                          char *msg, size_t msg_len)
+                                          char *msg, size_t msg_len, int *io_error)
 {
+    *io_error = 0;
+    /* Reopening rewrites metadata (extents, attributes) in place; a write
+     * that fails half-way for want of space leaves a file HDF5 cannot open
+     * again, so a nearly full disk is refused before anything is touched. */
+    char dir[1100];
+    snprintf(dir, sizeof dir, "%s", path);
+    struct statvfs fs;
+    if (statvfs(dirname(dir), &fs) == 0 &&
+        (unsigned long long)fs.f_bavail * fs.f_frsize < TIMESERIES_REOPEN_MIN_FREE) {
+        snprintf(msg, msg_len, "cannot append to the time series %s: only %llu bytes free on its file "
+                               "system, %d needed (disk full?); nothing was changed", path,
+                 (unsigned long long)fs.f_bavail * fs.f_frsize, TIMESERIES_REOPEN_MIN_FREE);
+        *io_error = 1;
+        return NULL;
+    }
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
     hid_t file = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
     if (file < 0) {
@@ -227,7 +249,7 @@ timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, cons
         all[N_COLUMNS + 1 + f] = &w->fabric[f];
         names[N_COLUMNS + 1 + f] = fabric[f];
     }
-    int bad = 0;
+    int bad = 0, write_failed = 0;
     for (int k = 0; k < N_COLUMNS + 4; k++) *all[k] = -1;
     for (int k = 0; k < N_COLUMNS + 4 && !bad; k++) {
         *all[k] = H5Dopen2(file, names[k], H5P_DEFAULT);
@@ -262,14 +284,15 @@ timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, cons
         H5Adelete(file, "config");
         h5_attr_string(file, "config", config_ini);
         if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) {
-            snprintf(msg, msg_len, "%s: cannot write", path);
-            bad = 1;
+            snprintf(msg, msg_len, "cannot write the time series %s (disk full?)", path);
+            bad = write_failed = 1;
         }
     }
     if (bad) {
         for (int k = 0; k < N_COLUMNS + 4; k++)
             if (*all[k] >= 0) H5Dclose(*all[k]);
-        H5Fclose(file);
+        h5par_close_file(file, write_failed);
+        *io_error = write_failed;
         free(w);
         return NULL;
     }
@@ -321,6 +344,7 @@ int timeseries_flush(timeseries_writer *w)
                           (hsize_t)k);
     if (!rc && H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0) rc = -1;
     if (rc) {
+        w->write_failed = 1;
         fprintf(stderr, "shearcell: writing the time series failed (disk full?)\n");
         return -1;
     }
@@ -396,7 +420,7 @@ int timeseries_close(timeseries_writer *w)
     free(w->extra);
     free(w->buf_extra);
     free(w->next_extra);
-    if (H5Fclose(w->file) < 0) rc = -1;
+    if (h5par_close_file(w->file, w->write_failed) < 0) rc = -1;
     free(w->buf);
     free(w->buf_measuring);
     for (int f = 0; f < 3; f++) free(w->buf_fabric[f]);
