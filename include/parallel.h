@@ -22,8 +22,10 @@ _Noreturn void par_abort(int code);
 
 /* Exact, order-independent sums: integer addition is associative. */
 void par_sum_i64(int64_t *values, int n);
-/* One reduction per time step: n_sum integers summed, n_max doubles maxed. */
-void par_step_reduce(int64_t *sums, int n_sum, double *max_values, int n_max);
+/* One reduction per time step: n_sum integers summed, n_max doubles maxed.
+ * Non-blocking: start it, do independent work (the ghost refresh), finish. */
+void par_step_reduce_start(const int64_t *sums, int n_sum, const double *max_values, int n_max);
+void par_step_reduce_finish(int64_t *sums, int n_sum, double *max_values, int n_max);
 double par_max_double(double v);
 double par_min_double(double v);
 double par_sum_double(double v); /* diagnostics only (timers): order-dependent */

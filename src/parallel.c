@@ -77,20 +77,37 @@ void par_sum_i64(int64_t *values, int n)
     if (n > 0) MPI_Allreduce(MPI_IN_PLACE, values, n, MPI_INT64_T, MPI_SUM, MPI_COMM_WORLD);
 }
 
-void par_step_reduce(int64_t *sums, int n_sum, double *max_values, int n_max)
+/* One step reduction in flight at a time: started before the ghost refresh,
+ * finished after it, so that its latency hides behind the halo messages. */
+static struct {
+    step_payload local, global;
+    MPI_Request request;
+    int in_flight;
+} g_step;
+
+void par_step_reduce_start(const int64_t *sums, int n_sum, const double *max_values, int n_max)
 {
     SC_CHECK(n_sum <= STEP_MAX_SUMS && n_max <= STEP_MAX_MAXES,
              "step reduction of %d sums and %d maxima exceeds %d and %d", n_sum, n_max,
              STEP_MAX_SUMS, STEP_MAX_MAXES);
-    step_payload local, global;
-    memset(&local, 0, sizeof local);
-    memcpy(local.sums, sums, (size_t)n_sum * sizeof *sums);
-    memcpy(local.max_values, max_values, (size_t)n_max * sizeof *max_values);
-    local.n_sum = n_sum;
-    local.n_max = n_max;
-    MPI_Allreduce(&local, &global, 1, g_step_type, g_step_op, MPI_COMM_WORLD);
-    memcpy(sums, global.sums, (size_t)n_sum * sizeof *sums);
-    memcpy(max_values, global.max_values, (size_t)n_max * sizeof *max_values);
+    SC_CHECK(!g_step.in_flight, "a step reduction is already in flight");
+    memset(&g_step.local, 0, sizeof g_step.local);
+    memcpy(g_step.local.sums, sums, (size_t)n_sum * sizeof *sums);
+    memcpy(g_step.local.max_values, max_values, (size_t)n_max * sizeof *max_values);
+    g_step.local.n_sum = n_sum;
+    g_step.local.n_max = n_max;
+    MPI_Iallreduce(&g_step.local, &g_step.global, 1, g_step_type, g_step_op, MPI_COMM_WORLD,
+                   &g_step.request);
+    g_step.in_flight = 1;
+}
+
+void par_step_reduce_finish(int64_t *sums, int n_sum, double *max_values, int n_max)
+{
+    SC_CHECK(g_step.in_flight, "no step reduction in flight");
+    MPI_Wait(&g_step.request, MPI_STATUS_IGNORE);
+    g_step.in_flight = 0;
+    memcpy(sums, g_step.global.sums, (size_t)n_sum * sizeof *sums);
+    memcpy(max_values, g_step.global.max_values, (size_t)n_max * sizeof *max_values);
 }
 
 double par_max_double(double v)

@@ -277,7 +277,8 @@ int sim_step(simulation *s, const step_controls *ctl)
         integrate_overdamped(d, &op, &ires);
     timers_stop(&s->tm, TIMER_INTEGRATE);
 
-    /* one exact reduction: wall forces, fault count, largest displacement */
+    /* one exact reduction: wall forces, fault count, largest displacement;
+     * the ghost refresh (this step's positions) runs while it is in flight */
     timers_start(&s->tm, TIMER_COMM);
     int overflow = cres.overflow || (sample && sample->overflow);
     int64_t sums[5] = {cres.wall_force[0], cres.wall_force[1], cres.wall_force[2],
@@ -285,7 +286,9 @@ int sim_step(simulation *s, const step_controls *ctl)
     double moved[3];
     displacement_since_build(s, &moved[0], &moved[1]);
     moved[2] = cres.max_overlap; /* the step's largest overlap, all ranks */
-    par_step_reduce(sums, 5, moved, 3);
+    par_step_reduce_start(sums, 5, moved, 3);
+    halo_update(&s->halo, d);
+    par_step_reduce_finish(sums, 5, moved, 3);
     timers_stop(&s->tm, TIMER_COMM);
     for (int k = 0; k < 4; k++) s->wall_force[k] = fixed_to_double(sums[k]);
 
@@ -335,10 +338,6 @@ int sim_step(simulation *s, const step_controls *ctl)
         wl->y[w] += wl->vy[w] * s->sched.dt;
         wl->X[w] += wl->vx[w] * s->sched.dt;
     }
-
-    timers_start(&s->tm, TIMER_COMM);
-    halo_update(&s->halo, d);
-    timers_stop(&s->tm, TIMER_COMM);
 
     /* Rebuild when a pair from outside the lists could have come into range:
      * two departures from the affine map (measured against walls moved at
