@@ -251,7 +251,7 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
     if (c.free_walls)
         for (int ww = 0; ww < 2; ww++) {
             /* sign: zeta_w V - F_lub,y(unknowns) = F_c,y -/+ P L + F_lub,y(known) */
-            b[3 * n + ww] = p->wall_rhs[ww] - exact_sum(wt[ww], nwt[ww]);
+            b[3 * n + ww] = p->wall_rhs[ww] + exact_sum(wt[ww], nwt[ww]);
             m[5 * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wd[ww], nwt[ww]));
             x[3 * n + ww] = p->wall_vy[ww];
         }

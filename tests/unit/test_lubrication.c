@@ -180,6 +180,59 @@ static void hard_case(double J, double St, double phi, long n_steps, double max_
     sim_free(&s);
 }
 
+/* A disc near a free wall (imposed pressure), the wall sliding in x: after
+ * the implicit step the wall's y-velocity satisfies its own equation,
+ * zeta_w V = (lubrication force of the disc on the wall)_y + rhs, with the
+ * force evaluated from the pair law at the solved velocities.  The pair is
+ * oblique (n_x n_y != 0), so the wall's known x-velocity pushes it in y:
+ * a sign error in that known part (fixed 2026-12-13) breaks the balance. */
+static void test_wall_balance_oblique(void **state)
+{
+    (void)state;
+    const double a = 0.5, h = 0.02, dt = 1e-3, rho = 1e-2, zeta_w = 40.0;
+    disc_arrays d;
+    discs_init(&d);
+    const double c = (2 * a + h) / M_SQRT2; /* centres along the diagonal */
+    ts_push_disc(&d, 0, 10.0 + c, 5.0 + c, a, 0, 0); /* the flowing disc */
+    ts_push_disc(&d, 1, 10.0, 5.0, a, 1, 0);         /* a bottom-wall disc */
+    d.n_owned = 1;
+    d.n_wall = 1;
+    d.vx[0] = 0.2;
+    d.vy[0] = -0.1;
+    int start[2] = {0, 1}, idx[1] = {1};
+    neighbor_list nl = {.n_owned = 1, .start = start, .idx = idx};
+    lub_workspace w;
+    memset(&w, 0, sizeof w);
+    lub_params lp = pair_params(dt, rho);
+    lp.zeta = 39.27;
+    lp.first_wall_gid = 1;
+    lp.first_top_gid = 2;
+    lp.wall_vx[0] = 1.5;
+    lp.walls_free = 1;
+    lp.wall_zeta[0] = lp.wall_zeta[1] = zeta_w;
+    lp.wall_rhs[0] = 0.7; /* contact force and load on the bottom wall */
+    lub_result res;
+    integrate_lubrication(&d, &nl, &lp, &w, NULL, &res);
+    assert_true(res.converged);
+    double A, B;
+    assert_true(lub_pair_coeffs(2 * a + h, a, a, lp.hmin, lp.hmax, &A, &B));
+    /* n from i (the disc) to j (the wall disc) points down-left; t = (-n_y, n_x) */
+    const double n_x = -M_SQRT1_2, n_y = -M_SQRT1_2, t_x = -n_y, t_y = n_x;
+    const double V = res.wall_vy[0];
+    const double ex = d.vx[0] - lp.wall_vx[0], ey = d.vy[0] - V; /* u_i - u_j */
+    const double vn = -(ex * n_x + ey * n_y);                      /* (u_j - u_i).n */
+    const double sl = ex * t_x + ey * t_y + a * d.w[0];
+    const double fi_y = A * vn * n_y - B * sl * t_y; /* lubrication force on the disc */
+    fprintf(stderr, "wall balance: zeta_w V %.10g, F_lub,wall + rhs %.10g, wall_force %.10g\n",
+            zeta_w * V, -fi_y + lp.wall_rhs[0], fixed_to_double(res.wall_force[1]));
+    /* CG to 1e-12 of the preconditioned residual: 1e-8 of the terms (A ~ 1e2) */
+    TS_ASSERT_CLOSE(zeta_w * V, -fi_y + lp.wall_rhs[0], 1e-8 * (A + zeta_w));
+    TS_ASSERT_CLOSE(fixed_to_double(res.wall_force[1]), -fi_y, 1e-8 * A);
+    assert_true(fabs(V) > 1e-3); /* the known x-velocity does push the wall */
+    discs_free(&d);
+    lub_workspace_free(&w);
+}
+
 static void test_hard_inertial_fast(void **state)
 {
     (void)state;
@@ -206,6 +259,7 @@ int main(int argc, char **argv)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_two_disc_approach),
         cmocka_unit_test(test_sliding_pair),
+        cmocka_unit_test(test_wall_balance_oblique),
         cmocka_unit_test(test_hard_inertial_fast),
         cmocka_unit_test(test_hard_jammed),
         cmocka_unit_test(test_hard_stiff_lubrication),
