@@ -390,6 +390,24 @@ def jamming_fits(steady_pts, include_unsteady=False):
         out[kind] = fits.power_fit(J, y, e, kind=kind)
     out["n_points"] = len(low)
     out["include_unsteady"] = include_unsteady
+    # with few points over one decade the free exponent is poorly determined: also the
+    # two-parameter weighted linear fit with the exponent fixed at MODEL.md's value
+    fixed = {}
+    for kind, key, n_ref in (("mu", "mu", 0.5), ("phi", "phi", 0.5), ("Z", "Z", 0.41)):
+        if len(low) < 3:
+            continue
+        y = np.array([s[key] for s in low])
+        e = np.array([s[key + "_err"] or 1.0 for s in low])
+        A = np.column_stack([np.ones_like(J), fits.SIGNS[kind] * J ** n_ref]) / e[:, None]
+        coef, *_ = np.linalg.lstsq(A, y / e, rcond=None)
+        cov = np.linalg.inv(A.T @ A)
+        chi2 = float(np.sum((A @ coef - y / e) ** 2) / (len(J) - 2))
+        cov = cov * max(chi2, 1.0)
+        c_name, a_name, n_name = fits.NAMES[kind]
+        fixed[kind] = {"params": {c_name: float(coef[0]), a_name: float(coef[1])},
+                       "errors": {c_name: float(np.sqrt(cov[0, 0])), a_name: float(np.sqrt(cov[1, 1]))},
+                       n_name: n_ref, "chi2_red": chi2}
+    out["fixed_exponent"] = fixed
     return out
 
 
@@ -595,6 +613,13 @@ def report(tier, res, cms, fitres, checks, made, out, t_start, t_end, binary=Non
                 v, e, r = f["params"][name], f["errors"][name], REF[name]
                 L.append(f"| {name} | {fmt(v, e)} | {r:g} | {v - r:+.3g} ({(v - r) / e if e else float('nan'):+.1f}) |")
             L.append(f"| ({kind}: chi2_red {f['chi2_red']:.2g}, weighted {f['weighted']}) | | | |")
+        for kind, f in fr.get("fixed_exponent", {}).items():
+            n_name = fits.NAMES[kind][2]
+            for name, v in f["params"].items():
+                e, r = f["errors"][name], REF[name]
+                L.append(f"| {name} ({n_name} fixed at {f[n_name]:g}) | {fmt(v, e)} | {r:g} | "
+                         f"{v - r:+.3g} ({(v - r) / e if e else float('nan'):+.1f}) |")
+            L.append(f"| ({kind}, fixed exponent: chi2_red {f['chi2_red']:.2g}) | | | |")
         L.append("")
     if cms:
         L += ["## Cox-Merz: large-amplitude oscillation against the steady curve", "",
