@@ -166,7 +166,7 @@ def run_one(r, out, dry, sim=SIM):
 
 # ---------------------------------------------------------------- report
 OBS = {"steady": [("mu", "mu"), ("phi", "phi"), ("Z", "Z")],
-       "osc": [("mu_abs", "|mu*|"), ("mu_prime", "mu'"), ("phi", "phi"), ("Z", "Z")]}
+       "osc": [("mu_abs", "abs(mu*)"), ("mu_prime", "mu'"), ("phi", "phi"), ("Z", "Z")]}
 
 
 def load(out):
@@ -243,6 +243,36 @@ def bitwise_skin(out):
                                       other[k].view(np.uint8) if other[k].size else other[k])]
         verdict[sk] = {"n_datasets": len(ref), "differing": diff}
     return verdict
+
+
+def size_table(res):
+    """N = 1000 and 4000 against the mean of the equivalent N = 250 runs
+    (error: their scatter / sqrt(n), combined with the run's block error)."""
+    lines = ["| point | N | L_x | measured strain | " + " | ".join(
+        "%s - mean(N=250)" % lab for _, lab in OBS["osc"]) + " |", "|" + " --- |" * (4 + len(OBS["osc"]))]
+    for point in ("steady", "osc"):
+        for n in ("1000", "4000"):
+            r = res.get("%s-N-%s" % (point, n))
+            if r is None or not r.get("summary"):
+                continue
+            cells = []
+            for key, lab in OBS["osc"]:
+                if key not in r["summary"]:
+                    key = "mu" if key in ("mu_abs", "mu_prime") else key
+                if lab == "mu'" and point == "steady":
+                    cells.append("-")
+                    continue
+                v = [q["summary"][key] for nm, q in res.items() if q.get("summary")
+                     and nm.startswith(point + "-") and nm[len(point) + 1:] in EQUIVALENT]
+                m = sum(v) / len(v)
+                sd = math.sqrt(sum((x - m) ** 2 for x in v) / (len(v) - 1))
+                d = r["summary"][key] - m
+                e = math.sqrt(r["summary"][key + "_err"] ** 2 + sd * sd / len(v))
+                cells.append("%+.4f +- %.4f%s (%s)" % (d, e, " *" if abs(d) > 2 * e else "", key))
+            lines.append("| %s | %s | %s | %s | %s |" % (point, n, r["set"]["system.length_x"],
+                                                         r["set"]["run.strain"], " | ".join(cells)))
+    lines.append("")
+    return lines if len(lines) > 3 else []
 
 
 def stability_table(res):
@@ -349,6 +379,7 @@ def report(out, fig_path):
                          "%s %s (%d runs)" % (lab, "-" if semp[k][0] is None else "%.3g" % semp[k][0], semp[k][1])
                          for k, lab in obs)))
         lines.append("")
+    lines += size_table(res)
     lines += stability_table(res)
     bw = bitwise_skin(out)
     lines.append("skin bitwise check (vs skin 0.15): %s" % json.dumps(bw))
@@ -356,10 +387,11 @@ def report(out, fig_path):
     print(text)
     open(os.path.join(out, "table.md"), "w").write(text + "\n")
     json.dump({"rows": rows_json, "skin_bitwise": bw}, open(os.path.join(out, "results.json"), "w"), indent=1)
-    plot(rows_json, fig_path)
+    bands = {(pt, k): empirical_sigma(res, pt, k)[0] for pt in OBS for k, _ in OBS[pt]}
+    plot(rows_json, fig_path, bands)
 
 
-def plot(rows, fig_path):
+def plot(rows, fig_path, bands=None):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -384,15 +416,19 @@ def plot(rows, fig_path):
                 for xx, yy, r in zip(x, y, pts):
                     ax.annotate(r["value"], (xx, yy), textcoords="offset points", xytext=(4, 3), fontsize=7, color=c)
             ax.axhline(0, color="k", lw=0.8)
+            se = (bands or {}).get((point, key))
+            if se:
+                # the strict resolution: 2 sqrt(2) x the scatter of equivalent runs
+                ax.axhspan(-2 * math.sqrt(2) * se, 2 * math.sqrt(2) * se, color="0.85", zorder=0)
             ax.set_xscale("log")
-            ax.set_xlabel("particle-steps per unit strain (/1.7e7 = CPU s on a quiet core)")
+            ax.set_xlabel("particle-steps per unit strain (/1.7e7: CPU s, quiet core)", fontsize=8)
             ax.set_ylabel("%s - %s_ref" % (lab, lab))
             ax.set_title("%s: %s" % ("steady J=1e-2" if point == "steady" else "osc gamma0=0.1, J=3e-2", lab))
             ax.grid(alpha=0.3)
             if i == 0 and j == 0:
                 ax.legend(fontsize=8)
     fig.suptitle("shearcell: cost against deviation from the converged reference "
-                 "(signed; bars: 1 sigma of the difference; N=250 unless N varies)", fontsize=10)
+                 "(signed; bars: 1 sigma of the difference; grey: 2 sqrt(2) x scatter of equivalent runs; N=250 unless N varies)", fontsize=10)
     fig.tight_layout()
     os.makedirs(os.path.dirname(fig_path), exist_ok=True)
     fig.savefig(fig_path, dpi=110)
