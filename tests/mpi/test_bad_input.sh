@@ -8,7 +8,7 @@ expect_rc 2 "$TMP/e1" "${MPIRUN[@]}" -np 2 "$BIN" --set output.dir="$out" --set 
     --set contact.mu_p=-1 --set foo.bar=1 --set system.polydispersity=1 --set integrator.dt_over_t0=0.9
 for want in "shear.J = 0 is out of range (allowed: (0, 1])" "contact.mu_p = -1 is out of range (allowed: [0, 10])" \
             "unknown key foo.bar" "system.polydispersity = 1 is out of range (allowed: [0, 1))" \
-            "integrator.dt_over_t0 = 0.9 is out of range (allowed: (0, 0.5])"; do
+            "integrator.dt_over_t0 = 0.9 is out of range (allowed: (0, 0.3])"; do
     grep -qF "$want" "$TMP/e1" || { cat "$TMP/e1"; fail "missing message: $want"; }
 done
 [[ $(grep -c "configuration error" "$TMP/e1") -eq 5 ]] || { cat "$TMP/e1"; fail "expected 5 errors reported once each"; }

@@ -80,7 +80,7 @@ static void test_all_errors_together(void **state)
     ASSERT_LINE(&e, "shear.J = 0 ", "out of range", "allowed: (0, 1]");
     ASSERT_LINE(&e, "contact.mu_p = -1", "out of range", "allowed: [0, 10]");
     ASSERT_LINE(&e, "system.polydispersity = 1", "out of range", "allowed: [0, 1)");
-    ASSERT_LINE(&e, "integrator.dt_over_t0 = 0.75", "out of range", "allowed: (0, 0.5]");
+    ASSERT_LINE(&e, "integrator.dt_over_t0 = 0.75", "out of range", "allowed: (0, 0.3]");
     ASSERT_LINE(&e, "system.n_discs = 10", "too few", "allowed: n_discs >=");
     char most[64]; /* the largest rank count whose strips are a halo width wide */
     snprintf(most, sizeof most, "at most %d ranks", (int)floor(32.0 / config_halo_width(&c)));

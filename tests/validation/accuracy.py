@@ -518,7 +518,7 @@ def lambda_report(out):
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("command", choices=("run", "report", "list", "stability", "lambda"))
-    ap.add_argument("--sim", default=SIM, help="stability: a shearcell built with a larger DT_OVER_T0_MAX")
+    ap.add_argument("--sim", default=SIM, help="a shearcell built with a larger DT_OVER_T0_MAX (the dt 0.4 and 0.5 runs and the stability scan: the release cap is 0.3)")
     ap.add_argument("--out", default=os.path.join(ROOT, "accuracy-runs"))
     ap.add_argument("--only", default="", help="comma list of point-scan prefixes, e.g. steady-dt,osc-base")
     ap.add_argument("--dry-run", action="store_true")
@@ -542,7 +542,7 @@ def main():
     if a.command == "run":
         os.makedirs(a.out, exist_ok=True)
         for r in runs:
-            run_one(r, a.out, a.dry_run)
+            run_one(r, a.out, a.dry_run, a.sim)
         return 0
     report(a.out, a.figure)
     return 0
