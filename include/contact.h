@@ -17,6 +17,7 @@
 typedef struct {
     double kn, kt, mu_p, dt, length_x;
     int friction;          /* 0: no tangential spring at all */
+    int branch_free;       /* steps without sampling: the branch-free loop (pays in dense packings) */
     int64_t first_wall_gid, first_top_gid;
     double max_overlap;    /* overlap beyond this is numerical trouble */
 } contact_params;
@@ -31,6 +32,7 @@ typedef struct {
     int fault_kind[CONTACT_MAX_FAULTS]; /* 1: overlap, 2: non-finite force */
     int overflow;
     double max_overlap;    /* largest overlap seen on this rank */
+    int64_t n_contacts;    /* contacts counted from owned discs (each pair of owned discs twice) */
 } contact_result;
 
 /* One pair, seen from i.  Updates *xi (NULL when frictionless).  Returns 1

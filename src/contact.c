@@ -61,7 +61,7 @@ static void record_fault(contact_result *res, int kind, int64_t gid, double valu
 
 /* Entries k_begin..k_end-1 of owned disc i, one by one, added to f (fx, fy,
  * torque); sample steps also add the bulk sums. */
-static void entries_scalar(disc_arrays *d, neighbor_list *nl, const contact_params *p,
+static inline void entries_scalar(disc_arrays *d, neighbor_list *nl, const contact_params *p,
                            sample_accum *sample, contact_result *res, int i, int k_begin,
                            int k_end, double f[3])
 {
@@ -72,6 +72,8 @@ static void entries_scalar(disc_arrays *d, neighbor_list *nl, const contact_para
     const double vxi = d->vx[i], vyi = d->vy[i], wi = d->w[i];
     const int64_t gi = d->gid[i];
     const int in_bulk = sample && yi > sample->y_lo && yi < sample->y_hi;
+    double fx = f[0], fy = f[1], tq = f[2]; /* locals: f could alias res or sample */
+    int64_t n_contacts = 0;
     for (int k = k_begin; k < k_end; k++) {
         int j = nl->idx[k];
         double dx = periodic_dx(X[j] - xi_, L), dy = Y[j] - yi;
@@ -79,9 +81,10 @@ static void entries_scalar(disc_arrays *d, neighbor_list *nl, const contact_para
         if (!contact_pair(p, dx, dy, ai, d->rad[j], vxi, vyi, wi, d->vx[j], d->vy[j], d->w[j],
                           xi_all ? &xi_all[k] : NULL, &pf))
             continue;
-        f[0] += pf.fx;
-        f[1] += pf.fy;
-        f[2] += pf.torque_i;
+        fx += pf.fx;
+        fy += pf.fy;
+        tq += pf.torque_i;
+        n_contacts++;
         if (pf.delta > res->max_overlap) res->max_overlap = pf.delta;
         if (pf.delta > p->max_overlap) record_fault(res, 1, gi, pf.delta);
         int64_t gj = d->gid[j];
@@ -102,10 +105,14 @@ static void entries_scalar(disc_arrays *d, neighbor_list *nl, const contact_para
             }
         }
     }
+    f[0] = fx;
+    f[1] = fy;
+    f[2] = tq;
+    res->n_contacts += n_contacts;
 }
 
 /* Stores disc i's sums; a non-finite one is a fault. */
-static void store_disc(disc_arrays *d, contact_result *res, int i, const double f[3])
+static inline void store_disc(disc_arrays *d, contact_result *res, int i, const double f[3])
 {
     /* x - x is 0 for finite x and NaN otherwise: one test for all three */
     if (!((f[0] - f[0]) + (f[1] - f[1]) + (f[2] - f[2]) == 0)) record_fault(res, 2, d->gid[i], f[0]);
@@ -136,7 +143,7 @@ static void disc_forces_stepping(disc_arrays *d, neighbor_list *nl, const contac
     const int k0 = nl->start[i], k1 = nl->start[i + 1];
     int kw = k1; /* first wall entry */
     while (kw > k0 && d->gid[idx[kw - 1]] >= p->first_wall_gid) kw--;
-    double fx = 0, fy = 0, tq = 0, dmax = 0;
+    double fx = 0, fy = 0, tq = 0, dmax = 0, n_on = 0;
     for (int k = k0; k < kw; k++) {
         const int j = idx[k];
         double dx = X[j] - xi_;
@@ -166,7 +173,9 @@ static void disc_forces_stepping(disc_arrays *d, neighbor_list *nl, const contac
         tq += ai * ft;
         const double dk = delta * on;
         dmax = dk > dmax ? dk : dmax;
+        n_on += on;
     }
+    res->n_contacts += (int64_t)n_on;
     if (dmax > res->max_overlap) res->max_overlap = dmax;
     if (dmax > p->max_overlap) /* name the contacts (rare: the run stops) */
         for (int k = k0; k < kw; k++) {
@@ -185,14 +194,14 @@ void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
 {
     memset(res, 0, sizeof *res);
     const contact_params P = *p; /* a local copy: no aliasing with the arrays written below */
-    if (sample)
+    if (!sample && P.branch_free)
+        for (int i = 0; i < d->n_owned; i++) disc_forces_stepping(d, nl, &P, res, i);
+    else
         for (int i = 0; i < d->n_owned; i++) {
             double f[3] = {0, 0, 0};
             entries_scalar(d, nl, &P, sample, res, i, nl->start[i], nl->start[i + 1], f);
             store_disc(d, res, i, f);
         }
-    else
-        for (int i = 0; i < d->n_owned; i++) disc_forces_stepping(d, nl, &P, res, i);
 }
 
 void contact_forces_brute_force(const disc_arrays *d, const contact_params *p, double *fx,

@@ -248,6 +248,12 @@ int sim_step(simulation *s, const step_controls *ctl)
     timers_start(&s->tm, TIMER_FORCE);
     contact_result cres;
     contact_forces(d, &s->nl, &s->cp, sample, &cres);
+    /* The branch-free loop evaluates every list entry; the scalar one skips
+     * entries out of contact but mispredicts where contacts and gaps mix.
+     * Measured (docs/performance.md): branch-free is faster once contacts
+     * are over half the entries (dense packings), slower in loose ones.
+     * Both give the same bits, so the choice is free to follow the packing. */
+    s->cp.branch_free = 2 * cres.n_contacts > (int64_t)s->nl.start[d->n_owned];
     timers_stop(&s->tm, TIMER_FORCE);
 
     timers_start(&s->tm, TIMER_INTEGRATE);

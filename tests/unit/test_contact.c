@@ -289,7 +289,9 @@ static void check_stepping_equals_sampling(int friction)
         for (int k = 0; k < n_entries; k++) xi0[k] = nl.xi[k] = 0.1 * (ts_uniform(&rng) - 0.5);
     }
     contact_result a, b;
+    p.branch_free = 1; /* the stepping kernel */
     contact_forces(&d, &nl, &p, NULL, &a);
+    p.branch_free = 0;
     double *f = malloc(3 * (size_t)n * sizeof *f), *xi_a = NULL;
     memcpy(f, d.fx, (size_t)n * sizeof *f);
     memcpy(f + n, d.fy, (size_t)n * sizeof *f);
@@ -317,6 +319,7 @@ static void check_stepping_equals_sampling(int friction)
     for (int w = 0; w < 4; w++) assert_true(a.wall_force[w] == b.wall_force[w]);
     assert_true(a.wall_force[1] != 0 && a.wall_force[3] != 0);
     assert_true(a.max_overlap == b.max_overlap);
+    assert_true(a.n_contacts > 0 && a.n_contacts == b.n_contacts);
     assert_true(a.n_faults > 0 && a.n_faults == b.n_faults);
     for (int q = 0; q < CONTACT_MAX_FAULTS && q < a.n_faults; q++) {
         assert_true(a.fault_gid[q] == b.fault_gid[q] && a.fault_kind[q] == b.fault_kind[q]);
