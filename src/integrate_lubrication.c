@@ -83,6 +83,34 @@ static inline int wall_of(const lub_params *p, int64_t gid)
     return gid >= p->first_top_gid ? 1 : 0;
 }
 
+/* The force of a lubricated pair on i from the relative motion of i against
+ * j: normal rate vn = (u_i - u_j).n and slip s along t = (-n_y, n_x) give
+ * A vn n + B s t (the resistance; the force on i is minus this). */
+static inline void pair_resistance(double A, double B, double nx, double ny, double vn, double s,
+                                   double *gx, double *gy)
+{
+    *gx = A * vn * nx - B * s * ny;
+    *gy = A * vn * ny + B * s * nx;
+}
+
+/* Velocity (x, y, spin) of partner j: a wall disc moves with its wall at
+ * (wall_vx[wall], wall_vy[wall]) without spin, any other disc as stored. */
+static inline void partner_velocity(const disc_arrays *d, int j, int wall, const double wall_vx[2],
+                                    const double wall_vy[2], double *vx, double *vy, double *w)
+{
+    if (wall >= 0) {
+        *vx = wall_vx[wall];
+        *vy = wall_vy[wall];
+        *w = 0.0;
+    } else {
+        *vx = d->vx[j];
+        *vy = d->vy[j];
+        *w = d->w[j];
+    }
+}
+
+static const double NO_WALL_VX[2] = {0.0, 0.0};
+
 /* Puts owned values v (3 per disc) into the velocity arrays and refreshes
  * the ghosts' copies. */
 static void publish(lub_ctx *c, const double *v)
@@ -119,21 +147,14 @@ static void matvec(lub_ctx *c, const double *v, double *out)
             if (A == 0.0) continue;
             const int j = nl->idx[k];
             const int wall = wall_of(p, d->gid[j]);
-            double pxj, pyj, pwj;
-            if (wall >= 0) {
-                pxj = 0.0;
-                pyj = PW[wall];
-                pwj = 0.0;
-            } else {
-                pxj = d->vx[j];
-                pyj = d->vy[j];
-                pwj = d->w[j];
-            }
+            double pxj, pyj, pwj; /* a wall's x-velocity is known: not part of K */
+            partner_velocity(d, j, wall, NO_WALL_VX, PW, &pxj, &pyj, &pwj);
             const double nx = w->nx[k], ny = w->ny[k], B = w->B[k];
             const double ex = pxi - pxj, ey = pyi - pyj;
             const double vn = ex * nx + ey * ny;
             const double s = -ex * ny + ey * nx + a * pwi + d->rad[j] * pwj;
-            const double gx = A * vn * nx - B * s * ny, gy = A * vn * ny + B * s * nx;
+            double gx, gy;
+            pair_resistance(A, B, nx, ny, vn, s, &gx, &gy);
             fx += gx;
             fy += gy;
             tq += a * B * s;
@@ -225,7 +246,8 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
             /* the wall disc's known velocity moves to the right-hand side */
             const double vjx = p->wall_vx[wall], vjy = c.free_walls ? 0.0 : p->wall_vy[wall];
             const double vn = vjx * nx + vjy * ny, vt = -vjx * ny + vjy * nx;
-            const double gx = A * vn * nx - B * vt * ny, gy = A * vn * ny + B * vt * nx;
+            double gx, gy;
+            pair_resistance(A, B, nx, ny, vn, vt, &gx, &gy);
             bx += gx;
             by += gy;
             bw += a * B * vt;
@@ -310,21 +332,14 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
             const int64_t gj = d->gid[j];
             if (wall < 0 && !sample) continue;
             double vjx, vjy, wj;
-            if (wall >= 0) {
-                vjx = p->wall_vx[wall];
-                vjy = VW[wall];
-                wj = 0.0;
-            } else {
-                vjx = d->vx[j];
-                vjy = d->vy[j];
-                wj = d->w[j];
-            }
+            partner_velocity(d, j, wall, p->wall_vx, VW, &vjx, &vjy, &wj);
             const double nx = w->nx[k], ny = w->ny[k], B = w->B[k];
             const double ex = d->vx[i] - vjx, ey = d->vy[i] - vjy;
             const double vn = ex * nx + ey * ny;
             const double s = -ex * ny + ey * nx + a * d->w[i] + d->rad[j] * wj;
             /* force exerted by i on j */
-            const double gx = A * vn * nx - B * s * ny, gy = A * vn * ny + B * s * nx;
+            double gx, gy;
+            pair_resistance(A, B, nx, ny, vn, s, &gx, &gy);
             if (wall >= 0) {
                 res->wall_force[2 * wall] += fixed_from_double(gx, &overflow);
                 res->wall_force[2 * wall + 1] += fixed_from_double(gy, &overflow);
