@@ -34,10 +34,9 @@ void neighbor_release_scratch(neighbor_list *nl)
 }
 
 /* The entries (and springs), once the history holds the springs: the build
- * rewrites all of them, sized from this build's count. */
+ * rewrites all of them, sized from the last build's count (last_entries). */
 void neighbor_release_entries(neighbor_list *nl)
 {
-    nl->last_entries = nl->start ? nl->start[nl->n_owned] : 0;
     free(nl->idx); free(nl->xi);
     nl->idx = NULL;
     nl->xi = NULL;

@@ -250,9 +250,10 @@ int sim_step(simulation *s, const step_controls *ctl)
     contact_forces(d, &s->nl, &s->cp, sample, &cres);
     /* The branch-free loop evaluates every list entry; the scalar one skips
      * entries out of contact but mispredicts where contacts and gaps mix.
-     * Measured (docs/performance.md): branch-free is faster once contacts
-     * are over half the entries (dense packings), slower in loose ones.
-     * Both give the same bits, so the choice is free to follow the packing. */
+     * Measured (docs/performance.md): branch-free is faster in the dense
+     * phi 0.8 packing, slower in the default scene (phi ~ 0.70); half the
+     * entries in contact is a threshold between the two, not a measured
+     * crossover.  Both give the same bits, so the choice may follow the packing. */
     s->cp.branch_free = 2 * cres.n_contacts > (int64_t)s->nl.start[d->n_owned];
     timers_stop(&s->tm, TIMER_FORCE);
 
