@@ -9,7 +9,7 @@ export OMPI_MCA_rmaps_base_oversubscribe=1
 export OMPI_MCA_btl=self,vader OMPI_MCA_btl_vader_single_copy_mechanism=none
 MPIRUN=(mpirun --oversubscribe)
 [[ $(id -u) -eq 0 ]] && MPIRUN+=(--allow-run-as-root)
-TMP=$(mktemp -d "${TMPDIR:-/tmp}/shearcell-test.XXXXXX")
+TMP=$(mktemp -d)  # under $TMPDIR or /tmp
 trap 'rm -rf "$TMP"' EXIT
 # a small dense frictional scene that shears in seconds
 SMALL=(--set system.n_discs=300 --set system.length_x=16 --set run.progress_seconds=0)

@@ -25,7 +25,7 @@ done
 for patch in $list; do
     name=$(basename "$patch" .patch)
     if [ -n "${MUTANTS:-}" ] && ! [[ " $MUTANTS " == *" $name "* ]]; then continue; fi
-    wt=$(mktemp -d "/tmp/shearcell-mutant-$name.XXXXXX")
+    wt=$(mktemp -d)  # mktemp picks the name (under $TMPDIR or /tmp)
     rmdir "$wt"
     t0=$(date +%s)
     git worktree add --detach -q "$wt" HEAD || { echo "$name: worktree failed" | tee -a "$summary"; rc_all=1; continue; }
