@@ -4,7 +4,8 @@
  *   then approach at the constant rate F/A(h_min) below h_min until contact;
  *   the error is first order in dt (measured order printed and checked);
  * - two discs sliding past each other feel -B s t and torques -a B s;
- * - hard cases run 10^5 steps with bounded overlap and velocity. */
+ * - hard cases (the four corners St 1e-3 / 0.4, J 1e-4 / 0.1) run 10^5
+ *   steps with bounded overlap and velocity. */
 #include "test_support.h"
 
 #include "lubrication.h"
@@ -249,8 +250,18 @@ static void test_hard_stiff_lubrication(void **state)
 {
     (void)state;
     /* contacts carry no lubrication (MODEL.md: 0 < h): a disc released from
-     * a contact moves at k delta / zeta until the next gap stops it */
-    hard_case(0.1, 1e-3, 0.75, 5000, 0.05, 100.0);
+     * a contact moves at up to k delta / zeta (~8 at the overlap bound 0.01
+     * and k_n/P = 3e4) until the next gap stops it */
+    hard_case(0.1, 1e-3, 0.75, 100000, 0.05, 10.0);
+}
+
+/* The fourth corner of the issue's range (St 1e-3, J 1e-4): a jammed
+ * packing of nearly massless discs, where the lubrication is stiffest
+ * against the slow shear. */
+static void test_hard_jammed_light(void **state)
+{
+    (void)state;
+    hard_case(1e-4, 1e-3, 0.78, 100000, 0.05, 0.5);
 }
 
 int main(int argc, char **argv)
@@ -263,6 +274,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_hard_inertial_fast),
         cmocka_unit_test(test_hard_jammed),
         cmocka_unit_test(test_hard_stiff_lubrication),
+        cmocka_unit_test(test_hard_jammed_light),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     par_finalize();
