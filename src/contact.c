@@ -130,61 +130,147 @@ static inline void store_disc(disc_arrays *d, contact_result *res, int i, const 
  * the sampling loop, entries_scalar (tested).  Wall partners have the largest ids, so they
  * close each disc's list; they go through the scalar path, which also adds
  * their force to the walls' fixed-point sums. */
+
+/* Disc i's data and the parameters, shared by the one- and two-entry steps. */
+typedef struct {
+    const double *restrict X, *restrict Y, *restrict R, *restrict VX, *restrict VY, *restrict W;
+    const int *restrict idx;
+    double *restrict xi; /* NULL when frictionless */
+    double L, inv_L, kn, kt, dt, mu_over_kt;
+    double x, y, a, vx, vy, w;
+} stepping_ctx;
+
+/* Running sums of disc i, in list order. */
+typedef struct {
+    double fx, fy, tq, dmax, n_on;
+} stepping_sums;
+
+/* One list entry k (the reference arithmetic; the two-entry step below
+ * performs the same operations in the same order, lane by lane). */
+static inline void stepping_entry(const stepping_ctx *c, int k, stepping_sums *s)
+{
+    const int j = c->idx[k];
+    double dx = c->X[j] - c->x;
+    dx = dx - c->L * rint(dx * c->inv_L);
+    const double dy = c->Y[j] - c->y, rs = c->a + c->R[j];
+    const double r2 = dx * dx + dy * dy;
+    const double on = r2 < rs * rs; /* 1 in contact, else 0: a factor, not a branch */
+    const double r = sqrt(r2), inv_r = 1.0 / r;
+    const double nx = dx * inv_r, ny = dy * inv_r;
+    const double delta = rs - r, fn = c->kn * delta;
+    double fxk = -fn * nx, fyk = -fn * ny, ft = 0.0;
+    if (c->xi) { /* the same for every entry: predicted */
+        const double tx = -ny, ty = nx;
+        const double vt = (c->vx - c->VX[j]) * tx + (c->vy - c->VY[j]) * ty + (c->a * c->w + c->R[j] * c->W[j]);
+        double sp = c->xi[k] + vt * c->dt;
+        const double cap = c->mu_over_kt * fn;
+        sp = cap < sp ? cap : sp; /* minsd/maxsd: copysign(cap, sp) when |sp| > cap */
+        sp = -cap > sp ? -cap : sp;
+        sp *= on; /* out of contact: the spring is deleted */
+        c->xi[k] = sp;
+        ft = -c->kt * sp;
+        fxk += ft * tx;
+        fyk += ft * ty;
+    }
+    s->fx += fxk * on;
+    s->fy += fyk * on;
+    s->tq += c->a * ft;
+    const double dk = delta * on;
+    s->dmax = dk > s->dmax ? dk : s->dmax;
+    s->n_on += on;
+}
+
+#ifdef __SSE4_1__
+#include <smmintrin.h>
+
+static inline __m128d gather2(const double *restrict a, int j0, int j1)
+{
+    return _mm_loadh_pd(_mm_load_sd(a + j0), a + j1);
+}
+
+/* Adds lane 0, then lane 1, to *sum: the scalar loop's order. */
+static inline void add_lanes(double *sum, __m128d v)
+{
+    *sum += _mm_cvtsd_f64(v);
+    *sum += _mm_cvtsd_f64(_mm_unpackhi_pd(v, v));
+}
+
+/* Entries k and k+1 side by side in the two lanes of SSE2 registers: the
+ * operations of stepping_entry in its order, each IEEE-exact per lane, so
+ * the same bits.  It halves the arithmetic instructions and the length of
+ * the dependency chains per entry (sqrt, divide) that bound the scalar loop. */
+static inline void stepping_two_entries(const stepping_ctx *c, int k, stepping_sums *s)
+{
+    const int j0 = c->idx[k], j1 = c->idx[k + 1];
+    const __m128d one = _mm_set1_pd(1.0), sign = _mm_set1_pd(-0.0);
+    __m128d dx = _mm_sub_pd(gather2(c->X, j0, j1), _mm_set1_pd(c->x));
+    dx = _mm_sub_pd(dx, _mm_mul_pd(_mm_set1_pd(c->L),
+                                   _mm_round_pd(_mm_mul_pd(dx, _mm_set1_pd(c->inv_L)), _MM_FROUND_CUR_DIRECTION)));
+    const __m128d dy = _mm_sub_pd(gather2(c->Y, j0, j1), _mm_set1_pd(c->y));
+    const __m128d Rj = gather2(c->R, j0, j1);
+    const __m128d rs = _mm_add_pd(_mm_set1_pd(c->a), Rj);
+    const __m128d r2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
+    const __m128d on = _mm_and_pd(_mm_cmplt_pd(r2, _mm_mul_pd(rs, rs)), one);
+    const __m128d r = _mm_sqrt_pd(r2), inv_r = _mm_div_pd(one, r);
+    const __m128d nx = _mm_mul_pd(dx, inv_r), ny = _mm_mul_pd(dy, inv_r);
+    const __m128d delta = _mm_sub_pd(rs, r), fn = _mm_mul_pd(_mm_set1_pd(c->kn), delta);
+    const __m128d mfn = _mm_xor_pd(fn, sign);
+    __m128d fxk = _mm_mul_pd(mfn, nx), fyk = _mm_mul_pd(mfn, ny), ft = _mm_setzero_pd();
+    if (c->xi) {
+        const __m128d tx = _mm_xor_pd(ny, sign), ty = nx;
+        const __m128d vt = _mm_add_pd(
+            _mm_add_pd(_mm_mul_pd(_mm_sub_pd(_mm_set1_pd(c->vx), gather2(c->VX, j0, j1)), tx),
+                       _mm_mul_pd(_mm_sub_pd(_mm_set1_pd(c->vy), gather2(c->VY, j0, j1)), ty)),
+            _mm_add_pd(_mm_set1_pd(c->a * c->w), _mm_mul_pd(Rj, gather2(c->W, j0, j1))));
+        __m128d sp = _mm_add_pd(_mm_loadu_pd(c->xi + k), _mm_mul_pd(vt, _mm_set1_pd(c->dt)));
+        const __m128d cap = _mm_mul_pd(_mm_set1_pd(c->mu_over_kt), fn);
+        sp = _mm_min_pd(cap, sp);                      /* cap < sp ? cap : sp */
+        sp = _mm_max_pd(_mm_xor_pd(cap, sign), sp);    /* -cap > sp ? -cap : sp */
+        sp = _mm_mul_pd(sp, on);
+        _mm_storeu_pd(c->xi + k, sp);
+        ft = _mm_mul_pd(_mm_set1_pd(-c->kt), sp);
+        fxk = _mm_add_pd(fxk, _mm_mul_pd(ft, tx));
+        fyk = _mm_add_pd(fyk, _mm_mul_pd(ft, ty));
+    }
+    add_lanes(&s->fx, _mm_mul_pd(fxk, on));
+    add_lanes(&s->fy, _mm_mul_pd(fyk, on));
+    add_lanes(&s->tq, _mm_mul_pd(_mm_set1_pd(c->a), ft));
+    const __m128d dk = _mm_mul_pd(delta, on);
+    const double dk0 = _mm_cvtsd_f64(dk), dk1 = _mm_cvtsd_f64(_mm_unpackhi_pd(dk, dk));
+    s->dmax = dk0 > s->dmax ? dk0 : s->dmax;
+    s->dmax = dk1 > s->dmax ? dk1 : s->dmax;
+    add_lanes(&s->n_on, on);
+}
+#endif
+
 static void disc_forces_stepping(disc_arrays *d, neighbor_list *nl, const contact_params *p,
                                  contact_result *res, int i)
 {
-    const double *restrict X = d->x, *restrict Y = d->y, *restrict R = d->rad;
-    const double *restrict VX = d->vx, *restrict VY = d->vy, *restrict W = d->w;
-    const int *restrict idx = nl->idx;
-    double *restrict xi = p->friction ? nl->xi : NULL;
-    const double L = p->length_x, inv_L = 1.0 / L, kn = p->kn, kt = p->kt, dt = p->dt;
-    const double mu_over_kt = p->mu_p / p->kt;
-    const double xi_ = X[i], yi = Y[i], ai = R[i], vxi = VX[i], vyi = VY[i], wi = W[i];
+    const stepping_ctx c = {
+        .X = d->x, .Y = d->y, .R = d->rad, .VX = d->vx, .VY = d->vy, .W = d->w, .idx = nl->idx,
+        .xi = p->friction ? nl->xi : NULL, .L = p->length_x, .inv_L = 1.0 / p->length_x,
+        .kn = p->kn, .kt = p->kt, .dt = p->dt, .mu_over_kt = p->mu_p / p->kt,
+        .x = d->x[i], .y = d->y[i], .a = d->rad[i], .vx = d->vx[i], .vy = d->vy[i], .w = d->w[i]};
+    const int *idx = nl->idx;
     const int k0 = nl->start[i], k1 = nl->start[i + 1];
     int kw = k1; /* first wall entry */
     while (kw > k0 && d->gid[idx[kw - 1]] >= p->first_wall_gid) kw--;
-    double fx = 0, fy = 0, tq = 0, dmax = 0, n_on = 0;
-    for (int k = k0; k < kw; k++) {
-        const int j = idx[k];
-        double dx = X[j] - xi_;
-        dx = dx - L * rint(dx * inv_L);
-        const double dy = Y[j] - yi, rs = ai + R[j];
-        const double r2 = dx * dx + dy * dy;
-        const double on = r2 < rs * rs; /* 1 in contact, else 0: a factor, not a branch */
-        const double r = sqrt(r2), inv_r = 1.0 / r;
-        const double nx = dx * inv_r, ny = dy * inv_r;
-        const double delta = rs - r, fn = kn * delta;
-        double fxk = -fn * nx, fyk = -fn * ny, ft = 0.0;
-        if (xi) { /* the same for every entry: predicted */
-            const double tx = -ny, ty = nx;
-            const double vt = (vxi - VX[j]) * tx + (vyi - VY[j]) * ty + (ai * wi + R[j] * W[j]);
-            double sp = xi[k] + vt * dt;
-            const double cap = mu_over_kt * fn;
-            sp = cap < sp ? cap : sp; /* minsd/maxsd: copysign(cap, sp) when |sp| > cap */
-            sp = -cap > sp ? -cap : sp;
-            sp *= on; /* out of contact: the spring is deleted */
-            xi[k] = sp;
-            ft = -kt * sp;
-            fxk += ft * tx;
-            fyk += ft * ty;
-        }
-        fx += fxk * on;
-        fy += fyk * on;
-        tq += ai * ft;
-        const double dk = delta * on;
-        dmax = dk > dmax ? dk : dmax;
-        n_on += on;
-    }
-    res->n_contacts += (int64_t)n_on;
-    if (dmax > res->max_overlap) res->max_overlap = dmax;
-    if (dmax > p->max_overlap) /* name the contacts (rare: the run stops) */
-        for (int k = k0; k < kw; k++) {
+    stepping_sums s = {0, 0, 0, 0, 0};
+    int k = k0;
+#ifdef __SSE4_1__
+    for (; k + 1 < kw; k += 2) stepping_two_entries(&c, k, &s);
+#endif
+    for (; k < kw; k++) stepping_entry(&c, k, &s);
+    res->n_contacts += (int64_t)s.n_on;
+    if (s.dmax > res->max_overlap) res->max_overlap = s.dmax;
+    if (s.dmax > p->max_overlap) /* name the contacts (rare: the run stops) */
+        for (k = k0; k < kw; k++) {
             int j = idx[k];
-            double dx = periodic_dx(X[j] - xi_, L), dy = Y[j] - yi, rs = ai + R[j];
+            double dx = periodic_dx(c.X[j] - c.x, c.L), dy = c.Y[j] - c.y, rs = c.a + c.R[j];
             double delta = rs - sqrt(dx * dx + dy * dy);
             if (dx * dx + dy * dy < rs * rs && delta > p->max_overlap) record_fault(res, 1, d->gid[i], delta);
         }
-    double f[3] = {fx, fy, tq};
+    double f[3] = {s.fx, s.fy, s.tq};
     entries_scalar(d, nl, p, NULL, res, i, kw, k1, f); /* the wall partners */
     store_disc(d, res, i, f);
 }
