@@ -271,7 +271,7 @@ static void disc_forces_stepping(disc_arrays *d, neighbor_list *nl, const contac
             if (dx * dx + dy * dy < rs * rs && delta > p->max_overlap) record_fault(res, 1, d->gid[i], delta);
         }
     double f[3] = {s.fx, s.fy, s.tq};
-    entries_scalar(d, nl, p, NULL, res, i, kw, k1, f); /* the wall partners */
+    if (kw < k1) entries_scalar(d, nl, p, NULL, res, i, kw, k1, f); /* the wall partners */
     store_disc(d, res, i, f);
 }
 
