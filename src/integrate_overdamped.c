@@ -3,24 +3,51 @@
 
 #include <math.h>
 
-void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res)
+/* The move of discs 0..n-1: no branch, so it vectorises (restrict
+ * parameters: gcc does not vectorise it with restrict locals). */
+static void move_discs(int n, const overdamped_params *p, double *restrict X, double *restrict Y,
+                       double *restrict VX, double *restrict VY, double *restrict W,
+                       const double *restrict FX, const double *restrict FY,
+                       const double *restrict TQ, const double *restrict R)
 {
     const double inv_zeta = 1.0 / p->zeta, omega_f = -0.5 * p->gdot, dt = p->dt;
-    res->n_faults = 0;
-    for (int i = 0; i < d->n_owned; i++) {
-        double a = d->rad[i];
-        double ufx = p->gdot * (d->y[i] - p->y_mid);
-        double ufy = p->compaction_v0 + p->compaction_rate * (d->y[i] - p->compaction_y0);
-        double vx = ufx + d->fx[i] * inv_zeta;
-        double vy = ufy + d->fy[i] * inv_zeta;
-        double w = omega_f + d->tq[i] / (p->zeta_r_coeff * a * a);
-        d->vx[i] = vx;
-        d->vy[i] = vy;
-        d->w[i] = w;
-        double sx = vx * dt, sy = vy * dt;
-        d->x[i] += sx;
-        d->y[i] += sy;
-        int kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, sx, sy, d->x[i], d->y[i]);
-        if (kind) integrate_record_fault(res, d->gid[i], kind);
+    const double gdot = p->gdot, y_mid = p->y_mid, zeta_r_coeff = p->zeta_r_coeff;
+    const double cv0 = p->compaction_v0, crate = p->compaction_rate, cy0 = p->compaction_y0;
+    for (int i = 0; i < n; i++) {
+        const double a = R[i], y = Y[i];
+        const double vx = gdot * (y - y_mid) + FX[i] * inv_zeta;
+        const double vy = (cv0 + crate * (y - cy0)) + FY[i] * inv_zeta;
+        VX[i] = vx;
+        VY[i] = vy;
+        W[i] = omega_f + TQ[i] / (zeta_r_coeff * a * a);
+        X[i] += vx * dt;
+        Y[i] = y + vy * dt;
     }
+}
+
+/* Whether any disc's move is a fault: an OR-reduction, which vectorises. */
+static int any_fault(int n, const overdamped_params *p, const double *restrict X,
+                     const double *restrict Y, const double *restrict VX, const double *restrict VY)
+{
+    const double m2 = p->max_step * p->max_step, y_min = p->y_min, y_max = p->y_max, dt = p->dt;
+    int bad = 0;
+    for (int i = 0; i < n; i++) {
+        const double sx = VX[i] * dt, sy = VY[i] * dt;
+        /* x - x is 0 for finite x and NaN otherwise */
+        bad |= !(sx * sx + sy * sy <= m2) | !(Y[i] > y_min) | !(Y[i] < y_max) | !(X[i] - X[i] == 0);
+    }
+    return bad;
+}
+
+void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res)
+{
+    const int n = d->n_owned;
+    move_discs(n, p, d->x, d->y, d->vx, d->vy, d->w, d->fx, d->fy, d->tq, d->rad);
+    res->n_faults = 0;
+    if (any_fault(n, p, d->x, d->y, d->vx, d->vy)) /* name the discs (rare: the run stops) */
+        for (int i = 0; i < n; i++) {
+            int kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, d->vx[i] * p->dt,
+                                            d->vy[i] * p->dt, d->x[i], d->y[i]);
+            if (kind) integrate_record_fault(res, d->gid[i], kind);
+        }
 }
