@@ -1,6 +1,10 @@
 /* sim.c: simulation state, one time step, and the preparation of the packing. */
 #include "sim.h"
 
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -178,6 +182,45 @@ static void rebuild(simulation *s, int *escaped)
     timers_stop(&s->tm, TIMER_NEIGHBOR);
 }
 
+/* The largest squared displacement since the build (*a2) and the largest
+ * squared departure from the affine map y0, bx, by, gx, gy (*e2). */
+static void largest_displacements(int n, const double affine[5], const double *restrict x,
+                                  const double *restrict y, const double *restrict x_build,
+                                  const double *restrict y_build, double *a2_out, double *e2_out)
+{
+    const double y0 = affine[0], bx = affine[1], by = affine[2], gx = affine[3], gy = affine[4];
+    double a2 = 0, e2 = 0;
+    int i = 0;
+#ifdef __SSE2__
+    /* two discs per register: maxpd ignores a NaN like the scalar test */
+    __m128d va = _mm_setzero_pd(), ve = _mm_setzero_pd();
+    for (; i + 1 < n; i += 2) {
+        const __m128d ex = _mm_sub_pd(_mm_loadu_pd(x + i), _mm_loadu_pd(x_build + i));
+        const __m128d ey = _mm_sub_pd(_mm_loadu_pd(y + i), _mm_loadu_pd(y_build + i));
+        const __m128d sy = _mm_sub_pd(_mm_loadu_pd(y_build + i), _mm_set1_pd(y0));
+        const __m128d nx = _mm_sub_pd(ex, _mm_add_pd(_mm_set1_pd(bx), _mm_mul_pd(_mm_set1_pd(gx), sy)));
+        const __m128d ny = _mm_sub_pd(ey, _mm_add_pd(_mm_set1_pd(by), _mm_mul_pd(_mm_set1_pd(gy), sy)));
+        va = _mm_max_pd(_mm_add_pd(_mm_mul_pd(ex, ex), _mm_mul_pd(ey, ey)), va);
+        ve = _mm_max_pd(_mm_add_pd(_mm_mul_pd(nx, nx), _mm_mul_pd(ny, ny)), ve);
+    }
+    double lanes[4];
+    _mm_storeu_pd(lanes, va);
+    _mm_storeu_pd(lanes + 2, ve);
+    a2 = lanes[0] > lanes[1] ? lanes[0] : lanes[1];
+    e2 = lanes[2] > lanes[3] ? lanes[2] : lanes[3];
+#endif
+    for (; i < n; i++) {
+        double ex = x[i] - x_build[i], ey = y[i] - y_build[i];
+        double sy = y_build[i] - y0;
+        double nx = ex - (bx + gx * sy), ny = ey - (by + gy * sy);
+        double a = ex * ex + ey * ey, e = nx * nx + ny * ny;
+        a2 = a > a2 ? a : a2;
+        e2 = e > e2 ? e : e2;
+    }
+    *a2_out = a2;
+    *e2_out = e2;
+}
+
 /* Since the last build: the largest displacement of a disc (d_abs), and the
  * largest departure from the affine map of the walls (d_nonaffine): the
  * displacement field interpolated linearly in y between the two walls'
@@ -200,15 +243,9 @@ static void displacement_since_build(const simulation *s, double *d_abs, double 
     const double bx = X[0] - wl->X_build[0], by = Y[0] - wl->y_build[0];
     const double gx = (X[1] - wl->X_build[1] - bx) / hb;
     const double gy = (Y[1] - wl->y_build[1] - by) / hb;
-    double a2 = 0, e2 = 0;
-    for (int i = 0; i < d->n_owned; i++) {
-        double ex = d->x[i] - d->x_build[i], ey = d->y[i] - d->y_build[i];
-        double sy = d->y_build[i] - wl->y_build[0];
-        double nx = ex - (bx + gx * sy), ny = ey - (by + gy * sy);
-        double a = ex * ex + ey * ey, e = nx * nx + ny * ny;
-        if (a > a2) a2 = a;
-        if (e > e2) e2 = e;
-    }
+    const double affine[5] = {wl->y_build[0], bx, by, gx, gy};
+    double a2, e2;
+    largest_displacements(d->n_owned, affine, d->x, d->y, d->x_build, d->y_build, &a2, &e2);
     *d_abs = sqrt(a2);
     *d_nonaffine = sqrt(e2);
 }
