@@ -137,12 +137,13 @@ typedef struct {
     const int *restrict idx;
     double *restrict xi; /* NULL when frictionless */
     double L, inv_L, kn, kt, dt, mu_over_kt;
-    double x, y, a, vx, vy, w;
+    double x, y, a, vx, vy, aw; /* aw: a_i w_i */
 } stepping_ctx;
 
 /* Running sums of disc i, in list order. */
 typedef struct {
-    double fx, fy, tq, dmax, n_on;
+    double fx, fy, tq, dmax;
+    int n_on;
 } stepping_sums;
 
 /* One list entry k (the reference arithmetic; the two-entry step below
@@ -154,14 +155,15 @@ static inline void stepping_entry(const stepping_ctx *c, int k, stepping_sums *s
     dx = dx - c->L * rint(dx * c->inv_L);
     const double dy = c->Y[j] - c->y, rs = c->a + c->R[j];
     const double r2 = dx * dx + dy * dy;
-    const double on = r2 < rs * rs; /* 1 in contact, else 0: a factor, not a branch */
+    const int touching = r2 < rs * rs;
+    const double on = touching; /* 1 in contact, else 0: a factor, not a branch */
     const double r = sqrt(r2), inv_r = 1.0 / r;
     const double nx = dx * inv_r, ny = dy * inv_r;
     const double delta = rs - r, fn = c->kn * delta;
     double fxk = -fn * nx, fyk = -fn * ny, ft = 0.0;
     if (c->xi) { /* the same for every entry: predicted */
         const double tx = -ny, ty = nx;
-        const double vt = (c->vx - c->VX[j]) * tx + (c->vy - c->VY[j]) * ty + (c->a * c->w + c->R[j] * c->W[j]);
+        const double vt = (c->vx - c->VX[j]) * tx + (c->vy - c->VY[j]) * ty + (c->aw + c->R[j] * c->W[j]);
         double sp = c->xi[k] + vt * c->dt;
         const double cap = c->mu_over_kt * fn;
         sp = cap < sp ? cap : sp; /* minsd/maxsd: copysign(cap, sp) when |sp| > cap */
@@ -177,7 +179,7 @@ static inline void stepping_entry(const stepping_ctx *c, int k, stepping_sums *s
     s->tq += c->a * ft;
     const double dk = delta * on;
     s->dmax = dk > s->dmax ? dk : s->dmax;
-    s->n_on += on;
+    s->n_on += touching;
 }
 
 #ifdef __SSE4_1__
@@ -210,7 +212,8 @@ static inline void stepping_two_entries(const stepping_ctx *c, int k, stepping_s
     const __m128d Rj = gather2(c->R, j0, j1);
     const __m128d rs = _mm_add_pd(_mm_set1_pd(c->a), Rj);
     const __m128d r2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
-    const __m128d on = _mm_and_pd(_mm_cmplt_pd(r2, _mm_mul_pd(rs, rs)), one);
+    const __m128d touching = _mm_cmplt_pd(r2, _mm_mul_pd(rs, rs));
+    const __m128d on = _mm_and_pd(touching, one);
     const __m128d r = _mm_sqrt_pd(r2), inv_r = _mm_div_pd(one, r);
     const __m128d nx = _mm_mul_pd(dx, inv_r), ny = _mm_mul_pd(dy, inv_r);
     const __m128d delta = _mm_sub_pd(rs, r), fn = _mm_mul_pd(_mm_set1_pd(c->kn), delta);
@@ -221,7 +224,7 @@ static inline void stepping_two_entries(const stepping_ctx *c, int k, stepping_s
         const __m128d vt = _mm_add_pd(
             _mm_add_pd(_mm_mul_pd(_mm_sub_pd(_mm_set1_pd(c->vx), gather2(c->VX, j0, j1)), tx),
                        _mm_mul_pd(_mm_sub_pd(_mm_set1_pd(c->vy), gather2(c->VY, j0, j1)), ty)),
-            _mm_add_pd(_mm_set1_pd(c->a * c->w), _mm_mul_pd(Rj, gather2(c->W, j0, j1))));
+            _mm_add_pd(_mm_set1_pd(c->aw), _mm_mul_pd(Rj, gather2(c->W, j0, j1))));
         __m128d sp = _mm_add_pd(_mm_loadu_pd(c->xi + k), _mm_mul_pd(vt, _mm_set1_pd(c->dt)));
         const __m128d cap = _mm_mul_pd(_mm_set1_pd(c->mu_over_kt), fn);
         sp = _mm_min_pd(cap, sp);                      /* cap < sp ? cap : sp */
@@ -239,7 +242,8 @@ static inline void stepping_two_entries(const stepping_ctx *c, int k, stepping_s
     const double dk0 = _mm_cvtsd_f64(dk), dk1 = _mm_cvtsd_f64(_mm_unpackhi_pd(dk, dk));
     s->dmax = dk0 > s->dmax ? dk0 : s->dmax;
     s->dmax = dk1 > s->dmax ? dk1 : s->dmax;
-    add_lanes(&s->n_on, on);
+    const int mask = _mm_movemask_pd(touching);
+    s->n_on += (mask & 1) + (mask >> 1);
 }
 #endif
 
@@ -250,7 +254,8 @@ static void disc_forces_stepping(disc_arrays *d, neighbor_list *nl, const contac
         .X = d->x, .Y = d->y, .R = d->rad, .VX = d->vx, .VY = d->vy, .W = d->w, .idx = nl->idx,
         .xi = p->friction ? nl->xi : NULL, .L = p->length_x, .inv_L = 1.0 / p->length_x,
         .kn = p->kn, .kt = p->kt, .dt = p->dt, .mu_over_kt = p->mu_p / p->kt,
-        .x = d->x[i], .y = d->y[i], .a = d->rad[i], .vx = d->vx[i], .vy = d->vy[i], .w = d->w[i]};
+        .x = d->x[i], .y = d->y[i], .a = d->rad[i], .vx = d->vx[i], .vy = d->vy[i],
+        .aw = d->rad[i] * d->w[i]};
     const int *idx = nl->idx;
     const int k0 = nl->start[i], k1 = nl->start[i + 1];
     int kw = k1; /* first wall entry */
@@ -261,7 +266,7 @@ static void disc_forces_stepping(disc_arrays *d, neighbor_list *nl, const contac
     for (; k + 1 < kw; k += 2) stepping_two_entries(&c, k, &s);
 #endif
     for (; k < kw; k++) stepping_entry(&c, k, &s);
-    res->n_contacts += (int64_t)s.n_on;
+    res->n_contacts += s.n_on;
     if (s.dmax > res->max_overlap) res->max_overlap = s.dmax;
     if (s.dmax > p->max_overlap) /* name the contacts (rare: the run stops) */
         for (k = k0; k < kw; k++) {
