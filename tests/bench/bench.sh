@@ -8,6 +8,8 @@
 # steps at large N) is paid once.  Also: memory per disc (engine arrays at
 # their peak, peak resident set) and the time split of the continuation.
 #   SIZES (default "1024 16384 262144"), MUS (default "0.4 0"), REPS (default 3)
+#   PREP_DIR: keep the prepared packings there and reuse them in later calls
+#   (N = 10^6 takes ~10^4 steps to prepare); default: a temporary directory
 # Prints a markdown report on stdout (docs/performance.md keeps one);
 # efficiency = p-s/s(2 ranks) / (2 p-s/s(1 rank)).
 set -euo pipefail
@@ -35,7 +37,8 @@ for n in $SIZES; do
     steps=$(steps_for "$n")
     # one sample every `steps` steps at J = 0.05 and the default dt (1.309e-4)
     unit=$(awk -v s="$steps" 'BEGIN{printf "%.8g", s * 0.05 * 1.30900e-4}')
-    prep="$tmp/prep-$n-$MU"
+    prep="${PREP_DIR:-$tmp}/prep-$n-$MU"; mkdir -p "${PREP_DIR:-$tmp}"
+    [[ -f $prep/checkpoint.h5 ]] ||
     "${MPIRUN[@]}" -np 2 "$BIN" --set system.n_discs="$n" --set system.length_x="$lx" \
         --set contact.mu_p="$MU" --set system.phi_start=0.8 --set shear.mode=steady \
         --set shear.J=0.05 --set run.pre_strain=0 --set run.strain="$unit" \
