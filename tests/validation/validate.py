@@ -49,10 +49,11 @@ from shearcell_post.summary import summarize  # noqa: E402
 
 # ------------------------------------------------------------------ tiers
 # Steady points: (J, pre-shear strain, measured strain, extension, max extensions).
-# Oscillatory points: (gamma0, peak J, pre-shear strain, measured periods).
-# Cost: one strain unit at J is N/(1.31e-4 J S) s, S the speed in particle-steps/s
-# (6e6 to 1e7 on one core of this shared machine): 0.4/J to 0.64/J s for N = 500,
-# x pi/2 in oscillation (J the peak value).
+# Oscillatory points: (gamma0, peak J, pre-shear strain, measured periods[, extension
+# periods, max extensions]); bin/shearcell pre-shears the fewest samples that reach the
+# pre-shear strain (docs/model.md).
+# Cost: one strain unit at J is N/(J dt S) s, S the speed in particle-steps/s and
+# dt = (dt/t_0) 3 pi/((1 - phi_0) k_n) (dt_of below), x pi/2 in oscillation (J the peak value).
 TIERS = {
     "quick": {
         "base": {"system.n_discs": 250, "system.length_x": 16, "contact.mu_p": 0.4,
@@ -62,20 +63,33 @@ TIERS = {
         "osc": [(3.0, 1e-1, 1.0, 1)],
     },
     "full": {
+        # k_n/P = 1e4, dt/t_0 = 0.25: docs/accuracy.md ("Recommendations"; steady J = 1e-2:
+        # mu, phi, Z as the k_n/P = 1e5 and dt/t_0 = 0.05 references within their errors),
+        # 1/7.5 of the cost of the defaults. docs/validation.md "Numerical settings".
+        "base": {"system.n_discs": 500, "system.length_x": 20, "contact.mu_p": 0.4,
+                 "system.seed": 1, "contact.kn_over_P": 1e4, "integrator.dt_over_t0": 0.25},
+        # Lowest J first. One strain unit costs about 0.05/J s at 1e7 particle-steps/s.
+        # >= 10 measured strain everywhere (MODEL.md); more where the previous run's error
+        # (2.1-2.3 % after 2.25-5 strain at 8e-3, 3e-2) needs it for ~1 %. Long pre-shear
+        # at J >= 3e-2, where the relaxation grows to hundreds of strain units at 0.1
+        # (MODEL.md) and a strain unit is cheap.
+        "steady": [(1e-3, 1.0, 10.0, 4.0, 1), (2e-3, 1.0, 10.0, 5.0, 1), (4e-3, 1.5, 10.0, 5.0, 1),
+                   (8e-3, 2.0, 15.0, 8.0, 1), (2e-2, 5.0, 20.0, 10.0, 2), (3e-2, 20.0, 25.0, 15.0, 2),
+                   (5e-2, 50.0, 25.0, 25.0, 2), (1e-1, 300.0, 25.0, 100.0, 3)],
+        # peak J = 1e-2 (J' ~ 7e-3): relaxation short against a period; peak J = 0.1
+        # (J' ~ 0.08): where the packing cannot follow the rate (kept as the counter-example).
+        # One pre-shear period (4 gamma0), 2-3 measured (error bars, drift test). gamma0 = 3
+        # at peak J = 3e-3 (~1e3 s at 1e7 particle-steps/s) did not fit the CPU budget.
+        "osc": [(3.0, 1e-2, 12.0, 3, 1, 1), (10.0, 1e-2, 40.0, 2, 1, 1), (3.0, 1e-1, 12.0, 3, 1, 1),
+                (10.0, 1e-1, 40.0, 3, 1, 1)],
+    },
+    # the full tier's J = 8e-3 point at the default k_n/P = 3e4, dt/t_0 = 0.1 (7.5x the cost):
+    # checks the full tier's cheaper settings at N = 500 below J = 1e-2 (docs/validation.md)
+    "defaults-check": {
         "base": {"system.n_discs": 500, "system.length_x": 20, "contact.mu_p": 0.4,
                  "system.seed": 1},
-        # Lowest J first. Strains chosen for ~1 h of one shared core (measured
-        # 4e6-6e6 particle-steps/s with the machine loaded): MODEL.md gives a relaxation
-        # under 1 strain at J = 1e-3 and ~15 at 1e-2 without acceleration;
-        # pre_shear_compaction from phi(J) brings it to a few units (checked below by
-        # the drift test, continuing the run when it fails).
-        # As run on 2026-12-13 with the shared cores loaded by 6-8 other runs (2-4e6
-        # particle-steps/s for this one): the strains were cut to fit ~1 h (docs/validation.md).
-        "steady": [(1e-3, 0.3, 0.6, 0.3, 1), (2e-3, 0.3, 0.7, 0.35, 1), (4e-3, 0.4, 1.0, 0.5, 1),
-                   (8e-3, 0.8, 1.5, 0.75, 1), (3e-2, 1.5, 2.5, 2.5, 1), (1e-1, 2.0, 4.0, 4.0, 1)],
-        # peak J = 0.1: the cheapest peak J that still spans the steady curve (J' ~ 0.08);
-        # gamma0 = 3: 1 period (12 strain), gamma0 = 10: 1 period (40 strain)
-        "osc": [(3.0, 1e-1, 0.5, 1), (10.0, 1e-1, 0.5, 1)],
+        "steady": [(8e-3, 2.0, 10.0, 0.0, 0)],
+        "osc": [],
     },
 }
 # Quick-tier tolerances (justified in docs/validation.md "Quick tier").
@@ -91,7 +105,13 @@ HIGHJ_BANDS = ((("mu", 1e-1), 0.69, 0.79), (("phi", 1e-1), 0.579, 0.603), (("Z",
                (("chi_s", 1e-1), 0.38, 0.51),
                (("mu", 3e-2), 0.615, 0.735), (("phi", 3e-2), 0.651, 0.675), (("chi_s", 3e-2), 0.334, 0.454))
 SPEED_GUESS = 6.0e6  # particle-steps/s, replaced by the measured speed after the first point
-DT = 1.309e-4        # dt at the defaults (dt_over_t0 0.1, k_n/P 3e4, phi0 0.76)
+
+
+def dt_of(conf):
+    """Time step of a configuration: (dt/t_0) 3 pi eta_f/((1 - phi_0) k_n), phi_0 = 0.76
+    (1.309e-4 at the defaults dt/t_0 = 0.1, k_n/P = 3e4)."""
+    return (float(conf.get("integrator.dt_over_t0", 0.1)) * 3 * math.pi
+            / ((1 - 0.76) * float(conf.get("contact.kn_over_P", 3e4))))
 
 
 def steady_name(J):
@@ -102,9 +122,10 @@ def osc_name(g0, J):
     return f"osc_g{g0:g}_J{J:g}"
 
 
-def est_seconds(n, J, strain, osc=False):
-    steps = strain / (J * DT) * (math.pi / 2 if osc else 1.0)
-    return n * steps / SPEED_GUESS
+def est_seconds(conf, J, strain, osc=False):
+    steps = strain / (J * dt_of(conf)) * (math.pi / 2 if osc else 1.0)
+    return conf["system.n_discs"] * steps / SPEED_GUESS
+
 
 
 # ------------------------------------------------------------------ running
@@ -183,8 +204,12 @@ class Driver:
         """Window rule: the measured stretch from its start if it passes the steady-state
         test, else (a continued run) from the start of the last continuation. Blocks:
         min(1, window/8) strain, so at least 8 blocks. Sets st's summary, from_strain,
-        block_strain, equilibration figures; -> summary."""
+        block_strain, equilibration figures; -> summary. An oscillation (st["window"], its
+        measured strain as planned) that was continued is measured, if its whole stretch
+        fails, over its last `window` strain (as many whole periods as first planned)."""
         cont = st.get("cont_from") or (st["from_strain"] if st.get("extensions") else None)
+        if cont and st.get("window"):
+            cont = st["strain"] - st["window"]
         starts = [0.0] + ([cont] if cont else [])
         for fs in starts:
             bs = min(self.block_strain_max, (st["strain"] - fs) / 8.0)
@@ -205,7 +230,7 @@ class Driver:
         os.makedirs(pdir, exist_ok=True)
         st = load_state(pdir) or {"name": name, "state": "pending", "attempts": [], "conf": conf,
                                   "pre_strain": pre, "strain": strain, "from_strain": 0.0,
-                                  "extensions": 0}
+                                  "extensions": 0, **({"window": strain} if osc else {})}
         if st["state"] in ("done", "not_steady", "failed"):
             log(f"{name}: {st['state']} (skipped)")
             if self.analyse_only and st["state"] != "failed" and not osc:
@@ -217,9 +242,8 @@ class Driver:
                 st["state"] = "not_run"
                 st.setdefault("reason", "not run")
             return st
-        n = conf["system.n_discs"]
         total_strain = pre + st["strain"]
-        need = est_seconds(n, J, total_strain, osc)
+        need = est_seconds(conf, J, total_strain, osc)
         if st["state"] in ("pending", "not_run") and need > self.time_left():
             log(f"{name}: not run (estimated {need:.0f} s > {self.time_left():.0f} s left)")
             st["state"] = "not_run"
@@ -266,10 +290,10 @@ class Driver:
             log(f"{name}: {wall:.0f} s, steady={s['steady_state']} "
                 + (f"mu={s['mu']:.4f}+-{s['mu_err'] or float('nan'):.4f}" if not osc else
                    f"|eta*|={s['eta_abs']:.3f} J'={s['J_prime']:.4g}"))
-            if s["steady_state"] or osc:
+            if s["steady_state"] or (osc and max_ext == 0):
                 st["state"] = "done"
                 break
-            more = est_seconds(n, J, ext)
+            more = est_seconds(conf, J, ext, osc)
             if st["extensions"] >= max_ext or ext <= 0 or more + self.reserve > self.time_left():
                 st["state"] = "not_steady"
                 st["reason"] = s["steady_state_reason"]
@@ -286,9 +310,8 @@ class Driver:
     def run_all(self, stop=None):
         """Every point in order; stop(res) -> True ends the tier early (--fail-fast)."""
         base = self.cfg["base"]
-        n = base["system.n_discs"]
-        costs = [est_seconds(n, J, pre + strain) for (J, pre, strain, _, _) in self.cfg["steady"]]
-        costs += [est_seconds(n, J, pre + 4 * g0 * k, True) for (g0, J, pre, k) in self.cfg["osc"]]
+        costs = [est_seconds(base, J, pre + strain) for (J, pre, strain, _, _) in self.cfg["steady"]]
+        costs += [est_seconds(base, J, pre + 4 * g0 * k, True) for (g0, J, pre, k, *_) in self.cfg["osc"]]
         res = {"steady": [], "osc": []}
         for i, (J, pre, strain, ext, max_ext) in enumerate(self.cfg["steady"]):
             self.reserve = sum(costs[i + 1:])  # a continuation must leave time for the rest
@@ -296,11 +319,12 @@ class Driver:
             res["steady"].append((J, self.point(steady_name(J), conf, pre, strain, ext, max_ext, J=J)))
             if stop and stop(res):
                 return res
-        for (g0, J, pre, periods) in self.cfg["osc"]:
-            self.reserve = 0.0
+        for i, (g0, J, pre, periods, *more) in enumerate(self.cfg["osc"]):
+            self.reserve = sum(costs[len(self.cfg["steady"]) + i + 1:])
+            ext_periods, max_ext = more or (0, 0)
             conf = dict(base, **{"shear.mode": "oscillatory", "shear.J": J, "shear.gamma0": g0})
-            res["osc"].append(((g0, J), self.point(osc_name(g0, J), conf, pre, 4.0 * g0 * periods, 0, 0,
-                                                   osc=True, J=J)))
+            res["osc"].append(((g0, J), self.point(osc_name(g0, J), conf, pre, 4.0 * g0 * periods,
+                                                   4.0 * g0 * ext_periods, max_ext, osc=True, J=J)))
             if stop and stop(res):
                 return res
         return res
@@ -309,10 +333,20 @@ class Driver:
 # ------------------------------------------------------------------ analysis
 
 def steady_curve(steady_pts):
-    """Measured steady mu(J) (sorted by J) from measured points."""
-    pts = [(s["J"], s["mu"]) for _, st in steady_pts if (s := st.get("summary"))]
+    """Measured steady mu(J) (sorted by J) from measured points -> (J, mu, mu_err)."""
+    pts = [(s["J"], s["mu"], s["mu_err"] or 0.0) for _, st in steady_pts if (s := st.get("summary"))]
     pts.sort()
-    return np.array([p[0] for p in pts]), np.array([p[1] for p in pts])
+    return tuple(np.array([p[k] for p in pts]) for k in range(3))
+
+
+def mu_interp_err(Jc, muc, mue, J):
+    """(mu_ss(J), its error, d mu_ss/d ln J) of mu_interp's interpolation between the two
+    neighbouring points (or the two end points when extrapolating), independent errors."""
+    lj, lJ = np.log(Jc), math.log(J)
+    i = int(np.clip(np.searchsorted(lj, lJ) - 1, 0, len(lj) - 2))
+    w = (lJ - lj[i]) / (lj[i + 1] - lj[i])
+    err = math.hypot((1 - w) * mue[i], w * mue[i + 1])
+    return float(mu_interp(Jc, muc, J)), err, float((muc[i + 1] - muc[i]) / (lj[i + 1] - lj[i]))
 
 
 def mu_interp(Jc, muc, J):
@@ -329,8 +363,12 @@ def mu_interp(Jc, muc, J):
     return np.maximum(out, 0.0)
 
 
-def cox_merz(pdir, st, Jc, muc):
-    """Compare the oscillation with the steady curve; -> dict of numbers and arrays."""
+def cox_merz(pdir, st, Jc, muc, mue=None):
+    """Compare the oscillation with the steady curve; -> dict of numbers and arrays.
+    Error of eta_ss(J') = mu_ss(J')/J': the interpolated steady error and J''s error through
+    d ln eta_ss/d ln J' = (d mu_ss/d ln J)/mu_ss - 1; the deviation's error adds it to
+    |eta*|'s in quadrature (treated as independent; |eta*| and J' both follow P(t), with
+    correlated errors that this overestimates)."""
     s = st["summary"]
     run = read_run(pdir)
     win = select_window(run, from_strain=st.get("from_strain", 0.0))
@@ -353,6 +391,19 @@ def cox_merz(pdir, st, Jc, muc):
     mu_abs_pred = math.hypot(mu_p_pred, mu_pp_pred)
     Jp = s["J_prime"]
     eta_ss = float(mu_interp(Jc, muc, Jp) / Jp)
+    eta_ss_err = dev_err = mu_ss = mu_ss_err = dev_mu_ss = dev_mu_ss_err = None
+    if mue is not None and len(Jc) >= 2:
+        m, me, slope = mu_interp_err(Jc, muc, mue, Jp)
+        # |mu*| against mu_ss(J'): J''s error enters through d ln mu_ss/d ln J'
+        mu_ss = m
+        mu_ss_err = math.hypot(me, abs(slope) * (s.get("J_prime_err") or 0.0) / Jp)
+        dev_mu_ss = 100 * (s["mu_abs"] / m - 1)
+        if s["mu_abs_err"]:
+            dev_mu_ss_err = 100 * s["mu_abs"] / m * math.hypot(s["mu_abs_err"] / s["mu_abs"], mu_ss_err / m)
+        rel_j = (s.get("J_prime_err") or 0.0) / Jp * abs(slope / m - 1)
+        eta_ss_err = eta_ss * math.hypot(me / m, rel_j)
+        if s["eta_abs_err"]:
+            dev_err = 100 * s["eta_abs"] / eta_ss * math.hypot(s["eta_abs_err"] / s["eta_abs"], eta_ss_err / eta_ss)
     eta_ref = float(mu_ref(Jp) / Jp)
     # instantaneous agreement: |gdot|-weighted RMS of sigma/P - prediction, relative to |mu*|
     rms = float(np.sqrt(np.sum(wt * (mu_t - pred_ss) ** 2) / np.sum(wt)))
@@ -363,15 +414,18 @@ def cox_merz(pdir, st, Jc, muc):
         "eta_prime": s["eta_prime"], "eta_dprime": s["eta_dprime"],
         "mu_abs": s["mu_abs"], "mu_abs_err": s["mu_abs_err"], "mu_prime": s["mu_prime"],
         "mu_dprime": s["mu_dprime"],
-        "eta_ss_at_Jp": eta_ss, "eta_ref_at_Jp": eta_ref,
+        "eta_ss_at_Jp": eta_ss, "eta_ss_err": eta_ss_err, "dev_eta_ss_err_pct": dev_err,
+        "J_prime_err": s.get("J_prime_err"), "eta_ref_at_Jp": eta_ref,
+        "mu_ss_at_Jp": mu_ss, "mu_ss_err": mu_ss_err, "dev_mu_ss_pct": dev_mu_ss,
+        "dev_mu_ss_err_pct": dev_mu_ss_err,
         "dev_eta_ss_pct": 100 * (s["eta_abs"] / eta_ss - 1), "dev_eta_ref_pct": 100 * (s["eta_abs"] / eta_ref - 1),
         "mu_prime_pred": mu_p_pred, "dev_mu_prime_pct": 100 * (s["mu_prime"] / mu_p_pred - 1),
         "mu_abs_pred": mu_abs_pred, "dev_mu_abs_pct": 100 * (s["mu_abs"] / mu_abs_pred - 1),
         "eta_abs_pred": eta_pred, "dev_eta_pred_pct": 100 * (s["eta_abs"] / eta_pred - 1),
         "P_mean": float(np.mean(P)), "P_min": float(np.min(P)), "P_max": float(np.max(P)),
         "rms_inst": rms, "rms_inst_rel_pct": 100 * rms / s["mu_abs"],
-        "steady_state": s["steady_state"],
-        "_series": {"t": t, "gdot": gdot, "gamma": gamma, "mu_t": mu_t, "pred_ss": pred_ss,
+        "steady_state": s["steady_state"], "steady_state_reason": s.get("steady_state_reason"),
+        "_series": {"stem": osc_name(g0, s["J"]), "t": t, "gdot": gdot, "gamma": gamma, "mu_t": mu_t, "pred_ss": pred_ss,
                     "pred_ref": pred_ref, "omega": w, "gdot0": gdot0, "gamma0": g0},
     }
 
@@ -460,7 +514,7 @@ def figures(steady_pts, cms, figdir):
             for c in cms:
                 if key == "mu":
                     ax.errorbar([c["J_prime"]], [c["mu_abs"]], [c["mu_abs_err"] or 0.0], fmt="s", ms=3,
-                                mfc="none", label=rf"$|\mu^*|$ vs $J'$, $\gamma_0$ = {c['gamma0']:g}")
+                                mfc="none", label=rf"$|\mu^*|$ vs $J'$, $\gamma_0$ = {c['gamma0']:g}, $J_0$ = {c['J_peak']:g}")
             ax.set_xscale("log")
             finish(fig, ax, r"$J$", ylab, f"{key}_J")
         fig, ax = new()
@@ -469,15 +523,18 @@ def figures(steady_pts, cms, figdir):
         ax.errorbar(phi, eta, eta_e, phi_e, fmt="o", ms=3, capsize=2, label="steady")
         ax.set_yscale("log")
         finish(fig, ax, r"$\phi$", r"$\eta/\eta_f$", "eta_phi")
+    several = {g for g in (c["gamma0"] for c in cms) if sum(d["gamma0"] == g for d in cms) > 1}
     for c in cms:
         sr = c["_series"]
         g0 = sr["gamma0"]
+        # osc_g3_*.png, or osc_g3_J0.01_*.png where the tier has several peak J at that gamma0
+        stem = sr["stem"] if g0 in several else f"osc_g{g0:g}"
         tt = (sr["t"] - sr["t"][0]) * sr["omega"] / (2 * np.pi)
         fig, ax = new()
         ax.plot(tt, sr["mu_t"], "-", lw=0.6, label=r"$\sigma(t)/P(t)$")
         ax.plot(tt, sr["pred_ss"], "--", lw=0.9, label=r"$\mu(J(t))$, steady sweep")
         ax.plot(tt, sr["pred_ref"], ":", lw=0.9, label=r"$\mu(J(t))$, MODEL.md law")
-        finish(fig, ax, r"$t/T$", r"$\sigma/P$", f"osc_g{g0:g}_sigma_t",
+        finish(fig, ax, r"$t/T$", r"$\sigma/P$", f"{stem}_sigma_t",
                rf"$\gamma_0$ = {g0:g}, peak $J$ = {c['J_peak']:g}")
         fig, axs = plt.subplots(1, 2, figsize=(6.0, 2.6), sharey=True)
         for ax, x, lab in ((axs[0], sr["gdot"] / sr["gdot0"], r"$\dot\gamma/\dot\gamma_0$"),
@@ -489,7 +546,7 @@ def figures(steady_pts, cms, figdir):
         axs[0].legend(fontsize=6)
         axs[0].set_title(rf"Lissajous, $\gamma_0$ = {g0:g}, peak $J$ = {c['J_peak']:g}", fontsize=8)
         fig.tight_layout()
-        path = os.path.join(figdir, f"osc_g{g0:g}_lissajous.png")
+        path = os.path.join(figdir, f"{stem}_lissajous.png")
         fig.savefig(path, dpi=200)
         plt.close(fig)
         made.append(path)
@@ -556,6 +613,22 @@ def quick_checks(steady_pts, cms, osc_pts=()):
 
 # ------------------------------------------------------------------ report
 
+def coarse_mu_err(pdir, st):
+    """Relative error of mu from 4 blocks over the point's window (None if unavailable)."""
+    try:
+        s = summarize(pdir, block_strain=st["summary"]["strain_used"] / 4.0, from_strain=st["from_strain"])
+    except Exception:  # noqa: BLE001 - a missing or unreadable run only drops this figure
+        return None
+    return s["mu_err"] / s["mu"] if s.get("mu_err") else None
+
+
+def pct(d, e):
+    """'+5.6% (±2.6%)' or without an error bar."""
+    if d is None:
+        return "-"
+    return f"{d:+.1f}% ({'±' + format(e, '.1f') + '%' if e else 'no error bar'})"
+
+
 def fmt(v, e=None, p=4):
     if v is None or (isinstance(v, float) and not math.isfinite(v)):
         return "-"
@@ -598,6 +671,11 @@ def report(tier, res, cms, fitres, checks, made, out, t_start, t_end, binary=Non
     L += ["", "Relative statistical error on mu reached per point: " + ", ".join(
         f"J={J:g}: {100 * st['summary']['mu_err'] / st['summary']['mu']:.1f}%"
         for J, st in res["steady"] if st.get("summary") and st["summary"]["mu_err"]), ""]
+    coarse = [(J, coarse_mu_err(os.path.join(out, steady_name(J)), st)) for J, st in res["steady"]
+              if st.get("summary") and st["summary"]["mu_err"]]
+    L += ["The same with 4 blocks over the window (correlations longer than the blocks above "
+          "show as a larger error here): " + ", ".join(
+              f"J={J:g}: {100 * e:.1f}%" for J, e in coarse if e is not None), ""]
     for fr in fitres or []:
         L += ["## Jamming fits of the low-J branch (J < 1e-2, shearcell_post.fits.power_fit)"
               + (", including points flagged not steady" if fr["include_unsteady"] else ""), "",
@@ -626,19 +704,22 @@ def report(tier, res, cms, fitres, checks, made, out, t_start, t_end, binary=Non
               "eta_ss(J') interpolates the measured steady mu(J) linearly in log J (extrapolated "
               "linearly in log J outside the sweep); instantaneous: sigma(t)/P(t) against "
               "sign(gdot) mu_ss(J(t)), J(t) = |gdot(t)|/P(t), RMS weighted by |gdot|.", "",
-              "| gamma0 | peak J | J' | periods (strain) | abs(eta*) | eta_ss(J') | dev | eta_law(J') | dev | "
-              "quasi-steady abs(eta*) | dev | abs(mu*) | quasi-steady | dev | mu' | predicted | dev | mu'' | "
+              "| gamma0 | peak J | J' | periods (strain) | abs(eta*) | eta_ss(J') | dev (error) | eta_law(J') | dev | "
+              "quasi-steady abs(eta*) | dev | abs(mu*) | mu_ss(J') | dev (error) | quasi-steady | dev | mu' | predicted | dev | mu'' | "
               "RMS inst. (% of abs(mu*)) | P mean [min, max] | steady |",
-              "|" + "---|" * 21]
+              "|" + "---|" * 23]
         for c in cms:
-            L.append(f"| {c['gamma0']:g} | {c['J_peak']:g} | {c['J_prime']:.4g} | {c['n_periods']} ({c['strain_used']:g}) "
-                     f"| {fmt(c['eta_abs'], c['eta_abs_err'])} | {c['eta_ss_at_Jp']:.4g} | {c['dev_eta_ss_pct']:+.1f}% "
+            L.append(f"| {c['gamma0']:g} | {c['J_peak']:g} | {fmt(c['J_prime'], c['J_prime_err'])} | {c['n_periods']} ({c['strain_used']:g}) "
+                     f"| {fmt(c['eta_abs'], c['eta_abs_err'])} | {fmt(c['eta_ss_at_Jp'], c['eta_ss_err'])} "
+                     f"| {pct(c['dev_eta_ss_pct'], c['dev_eta_ss_err_pct'])} "
                      f"| {c['eta_ref_at_Jp']:.4g} | {c['dev_eta_ref_pct']:+.1f}% "
                      f"| {c['eta_abs_pred']:.4g} | {c['dev_eta_pred_pct']:+.1f}% | {fmt(c['mu_abs'], c['mu_abs_err'])} "
+                     f"| {fmt(c['mu_ss_at_Jp'], c['mu_ss_err'])} | {pct(c['dev_mu_ss_pct'], c['dev_mu_ss_err_pct'])} "
                      f"| {c['mu_abs_pred']:.4f} | {c['dev_mu_abs_pct']:+.1f}% | {c['mu_prime']:.4f} "
                      f"| {c['mu_prime_pred']:.4f} | {c['dev_mu_prime_pct']:+.1f}% | {c['mu_dprime']:+.4f} "
                      f"| {c['rms_inst']:.4f} ({c['rms_inst_rel_pct']:.1f}%) "
-                     f"| {c['P_mean']:.3f} [{c['P_min']:.2f}, {c['P_max']:.2f}] | {c['steady_state']} |")
+                     f"| {c['P_mean']:.3f} [{c['P_min']:.2f}, {c['P_max']:.2f}] "
+                     f"| {'yes' if c['steady_state'] else 'NO: ' + str(c['steady_state_reason'])} |")
         L.append("")
     for (g0, J), st in res["osc"]:
         if not st.get("summary"):
@@ -704,11 +785,11 @@ def main(argv=None):
     drv.analyse_only = a.analyse_only
 
     def analyse(res):
-        Jc, muc = steady_curve(res["steady"])
+        Jc, muc, mue = steady_curve(res["steady"])
         cms = []
         for (g0, J), st in res["osc"]:
             if st.get("summary") and len(Jc) >= 2:
-                cms.append(cox_merz(os.path.join(out, osc_name(g0, J)), st, Jc, muc))
+                cms.append(cox_merz(os.path.join(out, osc_name(g0, J)), st, Jc, muc, mue))
         checks = quick_checks(res["steady"], cms, res["osc"]) if a.tier == "quick" else None
         return cms, checks
 
