@@ -23,6 +23,7 @@ import json
 import math
 import os
 import resource
+import re
 import shutil
 import subprocess
 import sys
@@ -194,11 +195,30 @@ def strain_total(r):
     return float(r["set"]["run.pre_strain"]) + float(r["set"]["run.strain"])
 
 
+def start_of(r):
+    """(H, phi) of the prepared packing, from the run's log ("packing ready ... (H x, phi y")."""
+    m = re.search(r"packing ready .*\(H ([0-9.]+), phi ([0-9.]+)",
+                  open(os.path.join(r["_dir"], "stdout.txt")).read())
+    return None if m is None else (float(m.group(1)), float(m.group(2)))
+
+
+def other_start(res, r):
+    """True when r's prepared packing differs from its point's base run (same N only): the
+    packing preparation stops early at small dt/t_0 (phi_start 0.78 gives phi 0.755 at
+    dt/t_0 = 0.02), and such a run is not compared (docs/accuracy.md)."""
+    base = res.get("%s-base-ref" % r["point"])
+    if base is None or r["set"]["system.n_discs"] != base["set"]["system.n_discs"]:
+        return False
+    a, b = start_of(r), start_of(base)
+    return a is not None and b is not None and (abs(a[0] - b[0]) > 1e-3 or abs(a[1] - b[1]) > 1e-4)
+
+
 def reference_for(res, point, scan):
     """The converged reference of a scan: the finished run with the smallest
-    dt, the largest k_n, the largest N; the base run for the skin scan (speed
-    only)."""
-    members = [r for r in scan_members(res, point, scan) if r["rc"] == 0 and r.get("summary")]
+    dt, the largest k_n, the largest N, among those from the base run's start;
+    the base run for the skin scan (speed only)."""
+    members = [r for r in scan_members(res, point, scan) if r["rc"] == 0 and r.get("summary")
+               and not other_start(res, r)]
     if scan == "skin" or not members:
         return res.get("%s-base-ref" % point)
     return members[0] if scan == "dt" else members[-1]
@@ -348,6 +368,11 @@ def report(out, fig_path):
                     row[key + "_err"] = e
                     if ref is None or ref.get("summary") is None:
                         cells.append("%.4g +- %.2g" % (v, e))
+                        continue
+                    if other_start(res, r):
+                        h0, p0 = start_of(r)
+                        cells.append("%.4g +- %.2g" % (v, e) + (
+                            " (other start: H %.5g, phi %.4g)" % (h0, p0) if key == obs[0][0] else ""))
                         continue
                     if ref is r or ref["name"] == r["name"]:
                         cells.append("(ref) %.4g +- %.2g" % (v, e))
