@@ -20,9 +20,14 @@
 /* Preparation (MODEL.md "Reaching steady state": start near the expected
  * packing fraction): walls approach at PREP_DH_PER_STEP of H per step, the
  * fluid's y-velocity follows the walls affinely so the discs come along
- * without drag, friction off; then PREP_RELAX_STEPS with the walls still. */
+ * without drag, friction off; then PREP_RELAX_STEPS with the walls still.
+ * Both are per step at dt = t_0/10 and scale with the configured step, so
+ * that the compression speed and the relaxation time in units of t_0 do not
+ * depend on integrator.dt_over_t0 (at a fixed fraction per step, dt/t_0 =
+ * 0.02 compressed 5 times faster and jammed at phi 0.755 instead of 0.78). */
 #define PREP_DH_PER_STEP 6e-5 /* relative: dH/H per step, the same for any N */
 #define PREP_RELAX_STEPS 2000
+#define PREP_DT_OVER_T0 0.1   /* the step both are given for */
 /* jammed before phi_start: wall pressure (P_ext) and overlap (fraction of safety.max_overlap) */
 #define PREP_JAM_PRESSURE 10.0
 #define PREP_JAM_OVERLAP 0.5
@@ -429,7 +434,7 @@ int sim_create(simulation *s, const sc_config *c)
     s->max_overlap_run = 0;
     while (walls_height(&s->wl) > h_target) {
         double remaining = walls_height(&s->wl) - h_target;
-        double dh = PREP_DH_PER_STEP * walls_height(&s->wl);
+        double dh = PREP_DH_PER_STEP * (c->dt_over_t0 / PREP_DT_OVER_T0) * walls_height(&s->wl);
         double v = remaining < dh ? 0.5 * remaining / s->sched.dt : 0.5 * dh / s->sched.dt;
         ctl.wall_vy[0] = v;
         ctl.wall_vy[1] = -v;
@@ -460,7 +465,8 @@ int sim_create(simulation *s, const sc_config *c)
                 100 * PREP_JAM_OVERLAP, c->max_overlap);
     step_controls relax = {.gdot = 0, .walls_follow_pressure = 0, .compaction = 0, .friction = 0,
                            .force_overdamped = 1};
-    for (int k = 0; k < PREP_RELAX_STEPS; k++) {
+    const long relax_steps = lround(PREP_RELAX_STEPS * (PREP_DT_OVER_T0 / c->dt_over_t0));
+    for (long k = 0; k < relax_steps; k++) {
         int rc = sim_step(s, &relax);
         if (rc) return rc;
     }

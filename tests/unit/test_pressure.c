@@ -1,5 +1,6 @@
 /* test_pressure.c: a static packing under P_ext reaches wall force balance
- * and the bulk stress of MODEL.md (sigma_yy = -P_ext). */
+ * and the bulk stress of MODEL.md (sigma_yy = -P_ext); the preparation
+ * reaches phi_start whatever the time step. */
 #include "test_support.h"
 
 #ifndef PRESSURE_VERBOSE
@@ -97,11 +98,35 @@ static void test_static_packing_pressure(void **state)
     assert_true(r.Z > 2.5 && r.Z < 4.5);
 }
 
+/* The preparation compresses at a speed set in units of t_0, not per step:
+ * at dt/t_0 = 0.02 a fixed fraction of H per step compressed 5 times faster
+ * than at the default 0.1, the wall pressure reached 484 P_ext and the
+ * jammed-start rule stopped it at phi 0.755 instead of phi_start = 0.78
+ * (N = 250, L_x = 16).  Both steps must now reach phi_start unjammed. */
+static void test_preparation_independent_of_dt(void **state)
+{
+    (void)state;
+    const double dts[2] = {0.02, 0.1};
+    for (int k = 0; k < 2; k++) {
+        sc_config c = ts_default_config();
+        c.n_discs = 250;
+        c.length_x = 16;
+        c.phi_start = 0.78;
+        c.dt_over_t0 = dts[k];
+        simulation s;
+        assert_int_equal(sim_create(&s, &c), 0);
+        assert_int_equal(s.prep_jammed, 0);
+        TS_ASSERT_CLOSE(s.prep_phi, 0.78, 1e-3);
+        sim_free(&s);
+    }
+}
+
 int main(int argc, char **argv)
 {
     ts_mpi_init(&argc, &argv);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_static_packing_pressure),
+        cmocka_unit_test(test_preparation_independent_of_dt),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     par_finalize();
