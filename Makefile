@@ -62,9 +62,12 @@ $(BUILD)/obj $(BUILD)/tests bin:
 	@mkdir -p $@
 
 # The built-in default scene on $(NP) ranks, then its averaged observables and a figure.
+# Its packing compacts from the steady-shear phi(J) = 0.70 to 0.767 under this
+# small-amplitude oscillation; 8 strain of pre-shear (instead of the key's
+# default 1) bring it to a steady state that passes shearcell-post's drift test.
 RUN_DIR ?= shearcell-out
 run: deps all
-	$(MPIRUN) -np $(NP) bin/shearcell --set output.dir=$(RUN_DIR) $(RUN_ARGS)
+	$(MPIRUN) -np $(NP) bin/shearcell --set output.dir=$(RUN_DIR) --set run.pre_strain=8 $(RUN_ARGS)
 	bin/shearcell-post summary $(RUN_DIR)
 	bin/shearcell-post plot $(RUN_DIR) -o $(RUN_DIR)/figures
 
@@ -136,8 +139,8 @@ check-reliability: all
 	@set -e; for t in tests/mpi/test_faults.sh tests/mpi/test_reliability*.sh; do echo "== $$t"; bash $$t; done
 
 # ---- validation against MODEL.md's reference laws (docs/validation.md); not part of make test.
-# validate-quick: minutes on 2 cores, pass/fail tolerances; validate: the full tier (about an
-# hour on one core, resumable: run it again to continue); validate-mutants: every patch in
+# validate-quick: minutes on 2 cores, pass/fail tolerances; validate: the full tier (about 1.5
+# hours on one core, resumable: run it again to continue); validate-mutants: every patch in
 # tests/validation/mutants/ must make the quick tier fail. VALIDATE_ARGS e.g. --deadline 20:40.
 VALIDATE_OUT ?= validation-out
 .PHONY: validate validate-quick validate-mutants
