@@ -72,8 +72,9 @@ TIERS = {
         # >= 10 measured strain everywhere (MODEL.md); more where the previous run's error
         # (2.1-2.3 % after 2.25-5 strain at 8e-3, 3e-2) needs it for ~1 %. Long pre-shear
         # at J >= 3e-2, where the relaxation grows to hundreds of strain units at 0.1
-        # (MODEL.md) and a strain unit is cheap.
-        "steady": [(1e-3, 1.0, 10.0, 4.0, 1), (2e-3, 1.0, 10.0, 5.0, 1), (4e-3, 1.5, 10.0, 5.0, 1),
+        # (MODEL.md) and a strain unit is cheap. J = 2e-3 and 4e-3 measure 30 and 20:
+        # with 15 and 10 their errors were 1.5 and 1.4 % (mu wanders over several strain).
+        "steady": [(1e-3, 1.0, 10.0, 4.0, 1), (2e-3, 1.0, 30.0, 5.0, 1), (4e-3, 1.5, 20.0, 5.0, 1),
                    (8e-3, 2.0, 15.0, 8.0, 1), (2e-2, 5.0, 20.0, 10.0, 2), (3e-2, 20.0, 25.0, 15.0, 2),
                    (5e-2, 50.0, 25.0, 25.0, 2), (1e-1, 300.0, 25.0, 100.0, 3)],
         # peak J = 1e-2 (J' ~ 7e-3): relaxation short against a period; peak J = 0.1
