@@ -29,13 +29,10 @@ static void move_discs(int n, const overdamped_params *p, double *restrict X, do
 static int any_fault(int n, const overdamped_params *p, const double *restrict X,
                      const double *restrict Y, const double *restrict VX, const double *restrict VY)
 {
-    const double m2 = p->max_step * p->max_step, y_min = p->y_min, y_max = p->y_max, dt = p->dt;
+    const double dt = p->dt;
     int bad = 0;
-    for (int i = 0; i < n; i++) {
-        const double sx = VX[i] * dt, sy = VY[i] * dt;
-        /* x - x is 0 for finite x and NaN otherwise */
-        bad |= !(sx * sx + sy * sy <= m2) | !(Y[i] > y_min) | !(Y[i] < y_max) | !(X[i] - X[i] == 0);
-    }
+    for (int i = 0; i < n; i++)
+        bad |= integrate_move_fault(p->max_step, p->y_min, p->y_max, VX[i] * dt, VY[i] * dt, X[i], Y[i]) != 0;
     return bad;
 }
 
