@@ -5,6 +5,7 @@
 #ifndef SHEARCELL_CHECKPOINT_IO_H
 #define SHEARCELL_CHECKPOINT_IO_H
 
+#include <hdf5.h>
 #include <stddef.h>
 #include <stdint.h>
 
@@ -22,24 +23,25 @@ int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snaps
                      double *bytes);
 
 typedef struct {
+    hid_t file; /* open after checkpoint_read: the discs and springs stay in it */
     char *config_ini;
     int64_t step, n_rows, n_discs, n_hist;
     int n_wall[2];
-    double *x, *y, *vx, *vy, *w, *rad;      /* by global id */
-    int64_t *h_owner, *h_partner;           /* sorted by (owner, partner) */
-    double *h_xi;
     double wall_y[2], wall_X[2], wall_vx[2], wall_vy[2];
     double *wall_diam[2];
     snapshot_catalog cat;
 } checkpoint_data;
 
-/* Reads and checks the whole file (every rank, read-only, no messages).
- * Returns 0, or 1 with a message naming the file and the problem. */
+/* Reads and checks the whole file (every rank, read-only, no messages), in
+ * rounds of a bounded number of rows: the discs and springs are not kept
+ * (checkpoint_restore reads them again from the open file).  Returns 0, or
+ * 1 with a message naming the file and the problem. */
 int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg_len);
 /* Checks that cd fits configuration c (counts, schedule); 0 or 1 with a message. */
 int checkpoint_check_config(const checkpoint_data *cd, const sc_config *c, char *msg, size_t msg_len);
 void checkpoint_data_free(checkpoint_data *cd);
-/* Builds this rank's state from cd (c: the configuration to continue with). */
+/* Builds this rank's state from cd (c: the configuration to continue with),
+ * reading its discs and springs in rounds and keeping its strip's. */
 void checkpoint_restore(simulation *s, const sc_config *c, const checkpoint_data *cd);
 
 #endif

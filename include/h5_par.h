@@ -17,11 +17,12 @@
 #include <stdint.h>
 
 /* Sends every fixed-size record (its first int64 is the key, a global id in
- * [0, n_keys)) to the rank writing that key's block, sorts what arrives by
- * the first n_sort int64 fields (1 or 2) and returns the count; *out is
- * malloc'd.  Collective. */
-int64_t h5par_redistribute(const void *records, int64_t n, size_t rec_size, int64_t n_keys,
-                           int n_sort, char **out);
+ * [key_lo, key_hi)) to the rank writing that key's block of the range, sorts
+ * what arrives by the first n_sort int64 fields (1 or 2) and returns the
+ * count; *out is malloc'd.  Collective.  A writer that goes through the ids
+ * in rounds (one range at a time) holds only one round's records. */
+int64_t h5par_redistribute(const void *records, int64_t n, size_t rec_size, int64_t key_lo,
+                           int64_t key_hi, int n_sort, char **out);
 
 /* Collective create (truncate) of path with the MPI-IO driver; < 0 on error
  * (on every rank). */
@@ -35,6 +36,21 @@ hid_t h5par_group(hid_t file, const char *name);
 int h5par_write(hid_t loc, const char *name, hid_t file_type, hid_t mem_type, int64_t n_global,
                 int n_cols, int64_t offset, int64_t n_local, const void *data, const char *units,
                 const char *description);
+
+/* The same dataset written in several collective calls (rounds), each rank
+ * writing n_local rows at `offset` in each (n_local may be 0); the checksum
+ * is summed over the calls and stored, with units and description, by
+ * h5par_dataset_close (0 or -1 on every rank). */
+typedef struct {
+    hid_t ds, fspace;
+    int rank, cols;
+    int64_t n_global, checksum;
+    int bad;
+} h5par_dataset;
+int h5par_dataset_create(h5par_dataset *w, hid_t loc, const char *name, hid_t file_type, int64_t n_global,
+                         int n_cols);
+void h5par_dataset_write(h5par_dataset *w, hid_t mem_type, int64_t offset, int64_t n_local, const void *data);
+int h5par_dataset_close(h5par_dataset *w, const char *units, const char *description);
 
 /* Attributes: called with the same values on every rank (collective metadata). */
 void h5_attr_string(hid_t obj, const char *name, const char *value);

@@ -62,6 +62,10 @@ void neighbor_release_entries(neighbor_list *nl);
 /* Stores the live springs of the current lists as a per-disc history. */
 void neighbor_extract_history(const neighbor_list *nl, const disc_arrays *d,
                               contact_history *hist);
+/* The live springs of owned disc i (partner gid and xi, by partner id) into
+ * gid and xi, which hold nl->start[i + 1] - nl->start[i] entries; returns
+ * their count.  Lets a writer visit the springs without a copy of them all. */
+int neighbor_live_springs(const neighbor_list *nl, const disc_arrays *d, int i, int64_t *gid, double *xi);
 
 void history_init(contact_history *h);
 void history_free(contact_history *h);

@@ -34,6 +34,8 @@ int64_t par_max_i64(int64_t v);
 /* Broadcast a heap string from rank 0 (allocated on the others). */
 void par_bcast_string(char **s);
 void par_bcast_int(int *v);
+/* Broadcast `bytes` bytes of buf from rank 0 (< 2 GiB). */
+void par_bcast_bytes(void *buf, size_t bytes);
 
 /* Halo primitive: send one buffer to the left and one to the right
  * neighbour, receive theirs.  Buffers are resized (realloc) as needed; the

@@ -77,6 +77,13 @@ void sim_lubrication_step(simulation *s, const step_controls *ctl, const overdam
                           contact_result *cres, sample_accum *sample, integrate_result *ires);
 /* Bulk region at the current wall positions. */
 void sim_bulk_region(const simulation *s, double *y_lo, double *y_hi);
+/* A state without discs: the configuration, and the walls for n flowing discs. */
+void sim_setup_walls(simulation *s, const sc_config *c, int64_t n, const double *wall_diam_bottom,
+                     int n_bottom, const double *wall_diam_top, int n_top, double y_bottom, double y_top);
+/* Appends disc gid (at rest, x wrapped into the channel) if its strip is
+ * this rank's: returns its local index, or -1.  Discs added in id order
+ * are stored in id order. */
+int sim_add_disc(simulation *s, int64_t gid, double x, double y, double rad);
 /* Adds local discs and sets up walls directly (tests). */
 void sim_setup_direct(simulation *s, const sc_config *c, int64_t n, const double *x,
                       const double *y, const double *diam, const double *wall_diam_bottom,

@@ -14,15 +14,156 @@
 #include "parallel.h"
 #include "timeseries_io.h"
 
+/* Discs and springs go through the file in rounds of CK_ROUND_ROWS disc ids:
+ * each round redistributes and writes (or reads) the rows of one id range,
+ * so the write's and the read's buffers hold one round, not the system. */
+#ifndef CK_ROUND_ROWS /* a test build may make the rounds tiny */
+#define CK_ROUND_ROWS 16384
+#endif
+
 typedef struct {
     int64_t gid;
-    double x, y, vx, vy, w, rad;
+    double v[6]; /* x, y, vx, vy, w, radius */
 } ck_disc;
 
 typedef struct {
     int64_t owner, partner;
     double xi;
 } ck_hist;
+
+static const char *disc_names[6] = {"x", "y", "vx", "vy", "w", "radius"};
+
+/* The owned discs bucketed by round (counting sort on gid / CK_ROUND_ROWS):
+ * round r's are order[first[r] .. first[r + 1]).  Both malloc'd. */
+static void bucket_by_round(const disc_arrays *d, int n_rounds, int **first, int **order)
+{
+    int *f = sc_calloc((size_t)n_rounds + 1, sizeof *f), *o = sc_malloc((size_t)(d->n_owned + 1) * sizeof *o);
+    for (int i = 0; i < d->n_owned; i++) f[d->gid[i] / CK_ROUND_ROWS + 1]++;
+    for (int r = 0; r < n_rounds; r++) f[r + 1] += f[r];
+    int *pos = sc_malloc((size_t)n_rounds * sizeof *pos);
+    memcpy(pos, f, (size_t)n_rounds * sizeof *pos);
+    for (int i = 0; i < d->n_owned; i++) o[pos[d->gid[i] / CK_ROUND_ROWS]++] = i;
+    free(pos);
+    *first = f;
+    *order = o;
+}
+
+static int write_discs(hid_t g, const disc_arrays *d, int64_t N, int n_rounds, const int *first, const int *order)
+{
+    static const char *units[6] = {"d", "d", "d P_ext/eta_f", "d P_ext/eta_f", "P_ext/eta_f", "d"};
+    static const char *desc[6] = {"centre x, unwrapped (as in memory; wrap with L_x for display)",
+                                  "centre y", "velocity x during the last step",
+                                  "velocity y during the last step",
+                                  "angular velocity during the last step (counter-clockwise)",
+                                  "radius a_i"};
+    h5par_dataset ds[7];
+    int rc = h5par_dataset_create(&ds[0], g, "gid", H5T_STD_I64LE, N, 0);
+    for (int c = 0; c < 6; c++) rc |= h5par_dataset_create(&ds[c + 1], g, disc_names[c], H5T_IEEE_F64LE, N, 0);
+    ck_disc *mine = sc_malloc((CK_ROUND_ROWS + 1) * sizeof *mine);
+    int64_t *gcol = sc_malloc((CK_ROUND_ROWS + 1) * sizeof *gcol);
+    double *col = sc_malloc((CK_ROUND_ROWS + 1) * sizeof *col);
+    for (int r = 0; r < n_rounds; r++) {
+        const int64_t lo = (int64_t)r * CK_ROUND_ROWS, hi = lo + CK_ROUND_ROWS < N ? lo + CK_ROUND_ROWS : N;
+        int m = 0;
+        for (int k = first[r]; k < first[r + 1]; k++) {
+            const int i = order[k];
+            mine[m++] = (ck_disc){d->gid[i], {d->x[i], d->y[i], d->vx[i], d->vy[i], d->w[i], d->rad[i]}};
+        }
+        char *buf;
+        const int64_t n = h5par_redistribute(mine, m, sizeof *mine, lo, hi, 1, &buf);
+        const ck_disc *rec = (const ck_disc *)buf;
+        const int64_t off = lo + par_exscan_i64(n); /* rows are ids: this rank's block of the range */
+        for (int64_t i = 0; i < n; i++) gcol[i] = rec[i].gid;
+        h5par_dataset_write(&ds[0], H5T_NATIVE_INT64, off, n, gcol);
+        for (int c = 0; c < 6; c++) {
+            for (int64_t i = 0; i < n; i++) col[i] = rec[i].v[c];
+            h5par_dataset_write(&ds[c + 1], H5T_NATIVE_DOUBLE, off, n, col);
+        }
+        free(buf);
+    }
+    free(mine); free(gcol); free(col);
+    rc |= h5par_dataset_close(&ds[0], "1", "global id (row = id)");
+    for (int c = 0; c < 6; c++) rc |= h5par_dataset_close(&ds[c + 1], units[c], desc[c]);
+    return rc;
+}
+
+/* Scratch for one disc's springs, read straight from the neighbour lists
+ * (no copy of the whole history). */
+typedef struct {
+    int64_t *gid;
+    double *xi;
+} spring_scratch;
+
+static spring_scratch spring_scratch_new(const neighbor_list *nl, int n_owned)
+{
+    int max_deg = 1;
+    for (int i = 0; i < n_owned; i++)
+        if (nl->start[i + 1] - nl->start[i] > max_deg) max_deg = nl->start[i + 1] - nl->start[i];
+    return (spring_scratch){sc_malloc((size_t)max_deg * sizeof(int64_t)), sc_malloc((size_t)max_deg * sizeof(double))};
+}
+
+/* The springs of round r's discs into *rec (grown as needed); returns the count. */
+static int round_springs(const simulation *s, const int *first, const int *order, int r, spring_scratch *t,
+                         ck_hist **rec, int *cap)
+{
+    int n = 0;
+    for (int k = first[r]; k < first[r + 1]; k++) n += neighbor_live_springs(&s->nl, &s->d, order[k], t->gid, t->xi);
+    if (n + 1 > *cap) {
+        *cap = n + 1;
+        *rec = sc_realloc(*rec, (size_t)*cap * sizeof **rec);
+    }
+    int m = 0;
+    for (int k = first[r]; k < first[r + 1]; k++) {
+        const int i = order[k];
+        const int c = neighbor_live_springs(&s->nl, &s->d, i, t->gid, t->xi);
+        for (int q = 0; q < c; q++) (*rec)[m++] = (ck_hist){s->d.gid[i], t->gid[q], t->xi[q]};
+    }
+    return m;
+}
+
+static int write_history(hid_t g, const simulation *s, int64_t N, int64_t nh_total, int n_rounds, const int *first,
+                         const int *order, spring_scratch *t)
+{
+    h5par_dataset ds[3];
+    int rc = h5par_dataset_create(&ds[0], g, "owner", H5T_STD_I64LE, nh_total, 0);
+    rc |= h5par_dataset_create(&ds[1], g, "partner", H5T_STD_I64LE, nh_total, 0);
+    rc |= h5par_dataset_create(&ds[2], g, "xi", H5T_IEEE_F64LE, nh_total, 0);
+    ck_hist *mine = NULL;
+    int cap = 0;
+    int64_t base = 0, col_cap = 0, *own = NULL, *par = NULL;
+    double *xi = NULL;
+    for (int r = 0; r < n_rounds; r++) {
+        const int64_t lo = (int64_t)r * CK_ROUND_ROWS, hi = lo + CK_ROUND_ROWS < N ? lo + CK_ROUND_ROWS : N;
+        const int m = round_springs(s, first, order, r, t, &mine, &cap);
+        char *buf;
+        const int64_t n = h5par_redistribute(mine, m, sizeof *mine, lo, hi, 2, &buf);
+        const ck_hist *rec = (const ck_hist *)buf;
+        int64_t round_total = n;
+        par_sum_i64(&round_total, 1);
+        const int64_t off = base + par_exscan_i64(n); /* rows before this range, then this rank's block */
+        base += round_total;
+        if (n + 1 > col_cap) {
+            col_cap = n + 1;
+            own = sc_realloc(own, (size_t)col_cap * sizeof *own);
+            par = sc_realloc(par, (size_t)col_cap * sizeof *par);
+            xi = sc_realloc(xi, (size_t)col_cap * sizeof *xi);
+        }
+        for (int64_t k = 0; k < n; k++) {
+            own[k] = rec[k].owner;
+            par[k] = rec[k].partner;
+            xi[k] = rec[k].xi;
+        }
+        free(buf);
+        h5par_dataset_write(&ds[0], H5T_NATIVE_INT64, off, n, own);
+        h5par_dataset_write(&ds[1], H5T_NATIVE_INT64, off, n, par);
+        h5par_dataset_write(&ds[2], H5T_NATIVE_DOUBLE, off, n, xi);
+    }
+    free(mine); free(own); free(par); free(xi);
+    rc |= h5par_dataset_close(&ds[0], "1", "global id of the flowing disc holding the spring (sorted)");
+    rc |= h5par_dataset_close(&ds[1], "1", "global id of the partner (sorted within an owner)");
+    rc |= h5par_dataset_close(&ds[2], "d", "tangential spring xi of the contact, seen from the owner");
+    return rc;
+}
 
 int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snapshot_catalog *cat,
                      double *bytes)
@@ -31,50 +172,13 @@ int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snaps
     const walls *wl = &s->wl;
     const int64_t N = s->cfg.n_discs;
     const disc_arrays *d = &s->d;
-
-    ck_disc *mine = sc_malloc((size_t)(d->n_owned + 1) * sizeof *mine);
-    for (int i = 0; i < d->n_owned; i++)
-        mine[i] = (ck_disc){d->gid[i], d->x[i], d->y[i], d->vx[i], d->vy[i], d->w[i], d->rad[i]};
-    char *buf;
-    int64_t n = h5par_redistribute(mine, d->n_owned, sizeof *mine, N, 1, &buf);
-    free(mine);
-    const ck_disc *rec = (const ck_disc *)buf;
-    const int64_t off = par_exscan_i64(n);
-
-    contact_history h;
-    history_init(&h);
-    neighbor_extract_history(&s->nl, d, &h);
-    int n_h = h.start[h.n_discs];
-    ck_hist *hm = sc_malloc((size_t)(n_h + 1) * sizeof *hm);
-    for (int i = 0; i < h.n_discs; i++)
-        for (int k = h.start[i]; k < h.start[i + 1]; k++) hm[k] = (ck_hist){d->gid[i], h.gid[k], h.xi[k]};
-    history_free(&h);
-    char *hbuf;
-    int64_t nh = h5par_redistribute(hm, n_h, sizeof *hm, N, 2, &hbuf);
-    free(hm);
-    const ck_hist *hr = (const ck_hist *)hbuf;
-    const int64_t hoff = par_exscan_i64(nh);
-    int64_t nh_total = nh;
+    const int n_rounds = (int)((N + CK_ROUND_ROWS - 1) / CK_ROUND_ROWS);
+    int *first, *order;
+    bucket_by_round(d, n_rounds, &first, &order);
+    spring_scratch sp = spring_scratch_new(&s->nl, d->n_owned);
+    int64_t nh_total = 0;
+    for (int i = 0; i < d->n_owned; i++) nh_total += neighbor_live_springs(&s->nl, d, i, sp.gid, sp.xi);
     par_sum_i64(&nh_total, 1);
-
-    /* columns */
-    int64_t *gid = sc_malloc((size_t)(n + 1) * sizeof *gid);
-    double *col[6];
-    for (int c = 0; c < 6; c++) col[c] = sc_malloc((size_t)(n + 1) * sizeof(double));
-    for (int64_t i = 0; i < n; i++) {
-        gid[i] = rec[i].gid;
-        col[0][i] = rec[i].x; col[1][i] = rec[i].y; col[2][i] = rec[i].vx;
-        col[3][i] = rec[i].vy; col[4][i] = rec[i].w; col[5][i] = rec[i].rad;
-    }
-    int64_t *hown = sc_malloc((size_t)(nh + 1) * sizeof *hown), *hpar = sc_malloc((size_t)(nh + 1) * sizeof *hpar);
-    double *hxi = sc_malloc((size_t)(nh + 1) * sizeof *hxi);
-    for (int64_t k = 0; k < nh; k++) {
-        hown[k] = hr[k].owner;
-        hpar[k] = hr[k].partner;
-        hxi[k] = hr[k].xi;
-    }
-    free(buf);
-    free(hbuf);
 
     char path[1300], tmp[1300];
     snprintf(path, sizeof path, "%s/%s", dir, CHECKPOINT_NAME);
@@ -101,26 +205,10 @@ int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snaps
         h5_attr_int(f, "n_history", (long long)nh_total);
         h5_attr_int(f, "n_ranks", par_size());
         hid_t g = h5par_group(f, "discs");
-        static const char *names[6] = {"x", "y", "vx", "vy", "w", "radius"};
-        static const char *units[6] = {"d", "d", "d P_ext/eta_f", "d P_ext/eta_f", "P_ext/eta_f", "d"};
-        static const char *desc[6] = {"centre x, unwrapped (as in memory; wrap with L_x for display)",
-                                      "centre y", "velocity x during the last step",
-                                      "velocity y during the last step",
-                                      "angular velocity during the last step (counter-clockwise)",
-                                      "radius a_i"};
-        rc |= h5par_write(g, "gid", H5T_STD_I64LE, H5T_NATIVE_INT64, N, 0, off, n, gid, "1",
-                          "global id (row = id)");
-        for (int c = 0; c < 6; c++)
-            rc |= h5par_write(g, names[c], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, N, 0, off, n, col[c],
-                              units[c], desc[c]);
+        rc |= write_discs(g, d, N, n_rounds, first, order);
         H5Gclose(g);
         g = h5par_group(f, "history");
-        rc |= h5par_write(g, "owner", H5T_STD_I64LE, H5T_NATIVE_INT64, nh_total, 0, hoff, nh, hown, "1",
-                          "global id of the flowing disc holding the spring (sorted)");
-        rc |= h5par_write(g, "partner", H5T_STD_I64LE, H5T_NATIVE_INT64, nh_total, 0, hoff, nh, hpar, "1",
-                          "global id of the partner (sorted within an owner)");
-        rc |= h5par_write(g, "xi", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, nh_total, 0, hoff, nh, hxi, "d",
-                          "tangential spring xi of the contact, seen from the owner");
+        rc |= write_history(g, s, N, nh_total, n_rounds, first, order, &sp);
         H5Gclose(g);
         g = h5par_group(f, "walls");
         const int64_t r2 = root ? 2 : 0;
@@ -150,9 +238,10 @@ int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snaps
         H5Gclose(g);
         rc |= h5par_close_commit(f, tmp, path, 1);
     }
-    free(gid);
-    for (int c = 0; c < 6; c++) free(col[c]);
-    free(hown); free(hpar); free(hxi);
+    free(first);
+    free(order);
+    free(sp.gid);
+    free(sp.xi);
     *bytes = (double)N * 56 + (double)nh_total * 24;
     if (rc) {
         if (root) fprintf(stderr, "shearcell: writing the checkpoint %s failed\n", path);
@@ -219,8 +308,6 @@ static char *read_attr_string(reader *r, hid_t f, const char *name)
     return v;
 }
 
-/* Reads a 1-D dataset of exactly `rows` elements of the expected class,
- * checks its checksum (and finiteness for floats). */
 /* Length of a 1-D dataset; -1 if it is missing or not 1-D. */
 static int64_t dataset_length_1d(hid_t f, const char *name)
 {
@@ -235,13 +322,38 @@ static int64_t dataset_length_1d(hid_t f, const char *name)
     return ok ? (int64_t)dim : -1;
 }
 
-static void *read_1d(reader *r, hid_t f, const char *name, int is_float, int64_t rows)
+/* Rows [lo, lo + n) of an open 1-D dataset into buf; < 0 on a read error. */
+static herr_t read_rows(hid_t ds, hid_t mem_type, int64_t lo, int64_t n, void *buf)
 {
-    if (r->failed) return NULL;
+    hid_t fs = H5Dget_space(ds);
+    hsize_t start = (hsize_t)lo, count = (hsize_t)n;
+    H5Sselect_hyperslab(fs, H5S_SELECT_SET, &start, NULL, &count, NULL);
+    hid_t ms = H5Screate_simple(1, &count, NULL);
+    herr_t e = H5Dread(ds, mem_type, ms, fs, H5P_DEFAULT, buf);
+    H5Sclose(ms);
+    H5Sclose(fs);
+    return e;
+}
+
+static int64_t round_rows(int64_t lo, int64_t rows)
+{
+    return rows - lo < CK_ROUND_ROWS ? rows - lo : CK_ROUND_ROWS;
+}
+
+/* Sees rows [first, first + n) of a dataset as they are read. */
+typedef void (*chunk_fn)(void *ctx, int64_t first, int64_t n, const void *data);
+
+/* Reads a 1-D dataset of exactly `rows` 8-byte elements of the expected
+ * class in rounds of CK_ROUND_ROWS, handing each to visit (may be NULL),
+ * and checks its finiteness (floats) and checksum, in the order a whole
+ * read would find the faults.  0, or -1 after fail(). */
+static int scan_1d(reader *r, hid_t f, const char *name, int is_float, int64_t rows, chunk_fn visit, void *ctx)
+{
+    if (r->failed) return -1;
     hid_t ds = H5Dopen2(f, name, H5P_DEFAULT);
     if (ds < 0) {
         fail(r, "dataset '%s' is missing", name);
-        return NULL;
+        return -1;
     }
     hid_t t = H5Dget_type(ds), sp = H5Dget_space(ds);
     hsize_t dims[2] = {0, 0};
@@ -254,34 +366,103 @@ static void *read_1d(reader *r, hid_t f, const char *name, int is_float, int64_t
         H5Dclose(ds);
         fail(r, "dataset '%s' has shape/type %s%lld, expected (%lld,) of 8-byte %s", name,
              nd == 1 ? "" : "of rank != 1, ", (long long)dims[0], (long long)rows, is_float ? "floats" : "integers");
-        return NULL;
+        return -1;
     }
-    void *data = sc_malloc((size_t)(rows + 1) * 8);
     long long want = 0;
     hid_t a = H5Aopen(ds, "checksum", H5P_DEFAULT);
     int bad_sum = a < 0 || H5Aread(a, H5T_NATIVE_LLONG, &want) < 0;
     if (a >= 0) H5Aclose(a);
-    herr_t e = rows > 0 ? H5Dread(ds, is_float ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64, H5S_ALL, H5S_ALL,
-                                  H5P_DEFAULT, data) : 0;
-    H5Dclose(ds);
-    if (e < 0) {
-        free(data);
-        fail(r, "dataset '%s' cannot be read (truncated or corrupt file)", name);
-        return NULL;
+    void *buf = sc_malloc((size_t)(round_rows(0, rows) + 1) * 8);
+    int64_t sum = 0, non_finite = -1;
+    int unreadable = 0;
+    for (int64_t lo = 0; lo < rows; lo += CK_ROUND_ROWS) {
+        const int64_t n = round_rows(lo, rows);
+        if (read_rows(ds, is_float ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64, lo, n, buf) < 0) {
+            unreadable = 1;
+            break;
+        }
+        for (int64_t i = 0; is_float && non_finite < 0 && i < n; i++)
+            if (!isfinite(((double *)buf)[i])) non_finite = lo + i;
+        sum += h5_checksum(buf, 8, lo, n);
+        if (visit) visit(ctx, lo, n, buf);
     }
-    if (is_float)
-        for (int64_t i = 0; i < rows; i++)
-            if (!isfinite(((double *)data)[i])) {
-                free(data);
-                fail(r, "dataset '%s' holds a non-finite value at row %lld", name, (long long)i);
-                return NULL;
-            }
-    if (bad_sum || h5_checksum(data, 8, 0, rows) != (int64_t)want) {
+    free(buf);
+    H5Dclose(ds);
+    if (unreadable) fail(r, "dataset '%s' cannot be read (truncated or corrupt file)", name);
+    else if (non_finite >= 0)
+        fail(r, "dataset '%s' holds a non-finite value at row %lld", name, (long long)non_finite);
+    else if (bad_sum || sum != (int64_t)want) fail(r, "dataset '%s' fails its checksum (corrupt file)", name);
+    return r->failed ? -1 : 0;
+}
+
+static void copy_rows(void *ctx, int64_t first, int64_t n, const void *data)
+{
+    memcpy((char *)ctx + (size_t)first * 8, data, (size_t)n * 8);
+}
+
+/* A small dataset read whole (walls, snapshot catalogue); NULL after fail(). */
+static void *read_1d(reader *r, hid_t f, const char *name, int is_float, int64_t rows)
+{
+    if (r->failed) return NULL;
+    void *data = sc_malloc((size_t)(rows + 1) * 8);
+    if (scan_1d(r, f, name, is_float, rows, copy_rows, data)) {
         free(data);
-        fail(r, "dataset '%s' fails its checksum (corrupt file)", name);
         return NULL;
     }
     return data;
+}
+
+/* The first row whose gid is not the row number, or whose radius is not positive. */
+typedef struct {
+    int64_t row;
+    int64_t gid;
+    double rad;
+} first_bad;
+
+static void check_gid(void *ctx, int64_t first, int64_t n, const void *data)
+{
+    first_bad *b = ctx;
+    const int64_t *g = data;
+    for (int64_t i = 0; b->row < 0 && i < n; i++)
+        if (g[i] != first + i) *b = (first_bad){first + i, g[i], 0};
+}
+
+static void check_radius(void *ctx, int64_t first, int64_t n, const void *data)
+{
+    first_bad *b = ctx;
+    const double *v = data;
+    for (int64_t i = 0; b->row < 0 && i < n; i++)
+        if (!(v[i] > 0)) *b = (first_bad){first + i, 0, v[i]};
+}
+
+/* /history rows in range and strictly sorted by (owner, partner), read in rounds. */
+static void check_history_rows(reader *r, hid_t f, int64_t N, int64_t n_all, int64_t n_hist)
+{
+    if (r->failed || n_hist == 0) return;
+    hid_t ds_o = H5Dopen2(f, "/history/owner", H5P_DEFAULT), ds_p = H5Dopen2(f, "/history/partner", H5P_DEFAULT);
+    int64_t *own = sc_malloc((size_t)round_rows(0, n_hist) * sizeof *own);
+    int64_t *par = sc_malloc((size_t)round_rows(0, n_hist) * sizeof *par);
+    int64_t prev_o = -1, prev_p = -1;
+    for (int64_t lo = 0; !r->failed && lo < n_hist; lo += CK_ROUND_ROWS) {
+        const int64_t n = round_rows(lo, n_hist);
+        if (read_rows(ds_o, H5T_NATIVE_INT64, lo, n, own) < 0 || read_rows(ds_p, H5T_NATIVE_INT64, lo, n, par) < 0) {
+            fail(r, "dataset '/history' cannot be read (truncated or corrupt file)");
+            break;
+        }
+        for (int64_t i = 0; !r->failed && i < n; i++) {
+            const int64_t k = lo + i, o = own[i], p = par[i];
+            int sorted = k == 0 || prev_o < o || (prev_o == o && prev_p < p);
+            if (o < 0 || o >= N || p < 0 || p >= n_all || p == o || !sorted)
+                fail(r, "/history row %lld (owner %lld, partner %lld) is out of range or out of order",
+                     (long long)k, (long long)o, (long long)p);
+            prev_o = o;
+            prev_p = p;
+        }
+    }
+    free(own);
+    free(par);
+    H5Dclose(ds_o);
+    H5Dclose(ds_p);
 }
 
 int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg_len)
@@ -311,19 +492,20 @@ int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg
     if (!r.failed && (cd->n_discs < 2 || cd->n_hist < 0 || cd->step < 1 || cd->n_rows < 1))
         fail(&r, "implausible counts (n_discs %lld, n_history %lld, step %lld, n_samples %lld)",
              (long long)cd->n_discs, (long long)cd->n_hist, (long long)cd->step, (long long)cd->n_rows);
+    /* every dataset is read in rounds and checked here; the discs and
+     * springs are read again by checkpoint_restore, which keeps its rank's */
     const int64_t N = cd->n_discs;
-    int64_t *gid = read_1d(&r, f, "/discs/gid", 0, N);
-    cd->x = read_1d(&r, f, "/discs/x", 1, N);
-    cd->y = read_1d(&r, f, "/discs/y", 1, N);
-    cd->vx = read_1d(&r, f, "/discs/vx", 1, N);
-    cd->vy = read_1d(&r, f, "/discs/vy", 1, N);
-    cd->w = read_1d(&r, f, "/discs/w", 1, N);
-    cd->rad = read_1d(&r, f, "/discs/radius", 1, N);
-    for (int64_t i = 0; !r.failed && i < N; i++) {
-        if (gid[i] != i) fail(&r, "/discs/gid[%lld] = %lld, expected the row number", (long long)i, (long long)gid[i]);
-        else if (!(cd->rad[i] > 0)) fail(&r, "/discs/radius[%lld] = %g is not positive", (long long)i, cd->rad[i]);
+    first_bad bad_gid = {-1, 0, 0}, bad_rad = {-1, 0, 0};
+    scan_1d(&r, f, "/discs/gid", 0, N, check_gid, &bad_gid);
+    char name[32];
+    for (int c = 0; c < 6; c++) {
+        snprintf(name, sizeof name, "/discs/%s", disc_names[c]);
+        scan_1d(&r, f, name, 1, N, c == 5 ? check_radius : NULL, &bad_rad);
     }
-    free(gid);
+    if (!r.failed && bad_gid.row >= 0 && (bad_rad.row < 0 || bad_gid.row <= bad_rad.row))
+        fail(&r, "/discs/gid[%lld] = %lld, expected the row number", (long long)bad_gid.row, (long long)bad_gid.gid);
+    else if (!r.failed && bad_rad.row >= 0)
+        fail(&r, "/discs/radius[%lld] = %g is not positive", (long long)bad_rad.row, bad_rad.rad);
     double *wy = read_1d(&r, f, "/walls/y", 1, 2), *wX = read_1d(&r, f, "/walls/X", 1, 2);
     double *wvx = read_1d(&r, f, "/walls/vx", 1, 2), *wvy = read_1d(&r, f, "/walls/vy", 1, 2);
     if (!r.failed)
@@ -344,17 +526,10 @@ int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg
         for (int k = 0; !r.failed && k < cd->n_wall[w]; k++)
             if (!(cd->wall_diam[w][k] > 0)) fail(&r, "%s[%d] is not positive", wn[w], k);
     }
-    cd->h_owner = read_1d(&r, f, "/history/owner", 0, cd->n_hist);
-    cd->h_partner = read_1d(&r, f, "/history/partner", 0, cd->n_hist);
-    cd->h_xi = read_1d(&r, f, "/history/xi", 1, cd->n_hist);
-    const int64_t n_all = N + cd->n_wall[0] + cd->n_wall[1];
-    for (int64_t k = 0; !r.failed && k < cd->n_hist; k++) {
-        int64_t o = cd->h_owner[k], p = cd->h_partner[k];
-        int sorted = k == 0 || cd->h_owner[k - 1] < o || (cd->h_owner[k - 1] == o && cd->h_partner[k - 1] < p);
-        if (o < 0 || o >= N || p < 0 || p >= n_all || p == o || !sorted)
-            fail(&r, "/history row %lld (owner %lld, partner %lld) is out of range or out of order",
-                 (long long)k, (long long)o, (long long)p);
-    }
+    scan_1d(&r, f, "/history/owner", 0, cd->n_hist, NULL, NULL);
+    scan_1d(&r, f, "/history/partner", 0, cd->n_hist, NULL, NULL);
+    scan_1d(&r, f, "/history/xi", 1, cd->n_hist, NULL, NULL);
+    check_history_rows(&r, f, N, N + cd->n_wall[0] + cd->n_wall[1], cd->n_hist);
     if (!r.failed) {
         hid_t g = H5Gopen2(f, "/snapshots", H5P_DEFAULT);
         long long nt = 0;
@@ -374,7 +549,10 @@ int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg
         cd->cat.n = cd->cat.cap = (int)dim;
         cd->cat.n_total = nt;
     }
-    if (H5Fclose(f) < 0) fail(&r, "cannot close it");
+    /* kept open for checkpoint_restore: it reads what was checked, even if
+     * the path is replaced meanwhile */
+    if (r.failed) H5Fclose(f);
+    else cd->file = f;
     return r.failed;
 }
 
@@ -395,53 +573,97 @@ int checkpoint_check_config(const checkpoint_data *cd, const sc_config *c, char 
 
 void checkpoint_data_free(checkpoint_data *cd)
 {
+    if (cd->file > 0) H5Fclose(cd->file);
     free(cd->config_ini);
-    free(cd->x); free(cd->y); free(cd->vx); free(cd->vy); free(cd->w); free(cd->rad);
-    free(cd->h_owner); free(cd->h_partner); free(cd->h_xi);
     free(cd->wall_diam[0]); free(cd->wall_diam[1]);
     snapshot_catalog_free(&cd->cat);
     memset(cd, 0, sizeof *cd);
 }
 
-void checkpoint_restore(simulation *s, const sc_config *c, const checkpoint_data *cd)
+/* Reads rows [lo, lo + n) of the open dataset (checked by checkpoint_read). */
+static void reread_rows(hid_t f, const char *name, hid_t mem_type, int64_t lo, int64_t n, void *buf)
 {
-    const int64_t N = cd->n_discs;
-    double *diam = sc_malloc((size_t)N * sizeof *diam);
-    for (int64_t i = 0; i < N; i++) diam[i] = 2.0 * cd->rad[i];
-    /* places every disc on the rank owning its wrapped x; then the exact
-     * (unwrapped) state is copied over */
-    sim_setup_direct(s, c, N, cd->x, cd->y, diam, cd->wall_diam[0], cd->n_wall[0], cd->wall_diam[1],
-                     cd->n_wall[1], cd->wall_y[0], cd->wall_y[1]);
-    free(diam);
+    hid_t ds = H5Dopen2(f, name, H5P_DEFAULT);
+    herr_t e = ds < 0 ? -1 : read_rows(ds, mem_type, lo, n, buf);
+    if (ds >= 0) H5Dclose(ds);
+    SC_CHECK(e >= 0, "checkpoint: rereading rows %lld.. of %s failed", (long long)lo, name);
+}
+
+/* Every rank reads the discs in rounds and keeps those of its strip, in id
+ * order (as the scene's), with their exact (unwrapped) state. */
+static void restore_discs(simulation *s, const checkpoint_data *cd)
+{
     disc_arrays *d = &s->d;
-    int64_t *hstart = sc_calloc((size_t)N + 1, sizeof *hstart);
-    for (int64_t k = 0; k < cd->n_hist; k++) hstart[cd->h_owner[k] + 1]++;
-    for (int64_t i = 0; i < N; i++) hstart[i + 1] += hstart[i];
-    int n_entries = 0;
-    for (int i = 0; i < d->n_owned; i++) {
-        int64_t g = d->gid[i];
-        d->x[i] = cd->x[g];
-        d->y[i] = cd->y[g];
-        d->vx[i] = cd->vx[g];
-        d->vy[i] = cd->vy[g];
-        d->w[i] = cd->w[g];
-        d->rad[i] = cd->rad[g];
-        n_entries += (int)(hstart[g + 1] - hstart[g]);
-    }
-    history_reserve(&s->hist, d->n_owned, n_entries);
-    s->hist.n_discs = d->n_owned;
-    int m = 0;
-    for (int i = 0; i < d->n_owned; i++) {
-        int64_t g = d->gid[i];
-        s->hist.start[i] = m;
-        for (int64_t k = hstart[g]; k < hstart[g + 1]; k++) {
-            s->hist.gid[m] = cd->h_partner[k];
-            s->hist.xi[m] = cd->h_xi[k];
-            m++;
+    double *v[6];
+    for (int c = 0; c < 6; c++) v[c] = sc_malloc((size_t)round_rows(0, cd->n_discs) * sizeof(double));
+    char name[32];
+    for (int64_t lo = 0; lo < cd->n_discs; lo += CK_ROUND_ROWS) {
+        const int64_t n = round_rows(lo, cd->n_discs);
+        for (int c = 0; c < 6; c++) {
+            snprintf(name, sizeof name, "/discs/%s", disc_names[c]);
+            reread_rows(cd->file, name, H5T_NATIVE_DOUBLE, lo, n, v[c]);
+        }
+        for (int64_t i = 0; i < n; i++) {
+            int k = sim_add_disc(s, lo + i, v[0][i], v[1][i], v[5][i]);
+            if (k < 0) continue;
+            d->x[k] = v[0][i];
+            d->vx[k] = v[2][i];
+            d->vy[k] = v[3][i];
+            d->w[k] = v[4][i];
         }
     }
-    s->hist.start[d->n_owned] = m;
-    free(hstart);
+    for (int c = 0; c < 6; c++) free(v[c]);
+}
+
+/* The springs of the kept discs, read in rounds: rows are sorted by owner and
+ * the discs stored in id order, so one walk along both matches them.  A
+ * first pass counts them per disc (h->start), the second stores them. */
+static void restore_history(simulation *s, const checkpoint_data *cd)
+{
+    const disc_arrays *d = &s->d;
+    contact_history *h = &s->hist;
+    const int64_t nh = cd->n_hist;
+    history_reserve(h, d->n_owned, 0);
+    memset(h->start, 0, (size_t)(d->n_owned + 1) * sizeof *h->start);
+    int64_t *own = sc_malloc((size_t)(round_rows(0, nh) + 1) * sizeof *own);
+    int64_t *par = sc_malloc((size_t)(round_rows(0, nh) + 1) * sizeof *par);
+    double *xi = sc_malloc((size_t)(round_rows(0, nh) + 1) * sizeof *xi);
+    for (int pass = 0; pass < 2; pass++) {
+        int j = 0, m = 0;
+        for (int64_t lo = 0; lo < nh; lo += CK_ROUND_ROWS) {
+            const int64_t n = round_rows(lo, nh);
+            reread_rows(cd->file, "/history/owner", H5T_NATIVE_INT64, lo, n, own);
+            if (pass) {
+                reread_rows(cd->file, "/history/partner", H5T_NATIVE_INT64, lo, n, par);
+                reread_rows(cd->file, "/history/xi", H5T_NATIVE_DOUBLE, lo, n, xi);
+            }
+            for (int64_t k = 0; k < n; k++) {
+                while (j < d->n_owned && d->gid[j] < own[k]) j++;
+                if (j == d->n_owned || d->gid[j] != own[k]) continue;
+                if (!pass) {
+                    h->start[j + 1]++;
+                    continue;
+                }
+                h->gid[m] = par[k];
+                h->xi[m] = xi[k];
+                m++;
+            }
+        }
+        if (!pass) {
+            for (int i = 0; i < d->n_owned; i++) h->start[i + 1] += h->start[i];
+            history_reserve(h, d->n_owned, h->start[d->n_owned]);
+        }
+    }
+    h->n_discs = d->n_owned;
+    free(own); free(par); free(xi);
+}
+
+void checkpoint_restore(simulation *s, const sc_config *c, const checkpoint_data *cd)
+{
+    sim_setup_walls(s, c, cd->n_discs, cd->wall_diam[0], cd->n_wall[0], cd->wall_diam[1], cd->n_wall[1],
+                    cd->wall_y[0], cd->wall_y[1]);
+    restore_discs(s, cd);
+    restore_history(s, cd);
     for (int w = 0; w < 2; w++) {
         s->wl.X[w] = cd->wall_X[w];
         s->wl.vx[w] = cd->wall_vx[w];

@@ -40,9 +40,10 @@ static int compare_records(const void *a, const void *b)
     return 0;
 }
 
-int64_t h5par_redistribute(const void *records, int64_t n, size_t rec_size, int64_t n_keys,
-                           int n_sort, char **out)
+int64_t h5par_redistribute(const void *records, int64_t n, size_t rec_size, int64_t key_lo,
+                           int64_t key_hi, int n_sort, char **out)
 {
+    const int64_t n_keys = key_hi - key_lo;
     const int P = par_size();
     size_t *counts = sc_calloc((size_t)P, sizeof *counts);
     int *dest = sc_malloc((size_t)(n > 0 ? n : 1) * sizeof *dest);
@@ -50,9 +51,9 @@ int64_t h5par_redistribute(const void *records, int64_t n, size_t rec_size, int6
     for (int64_t i = 0; i < n; i++) {
         int64_t key;
         memcpy(&key, r + (size_t)i * rec_size, 8);
-        SC_CHECK(key >= 0 && key < n_keys, "record key %lld outside [0, %lld)", (long long)key,
-                 (long long)n_keys);
-        dest[i] = (int)(key * P / n_keys);
+        SC_CHECK(key >= key_lo && key < key_hi, "record key %lld outside [%lld, %lld)", (long long)key,
+                 (long long)key_lo, (long long)key_hi);
+        dest[i] = (int)((key - key_lo) * P / n_keys);
         counts[dest[i]] += rec_size;
     }
     size_t *pos = sc_calloc((size_t)P, sizeof *pos);
@@ -147,40 +148,61 @@ int64_t h5_checksum(const void *data, size_t elem_size, int64_t first_index, int
     return sum;
 }
 
+int h5par_dataset_create(h5par_dataset *w, hid_t loc, const char *name, hid_t file_type, int64_t n_global,
+                         int n_cols)
+{
+    memset(w, 0, sizeof *w);
+    w->rank = n_cols > 0 ? 2 : 1;
+    w->cols = n_cols > 0 ? n_cols : 1;
+    w->n_global = n_global;
+    hsize_t dims[2] = {(hsize_t)n_global, (hsize_t)w->cols};
+    w->fspace = H5Screate_simple(w->rank, dims, NULL);
+    w->ds = H5Dcreate2(loc, name, file_type, w->fspace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    w->bad = w->ds < 0;
+    return w->bad ? -1 : 0;
+}
+
+void h5par_dataset_write(h5par_dataset *w, hid_t mem_type, int64_t offset, int64_t n_local, const void *data)
+{
+    const hsize_t cols = (hsize_t)w->cols;
+    if (w->ds >= 0) {
+        hsize_t start[2] = {(hsize_t)offset, 0}, count[2] = {(hsize_t)n_local, cols};
+        if (n_local > 0) H5Sselect_hyperslab(w->fspace, H5S_SELECT_SET, start, NULL, count, NULL);
+        else H5Sselect_none(w->fspace);
+        hsize_t mcount[2] = {(hsize_t)(n_local > 0 ? n_local : 1), cols};
+        hid_t mspace = H5Screate_simple(w->rank, mcount, NULL);
+        if (n_local == 0) H5Sselect_none(mspace);
+        hid_t dxpl = H5Pcreate(H5P_DATASET_XFER);
+        H5Pset_dxpl_mpio(dxpl, H5FD_MPIO_COLLECTIVE);
+        if (w->n_global > 0 && H5Dwrite(w->ds, mem_type, mspace, w->fspace, dxpl, data) < 0) w->bad = 1;
+        H5Pclose(dxpl);
+        H5Sclose(mspace);
+    }
+    w->checksum += h5_checksum(data, H5Tget_size(mem_type), offset * w->cols, n_local * w->cols);
+}
+
+int h5par_dataset_close(h5par_dataset *w, const char *units, const char *description)
+{
+    H5Sclose(w->fspace);
+    int64_t v[2] = {w->bad, w->checksum};
+    par_sum_i64(v, 2);
+    if (w->ds >= 0) {
+        h5_attr_string(w->ds, "units", units);
+        h5_attr_string(w->ds, "description", description);
+        h5_attr_int(w->ds, "checksum", (long long)v[1]);
+        H5Dclose(w->ds);
+    }
+    return v[0] ? -1 : 0;
+}
+
 int h5par_write(hid_t loc, const char *name, hid_t file_type, hid_t mem_type, int64_t n_global,
                 int n_cols, int64_t offset, int64_t n_local, const void *data, const char *units,
                 const char *description)
 {
-    const int rank = n_cols > 0 ? 2 : 1;
-    const hsize_t cols = n_cols > 0 ? (hsize_t)n_cols : 1;
-    hsize_t dims[2] = {(hsize_t)n_global, cols};
-    hid_t fspace = H5Screate_simple(rank, dims, NULL);
-    hid_t ds = H5Dcreate2(loc, name, file_type, fspace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    int bad = ds < 0;
-    if (!bad) {
-        hsize_t start[2] = {(hsize_t)offset, 0}, count[2] = {(hsize_t)n_local, cols};
-        if (n_local > 0) H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, NULL, count, NULL);
-        else H5Sselect_none(fspace);
-        hsize_t mcount[2] = {(hsize_t)(n_local > 0 ? n_local : 1), cols};
-        hid_t mspace = H5Screate_simple(rank, mcount, NULL);
-        if (n_local == 0) H5Sselect_none(mspace);
-        hid_t dxpl = H5Pcreate(H5P_DATASET_XFER);
-        H5Pset_dxpl_mpio(dxpl, H5FD_MPIO_COLLECTIVE);
-        if (n_global > 0 && H5Dwrite(ds, mem_type, mspace, fspace, dxpl, data) < 0) bad = 1;
-        H5Pclose(dxpl);
-        H5Sclose(mspace);
-    }
-    H5Sclose(fspace);
-    int64_t v[2] = {bad, h5_checksum(data, H5Tget_size(mem_type), offset * (int64_t)cols,
-                                     n_local * (int64_t)cols)};
-    par_sum_i64(v, 2);
-    if (ds >= 0) {
-        h5_attr_string(ds, "units", units);
-        h5_attr_string(ds, "description", description);
-        h5_attr_int(ds, "checksum", (long long)v[1]);
-        H5Dclose(ds);
-    }
-    return v[0] ? -1 : 0;
+    h5par_dataset w;
+    h5par_dataset_create(&w, loc, name, file_type, n_global, n_cols);
+    h5par_dataset_write(&w, mem_type, offset, n_local, data);
+    return h5par_dataset_close(&w, units, description);
 }
 
 static int fsync_path(const char *path, int directory)

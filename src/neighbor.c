@@ -248,6 +248,19 @@ void neighbor_sort_owned(neighbor_list *nl, disc_arrays *d, const neighbor_grid 
     *scratch = t;
 }
 
+int neighbor_live_springs(const neighbor_list *nl, const disc_arrays *d, int i, int64_t *gid, double *xi)
+{
+    int m = 0;
+    if (!nl->with_history) return 0;
+    for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
+        if (nl->xi[k] == 0.0) continue;
+        gid[m] = d->gid[nl->idx[k]];
+        xi[m] = nl->xi[k];
+        m++;
+    }
+    return m;
+}
+
 void neighbor_extract_history(const neighbor_list *nl, const disc_arrays *d, contact_history *h)
 {
     int n_own = nl->n_owned, n_live = 0;
@@ -258,13 +271,7 @@ void neighbor_extract_history(const neighbor_list *nl, const disc_arrays *d, con
     int m = 0;
     for (int i = 0; i < n_own; i++) {
         h->start[i] = m;
-        if (!nl->with_history) continue;
-        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
-            if (nl->xi[k] == 0.0) continue;
-            h->gid[m] = d->gid[nl->idx[k]];
-            h->xi[m] = nl->xi[k];
-            m++;
-        }
+        m += neighbor_live_springs(nl, d, i, h->gid + m, h->xi + m);
     }
     h->start[n_own] = m;
 }

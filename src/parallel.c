@@ -148,6 +148,12 @@ void par_bcast_string(char **s)
 
 void par_bcast_int(int *v) { MPI_Bcast(v, 1, MPI_INT, 0, MPI_COMM_WORLD); }
 
+void par_bcast_bytes(void *buf, size_t bytes)
+{
+    SC_CHECK(bytes < (size_t)1 << 31, "broadcast of %zu bytes is too large", bytes);
+    if (bytes) MPI_Bcast(buf, (int)bytes, MPI_BYTE, 0, MPI_COMM_WORLD);
+}
+
 void par_buffer_reserve(par_buffer *b, size_t bytes)
 {
     if (bytes <= b->capacity) return;

@@ -56,31 +56,40 @@ static void sim_common_init(simulation *s, const sc_config *c)
     s->p_ext = 1.0;
 }
 
-void sim_setup_direct(simulation *s, const sc_config *c, int64_t n, const double *x,
-                      const double *y, const double *diam, const double *wall_diam_bottom,
-                      int n_bottom, const double *wall_diam_top, int n_top, double y_bottom,
-                      double y_top)
+void sim_setup_walls(simulation *s, const sc_config *c, int64_t n, const double *wall_diam_bottom,
+                     int n_bottom, const double *wall_diam_top, int n_top, double y_bottom, double y_top)
 {
     sim_common_init(s, c);
     walls_init(&s->wl, wall_diam_bottom, n_bottom, wall_diam_top, n_top, c->length_x, y_bottom,
                y_top, n, s->zeta);
     s->cp.first_wall_gid = s->wl.gid0[0];
     s->cp.first_top_gid = s->wl.gid0[1];
-    const int P = par_size(), me = par_rank();
+}
+
+int sim_add_disc(simulation *s, int64_t gid, double x, double y, double rad)
+{
+    double xw = periodic_wrap(x, s->length_x);
+    if (strip_owner(xw, s->length_x, par_size()) != par_rank()) return -1;
     disc_arrays *d = &s->d;
-    for (int64_t i = 0; i < n; i++) {
-        double xw = periodic_wrap(x[i], c->length_x);
-        if (strip_owner(xw, c->length_x, P) != me) continue;
-        discs_reserve(d, d->n_owned + 1);
-        int k = d->n_owned++;
-        d->x[k] = xw;
-        d->y[k] = y[i];
-        d->vx[k] = d->vy[k] = d->w[k] = 0;
-        d->rad[k] = 0.5 * diam[i];
-        d->gid[k] = i;
-        d->shift[k] = 0;
-        d->wall_index[k] = -1;
-    }
+    discs_reserve(d, d->n_owned + 1);
+    int k = d->n_owned++;
+    d->x[k] = xw;
+    d->y[k] = y;
+    d->vx[k] = d->vy[k] = d->w[k] = 0;
+    d->rad[k] = rad;
+    d->gid[k] = gid;
+    d->shift[k] = 0;
+    d->wall_index[k] = -1;
+    return k;
+}
+
+void sim_setup_direct(simulation *s, const sc_config *c, int64_t n, const double *x,
+                      const double *y, const double *diam, const double *wall_diam_bottom,
+                      int n_bottom, const double *wall_diam_top, int n_top, double y_bottom,
+                      double y_top)
+{
+    sim_setup_walls(s, c, n, wall_diam_bottom, n_bottom, wall_diam_top, n_top, y_bottom, y_top);
+    for (int64_t i = 0; i < n; i++) sim_add_disc(s, i, x[i], y[i], 0.5 * diam[i]);
 }
 
 void sim_free(simulation *s)
@@ -421,8 +430,13 @@ int sim_create(simulation *s, const sc_config *c)
         scene_free(&sc);
         return EXIT_RUNTIME;
     }
-    sim_setup_direct(s, c, sc.n, sc.x, sc.y, sc.diam, sc.wall_diam[0], sc.n_wall[0],
-                     sc.wall_diam[1], sc.n_wall[1], sc.y_bottom, sc.y_top);
+    sim_setup_walls(s, c, sc.n, sc.wall_diam[0], sc.n_wall[0], sc.wall_diam[1], sc.n_wall[1],
+                    sc.y_bottom, sc.y_top);
+    /* the discs arrive in chunks of ids (scene.h), each rank keeping its strip's */
+    int64_t first, m;
+    const double *x, *y, *rad;
+    while ((m = scene_next_chunk(&sc, &first, &x, &y, &rad)) > 0)
+        for (int64_t i = 0; i < m; i++) sim_add_disc(s, first + i, x[i], y[i], rad[i]);
     double h_target = sc.height_target;
     scene_free(&sc);
 

@@ -108,7 +108,7 @@ static int write_snapshot_file(simulation *s, const char *path, const char *tmp,
                 mine[m++] = (disc_record){wl->gid0[w] + k, walls_disc_x(wl, w, k), wl->y[w],
                                           wl->vx[w], wl->vy[w], 0.0, 2.0 * wl->rad[w][k], w + 1};
     char *buf;
-    int64_t n = h5par_redistribute(mine, m, sizeof *mine, n_total, 1, &buf);
+    int64_t n = h5par_redistribute(mine, m, sizeof *mine, 0, n_total, 1, &buf);
     free(mine);
     const disc_record *rec = (const disc_record *)buf;
     int64_t offset = par_exscan_i64(n);
@@ -149,7 +149,7 @@ static int write_snapshot_file(simulation *s, const char *path, const char *tmp,
     if (s->cfg.contacts) {
         contact_record *cl;
         int64_t ncl = collect_contacts(s, &cl);
-        nc = h5par_redistribute(cl, ncl, sizeof *cl, n_total, 2, (char **)&crec);
+        nc = h5par_redistribute(cl, ncl, sizeof *cl, 0, n_total, 2, (char **)&crec);
         free(cl);
         c_offset = par_exscan_i64(nc);
         nc_total = nc;
