@@ -20,6 +20,18 @@ typedef struct {
     int cap_start, cap_entries;
     int last_entries; /* entries of the last build: the next one is sized from it */
     int with_history;
+    /* The half list of the stepping kernel (NULL entry_pair until made from
+     * the current lists by neighbor_build_pairs): each pair
+     * once (a pair of owned discs from its lower local index, a pair with a
+     * ghost from its owned side), wall partners left out.  Pairs
+     * [0, n_mirrored) have a mirror entry in the partner's list; the rest
+     * (partners that are ghosts) do not. */
+    int n_pairs, n_mirrored, cap_pairs;
+    int *pair_i, *pair_j;  /* local indices, i owned */
+    int *pair_k, *pair_m;  /* spring slots: i's entry; j's mirror entry (-1 past n_mirrored) */
+    double *pair_f;        /* 3 x cap_pairs: (fx, fy) on i per pair (0 out of contact), then ft */
+    int *entry_pair;       /* per entry: pair << 1, | 1 on the mirror side */
+    int *wall_start;       /* per owned disc: its first wall entry */
     /* cell grid scratch, reused from build to build */
     int *cell_start, *cell_items;
     int cap_cells, cap_items;
@@ -51,6 +63,10 @@ void neighbor_free(neighbor_list *nl);
  * hist (aligned with owned discs; may be NULL). */
 void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid *grid,
                     const contact_history *hist);
+/* The half list of the current lists; wall images are the local entries
+ * from first_wall on.  Freed by the next build or by neighbor_release_pairs. */
+void neighbor_build_pairs(neighbor_list *nl, int first_wall);
+void neighbor_release_pairs(neighbor_list *nl);
 /* Reorders the owned discs (and their history) by cell, for locality of the
  * force loop; results do not depend on the local order. */
 void neighbor_sort_owned(neighbor_list *nl, disc_arrays *d, const neighbor_grid *grid,

@@ -121,39 +121,38 @@ static inline void store_disc(disc_arrays *d, contact_result *res, int i, const 
     d->tq[i] = f[2];
 }
 
-/* The stepping kernel (every step that does not sample): the arithmetic of
- * contact_pair without data-dependent branches.  Whether a list entry is in
- * contact is a 0/1 factor on its force (an entry out of contact adds a zero,
- * which leaves the sum unchanged, and resets its spring), and the Coulomb cap
- * is a min/max: the sliding test of the scalar loop mispredicts about one
- * contact in three, the contact test one entry in two.  Same bits as
- * the sampling loop, entries_scalar (tested).  Wall partners have the largest ids, so they
- * close each disc's list; they go through the scalar path, which also adds
+/* The stepping kernel (every step that does not sample), in two passes.
+ * Pass 1 evaluates each pair of the half list once (neighbor.h): the
+ * arithmetic of contact_pair without data-dependent branches, whether the
+ * pair is in contact being a 0/1 factor on its force (out of contact it adds
+ * a zero, which leaves a sum unchanged, and resets the spring) and the
+ * Coulomb cap a min/max: the sampling loop's branches mispredict about one
+ * contact in three and one entry in two in dense packings.  Seen from j the
+ * pair has n -> -n, t -> -t and the same v_t, spring and f_t, so its force on
+ * j is exactly -f (every operation is sign-symmetric) and both spring copies
+ * get the same value.  Pass 2 sums each disc's entries in its list's
+ * partner-id order, as the sampling loop does: the same bits (tested).  Wall
+ * partners close each list and go through the scalar path, which also adds
  * their force to the walls' fixed-point sums. */
 
-/* Disc i's data and the parameters, shared by the one- and two-entry steps. */
 typedef struct {
     const double *restrict X, *restrict Y, *restrict R, *restrict VX, *restrict VY, *restrict W;
-    const int *restrict idx;
+    const int *restrict pi, *restrict pj, *restrict pk, *restrict pm;
     double *restrict xi; /* NULL when frictionless */
+    double *restrict fxy, *restrict ft; /* per pair: (fx, fy) on i, f_t */
     double L, inv_L, kn, kt, dt, mu_over_kt;
-    double x, y, a, vx, vy, aw; /* aw: a_i w_i */
-} stepping_ctx;
+} pair_ctx;
 
-/* Running sums of disc i, in list order. */
-typedef struct {
-    double fx, fy, tq, dmax;
-    int n_on;
-} stepping_sums;
-
-/* One list entry k (the reference arithmetic; the two-entry step below
- * performs the same operations in the same order, lane by lane). */
-static inline void stepping_entry(const stepping_ctx *c, int k, stepping_sums *s)
+/* Pair p (the reference arithmetic; the two-pair step below performs the
+ * same operations in the same order, lane by lane).  `mirrored`: the pair
+ * has a spring copy in j's list too (a constant: the half list puts these
+ * pairs first).  Returns the overlap (0 out of contact); counts a contact. */
+static inline double stepping_pair(const pair_ctx *c, int p, int mirrored, int64_t *n_on)
 {
-    const int j = c->idx[k];
-    double dx = c->X[j] - c->x;
+    const int i = c->pi[p], j = c->pj[p];
+    double dx = c->X[j] - c->X[i];
     dx = dx - c->L * rint(dx * c->inv_L);
-    const double dy = c->Y[j] - c->y, rs = c->a + c->R[j];
+    const double dy = c->Y[j] - c->Y[i], rs = c->R[i] + c->R[j];
     const double r2 = dx * dx + dy * dy;
     const int touching = r2 < rs * rs;
     const double on = touching; /* 1 in contact, else 0: a factor, not a branch */
@@ -161,25 +160,26 @@ static inline void stepping_entry(const stepping_ctx *c, int k, stepping_sums *s
     const double nx = dx * inv_r, ny = dy * inv_r;
     const double delta = rs - r, fn = c->kn * delta;
     double fxk = -fn * nx, fyk = -fn * ny, ft = 0.0;
-    if (c->xi) { /* the same for every entry: predicted */
+    if (c->xi) { /* the same for every pair: predicted */
         const double tx = -ny, ty = nx;
-        const double vt = (c->vx - c->VX[j]) * tx + (c->vy - c->VY[j]) * ty + (c->aw + c->R[j] * c->W[j]);
-        double sp = c->xi[k] + vt * c->dt;
+        const double vt = (c->VX[i] - c->VX[j]) * tx + (c->VY[i] - c->VY[j]) * ty +
+                          (c->R[i] * c->W[i] + c->R[j] * c->W[j]);
+        double sp = c->xi[c->pk[p]] + vt * c->dt;
         const double cap = c->mu_over_kt * fn;
         sp = cap < sp ? cap : sp; /* minsd/maxsd: copysign(cap, sp) when |sp| > cap */
         sp = -cap > sp ? -cap : sp;
         sp *= on; /* out of contact: the spring is deleted */
-        c->xi[k] = sp;
+        c->xi[c->pk[p]] = sp;
+        if (mirrored) c->xi[c->pm[p]] = sp;
         ft = -c->kt * sp;
         fxk += ft * tx;
         fyk += ft * ty;
     }
-    s->fx += fxk * on;
-    s->fy += fyk * on;
-    s->tq += c->a * ft;
-    const double dk = delta * on;
-    s->dmax = dk > s->dmax ? dk : s->dmax;
-    s->n_on += touching;
+    c->fxy[2 * p] = fxk * on;
+    c->fxy[2 * p + 1] = fyk * on;
+    c->ft[p] = ft;
+    *n_on += touching;
+    return delta * on;
 }
 
 #ifdef __SSE4_1__
@@ -190,27 +190,21 @@ static inline __m128d gather2(const double *restrict a, int j0, int j1)
     return _mm_loadh_pd(_mm_load_sd(a + j0), a + j1);
 }
 
-/* Adds lane 0, then lane 1, to *sum: the scalar loop's order. */
-static inline void add_lanes(double *sum, __m128d v)
+/* Pairs p and p+1 side by side in the two lanes of SSE2 registers: the
+ * operations of stepping_pair in its order, each IEEE-exact per lane, so the
+ * same bits, with two independent dependency chains (sqrt, divide).  Adds
+ * the overlaps into *dmax (max) and the contacts into *n_on (-1 per lane). */
+static inline void stepping_two_pairs(const pair_ctx *c, int p, int mirrored, __m128d *dmax,
+                                      __m128i *n_on)
 {
-    *sum += _mm_cvtsd_f64(v);
-    *sum += _mm_cvtsd_f64(_mm_unpackhi_pd(v, v));
-}
-
-/* Entries k and k+1 side by side in the two lanes of SSE2 registers: the
- * operations of stepping_entry in its order, each IEEE-exact per lane, so
- * the same bits.  It halves the arithmetic instructions and the length of
- * the dependency chains per entry (sqrt, divide) that bound the scalar loop. */
-static inline void stepping_two_entries(const stepping_ctx *c, int k, stepping_sums *s)
-{
-    const int j0 = c->idx[k], j1 = c->idx[k + 1];
+    const int i0 = c->pi[p], i1 = c->pi[p + 1], j0 = c->pj[p], j1 = c->pj[p + 1];
     const __m128d one = _mm_set1_pd(1.0), sign = _mm_set1_pd(-0.0);
-    __m128d dx = _mm_sub_pd(gather2(c->X, j0, j1), _mm_set1_pd(c->x));
+    const __m128d Ri = gather2(c->R, i0, i1), Rj = gather2(c->R, j0, j1);
+    __m128d dx = _mm_sub_pd(gather2(c->X, j0, j1), gather2(c->X, i0, i1));
     dx = _mm_sub_pd(dx, _mm_mul_pd(_mm_set1_pd(c->L),
                                    _mm_round_pd(_mm_mul_pd(dx, _mm_set1_pd(c->inv_L)), _MM_FROUND_CUR_DIRECTION)));
-    const __m128d dy = _mm_sub_pd(gather2(c->Y, j0, j1), _mm_set1_pd(c->y));
-    const __m128d Rj = gather2(c->R, j0, j1);
-    const __m128d rs = _mm_add_pd(_mm_set1_pd(c->a), Rj);
+    const __m128d dy = _mm_sub_pd(gather2(c->Y, j0, j1), gather2(c->Y, i0, i1));
+    const __m128d rs = _mm_add_pd(Ri, Rj);
     const __m128d r2 = _mm_add_pd(_mm_mul_pd(dx, dx), _mm_mul_pd(dy, dy));
     const __m128d touching = _mm_cmplt_pd(r2, _mm_mul_pd(rs, rs));
     const __m128d on = _mm_and_pd(touching, one);
@@ -222,60 +216,109 @@ static inline void stepping_two_entries(const stepping_ctx *c, int k, stepping_s
     if (c->xi) {
         const __m128d tx = _mm_xor_pd(ny, sign), ty = nx;
         const __m128d vt = _mm_add_pd(
-            _mm_add_pd(_mm_mul_pd(_mm_sub_pd(_mm_set1_pd(c->vx), gather2(c->VX, j0, j1)), tx),
-                       _mm_mul_pd(_mm_sub_pd(_mm_set1_pd(c->vy), gather2(c->VY, j0, j1)), ty)),
-            _mm_add_pd(_mm_set1_pd(c->aw), _mm_mul_pd(Rj, gather2(c->W, j0, j1))));
-        __m128d sp = _mm_add_pd(_mm_loadu_pd(c->xi + k), _mm_mul_pd(vt, _mm_set1_pd(c->dt)));
+            _mm_add_pd(_mm_mul_pd(_mm_sub_pd(gather2(c->VX, i0, i1), gather2(c->VX, j0, j1)), tx),
+                       _mm_mul_pd(_mm_sub_pd(gather2(c->VY, i0, i1), gather2(c->VY, j0, j1)), ty)),
+            _mm_add_pd(_mm_mul_pd(Ri, gather2(c->W, i0, i1)), _mm_mul_pd(Rj, gather2(c->W, j0, j1))));
+        const int k0 = c->pk[p], k1 = c->pk[p + 1];
+        __m128d sp = _mm_add_pd(gather2(c->xi, k0, k1), _mm_mul_pd(vt, _mm_set1_pd(c->dt)));
         const __m128d cap = _mm_mul_pd(_mm_set1_pd(c->mu_over_kt), fn);
         sp = _mm_min_pd(cap, sp);                      /* cap < sp ? cap : sp */
         sp = _mm_max_pd(_mm_xor_pd(cap, sign), sp);    /* -cap > sp ? -cap : sp */
         sp = _mm_mul_pd(sp, on);
-        _mm_storeu_pd(c->xi + k, sp);
+        _mm_storel_pd(c->xi + k0, sp);
+        _mm_storeh_pd(c->xi + k1, sp);
+        if (mirrored) {
+            _mm_storel_pd(c->xi + c->pm[p], sp);
+            _mm_storeh_pd(c->xi + c->pm[p + 1], sp);
+        }
         ft = _mm_mul_pd(_mm_set1_pd(-c->kt), sp);
         fxk = _mm_add_pd(fxk, _mm_mul_pd(ft, tx));
         fyk = _mm_add_pd(fyk, _mm_mul_pd(ft, ty));
     }
-    add_lanes(&s->fx, _mm_mul_pd(fxk, on));
-    add_lanes(&s->fy, _mm_mul_pd(fyk, on));
-    add_lanes(&s->tq, _mm_mul_pd(_mm_set1_pd(c->a), ft));
-    const __m128d dk = _mm_mul_pd(delta, on);
-    const double dk0 = _mm_cvtsd_f64(dk), dk1 = _mm_cvtsd_f64(_mm_unpackhi_pd(dk, dk));
-    s->dmax = dk0 > s->dmax ? dk0 : s->dmax;
-    s->dmax = dk1 > s->dmax ? dk1 : s->dmax;
-    const int mask = _mm_movemask_pd(touching);
-    s->n_on += (mask & 1) + (mask >> 1);
+    fxk = _mm_mul_pd(fxk, on);
+    fyk = _mm_mul_pd(fyk, on);
+    _mm_storeu_pd(c->fxy + 2 * p, _mm_unpacklo_pd(fxk, fyk));
+    _mm_storeu_pd(c->fxy + 2 * p + 2, _mm_unpackhi_pd(fxk, fyk));
+    _mm_storeu_pd(c->ft + p, ft);
+    *n_on = _mm_sub_epi64(*n_on, _mm_castpd_si128(touching));
+    *dmax = _mm_max_pd(_mm_mul_pd(delta, on), *dmax);
 }
 #endif
 
-static void disc_forces_stepping(disc_arrays *d, neighbor_list *nl, const contact_params *p,
-                                 contact_result *res, int i)
+/* Pass 1 over pairs [p0, p1).  Returns the number of contacts; the largest
+ * overlap goes into *dmax (a max: order-free). */
+static int64_t stepping_pairs(const pair_ctx *c, int p0, int p1, int mirrored, double *dmax)
 {
-    const stepping_ctx c = {
-        .X = d->x, .Y = d->y, .R = d->rad, .VX = d->vx, .VY = d->vy, .W = d->w, .idx = nl->idx,
-        .xi = p->friction ? nl->xi : NULL, .L = p->length_x, .inv_L = 1.0 / p->length_x,
-        .kn = p->kn, .kt = p->kt, .dt = p->dt, .mu_over_kt = p->mu_p / p->kt,
-        .x = d->x[i], .y = d->y[i], .a = d->rad[i], .vx = d->vx[i], .vy = d->vy[i],
-        .aw = d->rad[i] * d->w[i]};
-    const int *idx = nl->idx;
-    const int k0 = nl->start[i], k1 = nl->start[i + 1];
-    int kw = k1; /* first wall entry */
-    while (kw > k0 && d->gid[idx[kw - 1]] >= p->first_wall_gid) kw--;
-    stepping_sums s = {0, 0, 0, 0, 0};
-    int k = k0;
+    int64_t n_on = 0;
+    int q = p0;
 #ifdef __SSE4_1__
-    for (; k + 1 < kw; k += 2) stepping_two_entries(&c, k, &s);
+    __m128d dmax2 = _mm_set1_pd(*dmax);
+    __m128i n_on2 = _mm_setzero_si128();
+    for (; q + 1 < p1; q += 2) stepping_two_pairs(c, q, mirrored, &dmax2, &n_on2);
+    const double d0 = _mm_cvtsd_f64(dmax2), d1 = _mm_cvtsd_f64(_mm_unpackhi_pd(dmax2, dmax2));
+    *dmax = d0 > d1 ? d0 : d1;
+    n_on = _mm_cvtsi128_si64(n_on2) + _mm_cvtsi128_si64(_mm_unpackhi_epi64(n_on2, n_on2));
 #endif
-    for (; k < kw; k++) stepping_entry(&c, k, &s);
-    res->n_contacts += s.n_on;
-    if (s.dmax > res->max_overlap) res->max_overlap = s.dmax;
-    if (s.dmax > p->max_overlap) /* name the contacts (rare: the run stops) */
-        for (k = k0; k < kw; k++) {
-            int j = idx[k];
-            double dx = periodic_dx(c.X[j] - c.x, c.L), dy = c.Y[j] - c.y, rs = c.a + c.R[j];
-            double delta = rs - sqrt(dx * dx + dy * dy);
+    for (; q < p1; q++) {
+        const double dk = stepping_pair(c, q, mirrored, &n_on);
+        *dmax = dk > *dmax ? dk : *dmax;
+    }
+    return n_on;
+}
+
+/* Pass 1: every pair once; a mirrored pair's contact counts for both discs. */
+static double stepping_all_pairs(const disc_arrays *d, neighbor_list *nl, const contact_params *p,
+                                 int64_t *n_contacts)
+{
+    const pair_ctx c = {
+        .X = d->x, .Y = d->y, .R = d->rad, .VX = d->vx, .VY = d->vy, .W = d->w,
+        .pi = nl->pair_i, .pj = nl->pair_j, .pk = nl->pair_k, .pm = nl->pair_m,
+        .xi = p->friction ? nl->xi : NULL,
+        .fxy = nl->pair_f, .ft = nl->pair_f + 2 * (size_t)nl->cap_pairs,
+        .L = p->length_x, .inv_L = 1.0 / p->length_x, .kn = p->kn, .kt = p->kt, .dt = p->dt,
+        .mu_over_kt = p->mu_p / p->kt};
+    double dmax = 0;
+    *n_contacts += 2 * stepping_pairs(&c, 0, nl->n_mirrored, 1, &dmax);
+    *n_contacts += stepping_pairs(&c, nl->n_mirrored, nl->n_pairs, 0, &dmax);
+    return dmax;
+}
+
+/* Pass 2: disc i's sums over its entries in list order (a mirror entry adds
+ * -f: the pair's force on j), then its wall partners. */
+static void disc_sums_stepping(disc_arrays *d, neighbor_list *nl, const contact_params *p,
+                               contact_result *res, int i, int check_overlaps)
+{
+    const int *restrict ep = nl->entry_pair;
+    const double *restrict fxy = nl->pair_f, *restrict pft = fxy + 2 * (size_t)nl->cap_pairs;
+    const int k0 = nl->start[i], kw = nl->wall_start[i], k1 = nl->start[i + 1];
+    const double a = d->rad[i];
+    double f[3] = {0, 0, 0};
+#ifdef __SSE4_1__
+    const __m128d flip[2] = {_mm_setzero_pd(), _mm_set1_pd(-0.0)};
+    __m128d sum = _mm_setzero_pd(); /* (fx, fy): each lane adds in list order */
+    for (int k = k0; k < kw; k++) {
+        const int e = ep[k], q = e >> 1;
+        sum = _mm_add_pd(sum, _mm_xor_pd(_mm_loadu_pd(fxy + 2 * q), flip[e & 1]));
+        f[2] += a * pft[q];
+    }
+    f[0] = _mm_cvtsd_f64(sum);
+    f[1] = _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum));
+#else
+    for (int k = k0; k < kw; k++) {
+        const int e = ep[k], q = e >> 1;
+        const double s = e & 1 ? -1.0 : 1.0; /* exact */
+        f[0] += s * fxy[2 * q];
+        f[1] += s * fxy[2 * q + 1];
+        f[2] += a * pft[q];
+    }
+#endif
+    if (check_overlaps) /* name the contacts (rare: the run stops) */
+        for (int k = k0; k < kw; k++) {
+            int j = nl->idx[k];
+            double dx = periodic_dx(d->x[j] - d->x[i], p->length_x), dy = d->y[j] - d->y[i];
+            double rs = a + d->rad[j], delta = rs - sqrt(dx * dx + dy * dy);
             if (dx * dx + dy * dy < rs * rs && delta > p->max_overlap) record_fault(res, 1, d->gid[i], delta);
         }
-    double f[3] = {s.fx, s.fy, s.tq};
     if (kw < k1) entries_scalar(d, nl, p, NULL, res, i, kw, k1, f); /* the wall partners */
     store_disc(d, res, i, f);
 }
@@ -285,9 +328,14 @@ void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
 {
     memset(res, 0, sizeof *res);
     const contact_params P = *p; /* a local copy: no aliasing with the arrays written below */
-    if (!sample && P.branch_free)
-        for (int i = 0; i < d->n_owned; i++) disc_forces_stepping(d, nl, &P, res, i);
-    else
+    if (!sample && P.branch_free) {
+        /* made after the rebuild has freed its history and grid: a lower peak */
+        if (!nl->entry_pair) neighbor_build_pairs(nl, d->n_owned + d->n_ghost);
+        const double dmax = stepping_all_pairs(d, nl, &P, &res->n_contacts);
+        if (dmax > res->max_overlap) res->max_overlap = dmax;
+        const int check_overlaps = dmax > P.max_overlap;
+        for (int i = 0; i < d->n_owned; i++) disc_sums_stepping(d, nl, &P, res, i, check_overlaps);
+    } else
         for (int i = 0; i < d->n_owned; i++) {
             double f[3] = {0, 0, 0};
             entries_scalar(d, nl, &P, sample, res, i, nl->start[i], nl->start[i + 1], f);

@@ -14,8 +14,18 @@ void neighbor_init(neighbor_list *nl, int with_history)
     nl->with_history = with_history;
 }
 
+void neighbor_release_pairs(neighbor_list *nl)
+{
+    free(nl->pair_i); free(nl->pair_j); free(nl->pair_k); free(nl->pair_m);
+    free(nl->pair_f); free(nl->entry_pair); free(nl->wall_start);
+    nl->pair_i = nl->pair_j = nl->pair_k = nl->pair_m = nl->entry_pair = nl->wall_start = NULL;
+    nl->pair_f = NULL;
+    nl->n_pairs = nl->cap_pairs = 0;
+}
+
 void neighbor_free(neighbor_list *nl)
 {
+    neighbor_release_pairs(nl);
     free(nl->start); free(nl->idx); free(nl->xi);
     free(nl->cell_start); free(nl->cell_items);
     free(nl->order); free(nl->tmp);
@@ -37,6 +47,7 @@ void neighbor_release_scratch(neighbor_list *nl)
  * rewrites all of them, sized from the last build's count (last_entries). */
 void neighbor_release_entries(neighbor_list *nl)
 {
+    neighbor_release_pairs(nl);
     free(nl->idx); free(nl->xi);
     nl->idx = NULL;
     nl->xi = NULL;
@@ -111,9 +122,73 @@ static void grow_entries(neighbor_list *nl, int cap)
     if (nl->with_history) nl->xi = sc_realloc(nl->xi, (size_t)cap * sizeof(double));
 }
 
+/* The half list.  A pair's force has the same bits from either side
+ * (minimum image, commutative sums; see contact.c), so the stepping kernel
+ * computes each pair once and the per-disc sums still run over the full,
+ * id-ordered lists.  A pair of owned discs whose mirror entry is not found
+ * (a partner listed through another periodic image) is computed from both
+ * sides, like a pair with a ghost.  Wall images (local index >= first_wall)
+ * close every list and stay out. */
+void neighbor_build_pairs(neighbor_list *nl, int first_wall)
+{
+    neighbor_release_pairs(nl);
+    const int n_own = nl->n_owned, n_entries = nl->start[n_own];
+    nl->entry_pair = sc_realloc(NULL, (size_t)(n_entries + 1) * sizeof(int));
+    nl->wall_start = sc_realloc(NULL, (size_t)(n_own + 1) * sizeof(int));
+    for (int k = 0; k < n_entries; k++) nl->entry_pair[k] = -1;
+    /* First the numbering: mirrored pairs count up from 0, the others are
+     * marked -2 - their rank among themselves until n_mirrored is known. */
+    int n_mirrored = 0, n_single = 0;
+    for (int i = 0; i < n_own; i++) {
+        const int k0 = nl->start[i];
+        int kw = nl->start[i + 1];
+        while (kw > k0 && nl->idx[kw - 1] >= first_wall) kw--;
+        nl->wall_start[i] = kw;
+        for (int k = k0; k < kw; k++) {
+            if (nl->entry_pair[k] != -1) continue; /* the mirror side of an earlier disc's pair */
+            const int j = nl->idx[k];
+            int m = -1;
+            if (j > i && j < n_own)
+                for (int q = nl->start[j]; q < nl->start[j + 1]; q++)
+                    if (nl->idx[q] == i) m = q;
+            if (m >= 0) {
+                nl->entry_pair[k] = n_mirrored << 1;
+                nl->entry_pair[m] = n_mirrored << 1 | 1;
+                n_mirrored++;
+            } else {
+                nl->entry_pair[k] = -2 - n_single++;
+            }
+        }
+    }
+    nl->n_mirrored = n_mirrored;
+    nl->n_pairs = n_mirrored + n_single;
+    nl->cap_pairs = nl->n_pairs + 1;
+    const size_t bytes = (size_t)nl->cap_pairs * sizeof(int);
+    nl->pair_i = sc_realloc(NULL, bytes);
+    nl->pair_j = sc_realloc(NULL, bytes);
+    nl->pair_k = sc_realloc(NULL, bytes);
+    nl->pair_m = sc_realloc(NULL, bytes);
+    nl->pair_f = sc_realloc(NULL, 3 * (size_t)nl->cap_pairs * sizeof(double));
+    for (int i = 0; i < n_own; i++)
+        for (int k = nl->start[i]; k < nl->wall_start[i]; k++) {
+            int e = nl->entry_pair[k];
+            if (e <= -2) e = nl->entry_pair[k] = (n_mirrored + (-2 - e)) << 1;
+            const int p = e >> 1;
+            if (e & 1) {
+                nl->pair_m[p] = k;
+                continue;
+            }
+            nl->pair_i[p] = i;
+            nl->pair_j[p] = nl->idx[k];
+            nl->pair_k[p] = k;
+            nl->pair_m[p] = -1; /* until its mirror, in a later disc's list, is met */
+        }
+}
+
 void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid *g,
                     const contact_history *hist)
 {
+    neighbor_release_pairs(nl); /* made anew from these lists when first needed */
     const int n_local = discs_n_local(d), n_own = d->n_owned;
     const double L = g->length_x, skin = g->skin;
     const cell_layout cl = grid_layout(g);

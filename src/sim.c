@@ -111,6 +111,8 @@ static double engine_bytes(const simulation *s)
     double per_disc = 11 * sizeof(double) + sizeof(int64_t) + sizeof(int8_t) + sizeof(int);
     double b = (double)d->capacity * per_disc;
     b += (double)nl->cap_start * sizeof(int) + (double)nl->cap_entries * (sizeof(int) + (nl->with_history ? sizeof(double) : 0));
+    b += (double)nl->cap_pairs * (4 * sizeof(int) + 3 * sizeof(double)); /* the half list */
+    if (nl->entry_pair) b += (double)(nl->start[nl->n_owned] + 1 + nl->n_owned + 1) * sizeof(int);
     b += (double)nl->cap_order * (2 * sizeof(int) + sizeof(double)); /* sort scratch */
     b += (double)(nl->cap_cells + nl->cap_items) * sizeof(int);
     const contact_history *h[2] = {&s->hist, &s->halo.scratch};
@@ -148,6 +150,7 @@ static void rebuild(simulation *s, int *escaped)
     if (s->history_valid) {
         s->history_valid = 0; /* restart: hist was loaded from a checkpoint */
     } else if (s->n_rebuilds) {
+        neighbor_release_pairs(&s->nl); /* before the history exists: a lower peak */
         neighbor_extract_history(&s->nl, d, &s->hist);
         neighbor_release_entries(&s->nl); /* the build rewrites them all */
     } else {

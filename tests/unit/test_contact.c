@@ -286,12 +286,28 @@ static void check_stepping_equals_sampling(int friction)
     double *xi0 = NULL;
     if (friction) {
         xi0 = malloc((size_t)n_entries * sizeof *xi0);
-        for (int k = 0; k < n_entries; k++) xi0[k] = nl.xi[k] = 0.1 * (ts_uniform(&rng) - 0.5);
+        for (int k = 0; k < n_entries; k++) nl.xi[k] = 0.1 * (ts_uniform(&rng) - 0.5);
+        /* a pair's two springs are equal in a run (both sides compute the
+         * same value): the stepping kernel reads the lower index's copy */
+        for (int i = 0; i < n; i++)
+            for (int k = nl.start[i]; k < nl.start[i + 1]; k++) {
+                const int j = nl.idx[k];
+                if (j <= i || j >= n) continue;
+                for (int m = nl.start[j]; m < nl.start[j + 1]; m++)
+                    if (nl.idx[m] == i) nl.xi[m] = nl.xi[k];
+            }
+        memcpy(xi0, nl.xi, (size_t)n_entries * sizeof *xi0);
     }
     contact_result a, b;
     p.branch_free = 1; /* the stepping kernel */
     contact_forces(&d, &nl, &p, NULL, &a);
     p.branch_free = 0;
+    int n_mirrored = 0, n_single = 0; /* the half list holds both kinds of pair */
+    for (int q = 0; q < nl.n_pairs; q++) {
+        n_mirrored += nl.pair_m[q] >= 0;
+        n_single += nl.pair_m[q] < 0;
+    }
+    assert_true(n_mirrored > 100 && n_single > 10);
     double *f = malloc(3 * (size_t)n * sizeof *f), *xi_a = NULL;
     memcpy(f, d.fx, (size_t)n * sizeof *f);
     memcpy(f + n, d.fy, (size_t)n * sizeof *f);
