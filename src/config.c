@@ -41,7 +41,7 @@ static const key_spec KEYS[] = {
     {"shear", "gamma0", K_DOUBLE, OFF(gamma0), "0.5", 0, 1e4, 1, 0, "1", "oscillation strain amplitude (oscillatory mode)"},
     {"integrator", "scheme", K_SCHEME, OFF(scheme), "overdamped", 0, 0, 0, 0, "", "overdamped | lubrication"},
     {"integrator", "dt_over_t0", K_DOUBLE, OFF(dt_over_t0), "0.1", 0, DT_OVER_T0_MAX, 1, 0, "1", "time step over t_0 = zeta/k_n (upper bound)"},
-    {"integrator", "skin", K_DOUBLE, OFF(skin), "0.15", 0, 2, 1, 0, "d", "Verlet-list skin"},
+    {"integrator", "skin", K_DOUBLE, OFF(skin), "0.05", 0, 2, 1, 0, "d", "Verlet-list skin"},
     {"integrator", "stokes", K_DOUBLE, OFF(stokes), "0.01", 0, 0.4, 1, 0, "1", "lubrication scheme: Stokes number St = rho gdot_0 d^2/eta_f (sets the disc mass)"},
     {"integrator", "lub_hmin", K_DOUBLE, OFF(lub_hmin), "1e-3", 0, 0.1, 1, 0, "d", "lubrication scheme: gaps below this use the resistance at this gap"},
     {"integrator", "lub_hmax", K_DOUBLE, OFF(lub_hmax), "0.2", 0, 1, 1, 0, "d", "lubrication scheme: no lubrication beyond this gap (docs/lubrication.md)"},

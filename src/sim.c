@@ -267,13 +267,22 @@ static void displacement_since_build(const simulation *s, double *d_abs, double 
     *d_nonaffine = sqrt(e2);
 }
 
+/* A step longer than this is a runaway.  It is not what keeps the lists
+ * valid (the rebuild trigger checks the positions after every step,
+ * whatever the step's length), so a small skin, which only makes the lists
+ * shorter, does not tighten it below half the former default skin 0.15. */
+static double runaway_step(const sc_config *c)
+{
+    return 0.5 * fmax(c->skin, 0.15);
+}
+
 static const char *fault_name(int kind)
 {
     switch (kind) {
     case 1: return "overlap beyond safety.max_overlap";
     case 2: return "non-finite force";
     case 3: return "disc left the channel";
-    case 4: return "runaway displacement in one step (more than half the skin)";
+    case 4: return "runaway displacement in one step (more than half the skin, or 0.075 d)";
     case 5: return "disc jumped further than one strip";
     case 6: return "sum too large for the fixed-point accumulators";
     case 7: return "lubrication solve did not converge";
@@ -321,7 +330,7 @@ int sim_step(simulation *s, const step_controls *ctl)
         .zeta_r_coeff = 4.0 * M_PI / (1.0 - s->cfg.phi0),
         .y_min = wl->y[0],
         .y_max = wl->y[1],
-        .max_step = 0.5 * s->cfg.skin,
+        .max_step = runaway_step(&s->cfg),
     };
     if (ctl->compaction) {
         /* prescribed walls: their set speed; walls under pressure: their

@@ -167,6 +167,7 @@ static void check_lists_vs_brute(int friction)
 {
     sc_config c = ts_default_config();
     c.length_x = 16;
+    c.skin = 0.15; /* enough listed pairs out of contact and across the boundary among these random discs */
     if (!friction) c.mu_p = 0;
     const double L = c.length_x, halo = config_halo_width(&c), H = 10;
     const int n = 200; /* 200 discs of mean area ~0.8 in 16 x 10: phi ~ 1, many contacts */
@@ -260,6 +261,7 @@ static void check_stepping_equals_sampling(int friction)
 {
     sc_config c = ts_default_config();
     c.length_x = 16;
+    c.skin = 0.15; /* enough listed pairs out of contact and across the boundary among these random discs */
     if (!friction) c.mu_p = 0;
     const double L = c.length_x, halo = config_halo_width(&c), H = 10;
     const int n = 200, n_wall = 16;

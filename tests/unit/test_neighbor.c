@@ -48,6 +48,7 @@ static void test_lists_hand_built(void **state)
     (void)state;
     sc_config c = ts_default_config();
     c.length_x = 12;
+    c.skin = 0.15; /* wide enough for wall and cross-boundary partners among these random discs */
     const double L = c.length_x, halo = config_halo_width(&c), H = 9;
     for (uint64_t seed = 1; seed <= 5; seed++) {
         const int n = 110; /* number density ~1 per d^2: ~10 partners within the skin */
