@@ -1,12 +1,13 @@
 /* h5_par.h: parallel HDF5 helpers shared by the snapshot and checkpoint
  * writers (and their readers).
  *
- * Writers: every rank holds some records keyed by global id; they are
- * redistributed so that rank r holds one contiguous, sorted range of ids,
- * then each rank writes its rows of every dataset at the offset given by an
- * exclusive scan of the row counts, in one collective hyperslab write per
- * dataset (MPI-IO driver).  The file therefore does not depend on the
- * number of ranks.  Every dataset carries `units` and `description`, and a
+ * Writers: every rank holds some records keyed by global id; they go in
+ * rounds of H5PAR_ROUND_ROWS ids: each round's records are redistributed so
+ * that rank r holds one contiguous, sorted part of the round's range, then
+ * each rank writes its rows of every dataset at the offset given by an
+ * exclusive scan of the row counts, one collective hyperslab write per
+ * dataset and round (MPI-IO driver).  The file therefore does not depend
+ * on the number of ranks, and no rank holds more than a round of records.  Every dataset carries `units` and `description`, and a
  * `checksum` attribute (order-free, see h5_checksum) that readers verify.
  * Files are written under a temporary name and renamed when complete. */
 #ifndef SHEARCELL_H5_PAR_H
@@ -23,6 +24,26 @@
  * in rounds (one range at a time) holds only one round's records. */
 int64_t h5par_redistribute(const void *records, int64_t n, size_t rec_size, int64_t key_lo,
                            int64_t key_hi, int n_sort, char **out);
+
+/* Writers and readers that go through the global ids in ranges of
+ * H5PAR_ROUND_ROWS ("rounds") hold one round's rows at a time, whatever N. */
+#ifndef H5PAR_ROUND_ROWS /* a test build may make the rounds tiny */
+#define H5PAR_ROUND_ROWS 16384
+#endif
+/* The number of rounds of n_keys ids, and round r's range [*lo, *hi). */
+int h5par_n_rounds(int64_t n_keys);
+void h5par_round_range(int r, int64_t n_keys, int64_t *lo, int64_t *hi);
+/* Indices 0..n-1 bucketed by the round of keys[i] (a counting sort):
+ * round r's are order[first[r] .. first[r + 1]), in index order.  Both
+ * malloc'd.  Aborts on a key outside [0, n_keys). */
+void h5par_bucket_by_round(const int64_t *keys, int n, int64_t n_keys, int **first, int **order);
+
+/* One round of rows that are not ids (springs, contacts: any number per
+ * id): redistributes as h5par_redistribute and returns the count; *offset
+ * gets the file row of this rank's first record, and *rows_before (the rows
+ * of all earlier rounds) grows by this round's total.  Collective. */
+int64_t h5par_redistribute_rows(const void *records, int64_t n, size_t rec_size, int64_t key_lo, int64_t key_hi,
+                                int n_sort, char **out, int64_t *rows_before, int64_t *offset);
 
 /* Collective create (truncate) of path with the MPI-IO driver; < 0 on error
  * (on every rank). */

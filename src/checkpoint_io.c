@@ -14,12 +14,9 @@
 #include "parallel.h"
 #include "timeseries_io.h"
 
-/* Discs and springs go through the file in rounds of CK_ROUND_ROWS disc ids:
- * each round redistributes and writes (or reads) the rows of one id range,
- * so the write's and the read's buffers hold one round, not the system. */
-#ifndef CK_ROUND_ROWS /* a test build may make the rounds tiny */
-#define CK_ROUND_ROWS 16384
-#endif
+/* Discs and springs go through the file in rounds of H5PAR_ROUND_ROWS disc
+ * ids: each round redistributes and writes (or reads) the rows of one id
+ * range, so the write's and the read's buffers hold one round, not the system. */
 
 typedef struct {
     int64_t gid;
@@ -33,21 +30,6 @@ typedef struct {
 
 static const char *disc_names[6] = {"x", "y", "vx", "vy", "w", "radius"};
 
-/* The owned discs bucketed by round (counting sort on gid / CK_ROUND_ROWS):
- * round r's are order[first[r] .. first[r + 1]).  Both malloc'd. */
-static void bucket_by_round(const disc_arrays *d, int n_rounds, int **first, int **order)
-{
-    int *f = sc_calloc((size_t)n_rounds + 1, sizeof *f), *o = sc_malloc((size_t)(d->n_owned + 1) * sizeof *o);
-    for (int i = 0; i < d->n_owned; i++) f[d->gid[i] / CK_ROUND_ROWS + 1]++;
-    for (int r = 0; r < n_rounds; r++) f[r + 1] += f[r];
-    int *pos = sc_malloc((size_t)n_rounds * sizeof *pos);
-    memcpy(pos, f, (size_t)n_rounds * sizeof *pos);
-    for (int i = 0; i < d->n_owned; i++) o[pos[d->gid[i] / CK_ROUND_ROWS]++] = i;
-    free(pos);
-    *first = f;
-    *order = o;
-}
-
 static int write_discs(hid_t g, const disc_arrays *d, int64_t N, int n_rounds, const int *first, const int *order)
 {
     static const char *units[6] = {"d", "d", "d P_ext/eta_f", "d P_ext/eta_f", "P_ext/eta_f", "d"};
@@ -59,11 +41,12 @@ static int write_discs(hid_t g, const disc_arrays *d, int64_t N, int n_rounds, c
     h5par_dataset ds[7];
     int rc = h5par_dataset_create(&ds[0], g, "gid", H5T_STD_I64LE, N, 0);
     for (int c = 0; c < 6; c++) rc |= h5par_dataset_create(&ds[c + 1], g, disc_names[c], H5T_IEEE_F64LE, N, 0);
-    ck_disc *mine = sc_malloc((CK_ROUND_ROWS + 1) * sizeof *mine);
-    int64_t *gcol = sc_malloc((CK_ROUND_ROWS + 1) * sizeof *gcol);
-    double *col = sc_malloc((CK_ROUND_ROWS + 1) * sizeof *col);
+    ck_disc *mine = sc_malloc((H5PAR_ROUND_ROWS + 1) * sizeof *mine);
+    int64_t *gcol = sc_malloc((H5PAR_ROUND_ROWS + 1) * sizeof *gcol);
+    double *col = sc_malloc((H5PAR_ROUND_ROWS + 1) * sizeof *col);
     for (int r = 0; r < n_rounds; r++) {
-        const int64_t lo = (int64_t)r * CK_ROUND_ROWS, hi = lo + CK_ROUND_ROWS < N ? lo + CK_ROUND_ROWS : N;
+        int64_t lo, hi;
+        h5par_round_range(r, N, &lo, &hi);
         int m = 0;
         for (int k = first[r]; k < first[r + 1]; k++) {
             const int i = order[k];
@@ -133,15 +116,13 @@ static int write_history(hid_t g, const simulation *s, int64_t N, int64_t nh_tot
     int64_t base = 0, col_cap = 0, *own = NULL, *par = NULL;
     double *xi = NULL;
     for (int r = 0; r < n_rounds; r++) {
-        const int64_t lo = (int64_t)r * CK_ROUND_ROWS, hi = lo + CK_ROUND_ROWS < N ? lo + CK_ROUND_ROWS : N;
+        int64_t lo, hi;
+        h5par_round_range(r, N, &lo, &hi);
         const int m = round_springs(s, first, order, r, t, &mine, &cap);
         char *buf;
-        const int64_t n = h5par_redistribute(mine, m, sizeof *mine, lo, hi, 2, &buf);
+        int64_t off;
+        const int64_t n = h5par_redistribute_rows(mine, m, sizeof *mine, lo, hi, 2, &buf, &base, &off);
         const ck_hist *rec = (const ck_hist *)buf;
-        int64_t round_total = n;
-        par_sum_i64(&round_total, 1);
-        const int64_t off = base + par_exscan_i64(n); /* rows before this range, then this rank's block */
-        base += round_total;
         if (n + 1 > col_cap) {
             col_cap = n + 1;
             own = sc_realloc(own, (size_t)col_cap * sizeof *own);
@@ -172,9 +153,9 @@ int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snaps
     const walls *wl = &s->wl;
     const int64_t N = s->cfg.n_discs;
     const disc_arrays *d = &s->d;
-    const int n_rounds = (int)((N + CK_ROUND_ROWS - 1) / CK_ROUND_ROWS);
+    const int n_rounds = h5par_n_rounds(N);
     int *first, *order;
-    bucket_by_round(d, n_rounds, &first, &order);
+    h5par_bucket_by_round(d->gid, d->n_owned, N, &first, &order);
     spring_scratch sp = spring_scratch_new(&s->nl, d->n_owned);
     int64_t nh_total = 0;
     for (int i = 0; i < d->n_owned; i++) nh_total += neighbor_live_springs(&s->nl, d, i, sp.gid, sp.xi);
@@ -337,14 +318,14 @@ static herr_t read_rows(hid_t ds, hid_t mem_type, int64_t lo, int64_t n, void *b
 
 static int64_t round_rows(int64_t lo, int64_t rows)
 {
-    return rows - lo < CK_ROUND_ROWS ? rows - lo : CK_ROUND_ROWS;
+    return rows - lo < H5PAR_ROUND_ROWS ? rows - lo : H5PAR_ROUND_ROWS;
 }
 
 /* Sees rows [first, first + n) of a dataset as they are read. */
 typedef void (*chunk_fn)(void *ctx, int64_t first, int64_t n, const void *data);
 
 /* Reads a 1-D dataset of exactly `rows` 8-byte elements of the expected
- * class in rounds of CK_ROUND_ROWS, handing each to visit (may be NULL),
+ * class in rounds of H5PAR_ROUND_ROWS, handing each to visit (may be NULL),
  * and checks its finiteness (floats) and checksum, in the order a whole
  * read would find the faults.  0, or -1 after fail(). */
 static int scan_1d(reader *r, hid_t f, const char *name, int is_float, int64_t rows, chunk_fn visit, void *ctx)
@@ -375,7 +356,7 @@ static int scan_1d(reader *r, hid_t f, const char *name, int is_float, int64_t r
     void *buf = sc_malloc((size_t)(round_rows(0, rows) + 1) * 8);
     int64_t sum = 0, non_finite = -1;
     int unreadable = 0;
-    for (int64_t lo = 0; lo < rows; lo += CK_ROUND_ROWS) {
+    for (int64_t lo = 0; lo < rows; lo += H5PAR_ROUND_ROWS) {
         const int64_t n = round_rows(lo, rows);
         if (read_rows(ds, is_float ? H5T_NATIVE_DOUBLE : H5T_NATIVE_INT64, lo, n, buf) < 0) {
             unreadable = 1;
@@ -443,7 +424,7 @@ static void check_history_rows(reader *r, hid_t f, int64_t N, int64_t n_all, int
     int64_t *own = sc_malloc((size_t)round_rows(0, n_hist) * sizeof *own);
     int64_t *par = sc_malloc((size_t)round_rows(0, n_hist) * sizeof *par);
     int64_t prev_o = -1, prev_p = -1;
-    for (int64_t lo = 0; !r->failed && lo < n_hist; lo += CK_ROUND_ROWS) {
+    for (int64_t lo = 0; !r->failed && lo < n_hist; lo += H5PAR_ROUND_ROWS) {
         const int64_t n = round_rows(lo, n_hist);
         if (read_rows(ds_o, H5T_NATIVE_INT64, lo, n, own) < 0 || read_rows(ds_p, H5T_NATIVE_INT64, lo, n, par) < 0) {
             fail(r, "dataset '/history' cannot be read (truncated or corrupt file)");
@@ -597,7 +578,7 @@ static void restore_discs(simulation *s, const checkpoint_data *cd)
     double *v[6];
     for (int c = 0; c < 6; c++) v[c] = sc_malloc((size_t)round_rows(0, cd->n_discs) * sizeof(double));
     char name[32];
-    for (int64_t lo = 0; lo < cd->n_discs; lo += CK_ROUND_ROWS) {
+    for (int64_t lo = 0; lo < cd->n_discs; lo += H5PAR_ROUND_ROWS) {
         const int64_t n = round_rows(lo, cd->n_discs);
         for (int c = 0; c < 6; c++) {
             snprintf(name, sizeof name, "/discs/%s", disc_names[c]);
@@ -630,7 +611,7 @@ static void restore_history(simulation *s, const checkpoint_data *cd)
     double *xi = sc_malloc((size_t)(round_rows(0, nh) + 1) * sizeof *xi);
     for (int pass = 0; pass < 2; pass++) {
         int j = 0, m = 0;
-        for (int64_t lo = 0; lo < nh; lo += CK_ROUND_ROWS) {
+        for (int64_t lo = 0; lo < nh; lo += H5PAR_ROUND_ROWS) {
             const int64_t n = round_rows(lo, nh);
             reread_rows(cd->file, "/history/owner", H5T_NATIVE_INT64, lo, n, own);
             if (pass) {

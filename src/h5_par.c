@@ -75,6 +75,46 @@ int64_t h5par_redistribute(const void *records, int64_t n, size_t rec_size, int6
     return m;
 }
 
+int64_t h5par_redistribute_rows(const void *records, int64_t n, size_t rec_size, int64_t key_lo, int64_t key_hi,
+                                int n_sort, char **out, int64_t *rows_before, int64_t *offset)
+{
+    const int64_t m = h5par_redistribute(records, n, rec_size, key_lo, key_hi, n_sort, out);
+    int64_t round_total = m;
+    par_sum_i64(&round_total, 1);
+    *offset = *rows_before + par_exscan_i64(m);
+    *rows_before += round_total;
+    return m;
+}
+
+int h5par_n_rounds(int64_t n_keys)
+{
+    return (int)((n_keys + H5PAR_ROUND_ROWS - 1) / H5PAR_ROUND_ROWS);
+}
+
+void h5par_round_range(int r, int64_t n_keys, int64_t *lo, int64_t *hi)
+{
+    *lo = (int64_t)r * H5PAR_ROUND_ROWS;
+    *hi = *lo + H5PAR_ROUND_ROWS < n_keys ? *lo + H5PAR_ROUND_ROWS : n_keys;
+}
+
+void h5par_bucket_by_round(const int64_t *keys, int n, int64_t n_keys, int **first, int **order)
+{
+    const int n_rounds = h5par_n_rounds(n_keys);
+    int *f = sc_calloc((size_t)n_rounds + 1, sizeof *f), *o = sc_malloc((size_t)(n + 1) * sizeof *o);
+    for (int i = 0; i < n; i++) {
+        SC_CHECK(keys[i] >= 0 && keys[i] < n_keys, "record key %lld outside [0, %lld)", (long long)keys[i],
+                 (long long)n_keys);
+        f[keys[i] / H5PAR_ROUND_ROWS + 1]++;
+    }
+    for (int r = 0; r < n_rounds; r++) f[r + 1] += f[r];
+    int *pos = sc_malloc((size_t)(n_rounds + 1) * sizeof *pos);
+    memcpy(pos, f, (size_t)n_rounds * sizeof *pos);
+    for (int i = 0; i < n; i++) o[pos[keys[i] / H5PAR_ROUND_ROWS]++] = i;
+    free(pos);
+    *first = f;
+    *order = o;
+}
+
 hid_t h5par_create(const char *path)
 {
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);

@@ -46,33 +46,213 @@ void snapshot_catalog_add(snapshot_catalog *c, int64_t index, double time, int64
     c->n++;
 }
 
-/* Contacts of owned discs with partners of higher id (each pair once, walls
- * last), evaluated at the current positions with the stored springs. */
-static int64_t collect_contacts(simulation *s, contact_record **out)
+/* Contacts of owned disc i with partners of higher id (walls last), evaluated
+ * at the current positions with the stored springs, into out (room for i's
+ * list entries); returns their count. */
+static int disc_contacts(const simulation *s, int i, contact_record *out)
 {
     const disc_arrays *d = &s->d;
     const neighbor_list *nl = &s->nl;
     const contact_params *p = &s->cp;
     const int friction = s->cfg.mu_p > 0 && nl->xi;
-    int64_t n = 0, cap = 1024;
-    contact_record *r = sc_malloc((size_t)cap * sizeof *r);
-    for (int i = 0; i < d->n_owned && i < nl->n_owned; i++) {
-        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
-            int j = nl->idx[k];
-            if (d->gid[j] <= d->gid[i]) continue;
-            double dx = periodic_dx(d->x[j] - d->x[i], s->length_x), dy = d->y[j] - d->y[i];
-            double rs = d->rad[i] + d->rad[j], r2 = dx * dx + dy * dy;
-            if (r2 >= rs * rs) continue;
-            double fn = p->kn * (rs - sqrt(r2)), xi = friction ? nl->xi[k] : 0.0;
-            double cap_xi = friction ? p->mu_p * fn / p->kt : 0.0;
-            int sliding = friction && fabs(xi) >= cap_xi * (1.0 - 1e-9);
-            if (fabs(xi) > cap_xi) xi = copysign(cap_xi, xi);
-            if (n == cap) r = sc_realloc(r, (size_t)(cap *= 2) * sizeof *r);
-            r[n++] = (contact_record){d->gid[i], d->gid[j], fn, -p->kt * xi, sliding};
-        }
+    int n = 0;
+    for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
+        int j = nl->idx[k];
+        if (d->gid[j] <= d->gid[i]) continue;
+        double dx = periodic_dx(d->x[j] - d->x[i], s->length_x), dy = d->y[j] - d->y[i];
+        double rs = d->rad[i] + d->rad[j], r2 = dx * dx + dy * dy;
+        if (r2 >= rs * rs) continue;
+        double fn = p->kn * (rs - sqrt(r2)), xi = friction ? nl->xi[k] : 0.0;
+        double cap_xi = friction ? p->mu_p * fn / p->kt : 0.0;
+        int sliding = friction && fabs(xi) >= cap_xi * (1.0 - 1e-9);
+        if (fabs(xi) > cap_xi) xi = copysign(cap_xi, xi);
+        out[n++] = (contact_record){d->gid[i], d->gid[j], fn, -p->kt * xi, sliding};
     }
-    *out = r;
     return n;
+}
+
+/* Rows go to the file in rounds of H5PAR_ROUND_ROWS ids (h5_par.h): each
+ * round redistributes the records of one id range and writes one hyperslab
+ * of every dataset, so a snapshot holds one round's records, not all the
+ * rank's.  Round r's owned discs: order[first[r] .. first[r + 1]). */
+typedef struct {
+    const simulation *s;
+    int64_t n_total;
+    int n_rounds;
+    int *first, *order;
+    int64_t max_records;     /* room for one round's disc records, whatever the ids */
+    contact_record *scratch; /* one disc's contacts */
+} snapshot_rounds;
+
+/* The records of round [lo, hi): its owned discs, and rank 0 adds the wall
+ * discs in the range.  Returns the count (<= hi - lo for consistent ids). */
+static int64_t round_discs(const snapshot_rounds *sr, int r, int64_t lo, int64_t hi, disc_record *out)
+{
+    const simulation *s = sr->s;
+    const walls *wl = &s->wl;
+    int64_t m = 0;
+    for (int q = sr->first[r]; q < sr->first[r + 1]; q++) {
+        const int i = sr->order[q];
+        out[m++] = (disc_record){s->d.gid[i], periodic_wrap(s->d.x[i], s->length_x), s->d.y[i],
+                                 s->d.vx[i], s->d.vy[i], s->d.w[i], 2.0 * s->d.rad[i], 0};
+    }
+    if (par_rank() == 0)
+        for (int w = 0; w < 2; w++)
+            for (int64_t g = lo > wl->gid0[w] ? lo : wl->gid0[w]; g < hi && g < wl->gid0[w] + wl->n[w]; g++) {
+                const int k = (int)(g - wl->gid0[w]);
+                out[m++] = (disc_record){g, walls_disc_x(wl, w, k), wl->y[w], wl->vx[w], wl->vy[w], 0.0,
+                                         2.0 * wl->rad[w][k], w + 1};
+            }
+    return m;
+}
+
+/* Collective: whether the ids of all records are exactly 0..n_total-1 (each
+ * once), found as a whole gather would (each round's ids, redistributed and
+ * sorted, must be the range); *gathered gets the record count. */
+static int ids_consistent(const snapshot_rounds *sr, int64_t *gathered)
+{
+    disc_record *rec = sc_malloc((size_t)(sr->max_records + 1) * sizeof *rec);
+    int64_t *ids = sc_malloc((size_t)(sr->max_records + 1) * sizeof *ids);
+    int64_t v[2] = {0, 0}; /* inconsistent rounds, records */
+    for (int r = 0; r < sr->n_rounds; r++) {
+        int64_t lo, hi;
+        h5par_round_range(r, sr->n_total, &lo, &hi);
+        const int64_t m = round_discs(sr, r, lo, hi, rec);
+        for (int64_t k = 0; k < m; k++) ids[k] = rec[k].gid;
+        char *buf;
+        const int64_t n = h5par_redistribute(ids, m, sizeof *ids, lo, hi, 1, &buf);
+        const int64_t *got = (const int64_t *)buf, off = lo + par_exscan_i64(n);
+        int ok = 1;
+        for (int64_t k = 0; k < n; k++) ok &= got[k] == off + k;
+        free(buf);
+        v[0] += !ok;
+        v[1] += n;
+    }
+    free(rec);
+    free(ids);
+    par_sum_i64(v, 2);
+    *gathered = v[1];
+    return v[0] == 0 && v[1] == sr->n_total;
+}
+
+static int write_disc_rounds(const snapshot_rounds *sr, hid_t g)
+{
+    const int64_t n_total = sr->n_total;
+    h5par_dataset ds[6];
+    int rc = h5par_dataset_create(&ds[0], g, "gid", H5T_STD_I64LE, n_total, 0);
+    rc |= h5par_dataset_create(&ds[1], g, "position", H5T_IEEE_F64LE, n_total, 2);
+    rc |= h5par_dataset_create(&ds[2], g, "velocity", H5T_IEEE_F64LE, n_total, 2);
+    rc |= h5par_dataset_create(&ds[3], g, "angular_velocity", H5T_IEEE_F64LE, n_total, 0);
+    rc |= h5par_dataset_create(&ds[4], g, "diameter", H5T_IEEE_F64LE, n_total, 0);
+    rc |= h5par_dataset_create(&ds[5], g, "wall", H5T_STD_I8LE, n_total, 0);
+    const size_t cap = H5PAR_ROUND_ROWS + 1;
+    disc_record *mine = sc_malloc(cap * sizeof *mine);
+    int64_t *gid = sc_malloc(cap * sizeof *gid);
+    double *pos = sc_malloc(2 * cap * sizeof *pos), *vel = sc_malloc(2 * cap * sizeof *vel);
+    double *omega = sc_malloc(cap * sizeof *omega), *diam = sc_malloc(cap * sizeof *diam);
+    signed char *wall = sc_malloc(cap);
+    for (int r = 0; r < sr->n_rounds; r++) {
+        int64_t lo, hi;
+        h5par_round_range(r, n_total, &lo, &hi);
+        const int64_t m = round_discs(sr, r, lo, hi, mine);
+        char *buf;
+        const int64_t n = h5par_redistribute(mine, m, sizeof *mine, lo, hi, 1, &buf);
+        const disc_record *rec = (const disc_record *)buf;
+        const int64_t off = lo + par_exscan_i64(n); /* rows are ids (ids_consistent) */
+        for (int64_t i = 0; i < n; i++) {
+            gid[i] = rec[i].gid;
+            pos[2 * i] = rec[i].x;
+            pos[2 * i + 1] = rec[i].y;
+            vel[2 * i] = rec[i].vx;
+            vel[2 * i + 1] = rec[i].vy;
+            omega[i] = rec[i].w;
+            diam[i] = rec[i].diam;
+            wall[i] = (signed char)rec[i].wall;
+        }
+        free(buf);
+        h5par_dataset_write(&ds[0], H5T_NATIVE_INT64, off, n, gid);
+        h5par_dataset_write(&ds[1], H5T_NATIVE_DOUBLE, off, n, pos);
+        h5par_dataset_write(&ds[2], H5T_NATIVE_DOUBLE, off, n, vel);
+        h5par_dataset_write(&ds[3], H5T_NATIVE_DOUBLE, off, n, omega);
+        h5par_dataset_write(&ds[4], H5T_NATIVE_DOUBLE, off, n, diam);
+        h5par_dataset_write(&ds[5], H5T_NATIVE_SCHAR, off, n, wall);
+    }
+    free(mine); free(gid); free(pos); free(vel); free(omega); free(diam); free(wall);
+    rc |= h5par_dataset_close(&ds[0], "1",
+                              "global id: flowing discs 0..N-1, then bottom wall, then top wall (rows sorted by id)");
+    rc |= h5par_dataset_close(&ds[1], "d", "centre (x wrapped into [0, L_x), y)");
+    rc |= h5par_dataset_close(&ds[2], "d P_ext/eta_f", "velocity (vx, vy) during the last step");
+    rc |= h5par_dataset_close(&ds[3], "P_ext/eta_f", "angular velocity, counter-clockwise positive (0 for wall discs)");
+    rc |= h5par_dataset_close(&ds[4], "d", "disc diameter");
+    rc |= h5par_dataset_close(&ds[5], "1", "0: flowing disc, 1: bottom wall disc, 2: top wall disc");
+    return rc;
+}
+
+/* Owned discs whose contacts are written: those the lists cover (a fault
+ * dump may come before the lists hold every owned disc). */
+static int listed(const simulation *s, int i) { return i < s->nl.n_owned; }
+
+/* The contacts of round r's discs into *rec (grown as needed); returns the count. */
+static int64_t round_contacts(const snapshot_rounds *sr, int r, contact_record **rec, int64_t *cap)
+{
+    int64_t n = 0;
+    for (int q = sr->first[r]; q < sr->first[r + 1]; q++)
+        if (listed(sr->s, sr->order[q])) n += disc_contacts(sr->s, sr->order[q], sr->scratch);
+    if (n + 1 > *cap) {
+        *cap = n + 1;
+        *rec = sc_realloc(*rec, (size_t)*cap * sizeof **rec);
+    }
+    int64_t m = 0;
+    for (int q = sr->first[r]; q < sr->first[r + 1]; q++)
+        if (listed(sr->s, sr->order[q])) m += disc_contacts(sr->s, sr->order[q], *rec + m);
+    return m;
+}
+
+static int write_contact_rounds(const snapshot_rounds *sr, hid_t g, int64_t nc_total)
+{
+    h5par_dataset ds[4];
+    int rc = h5par_dataset_create(&ds[0], g, "pairs", H5T_STD_I64LE, nc_total, 2);
+    rc |= h5par_dataset_create(&ds[1], g, "normal_force", H5T_IEEE_F64LE, nc_total, 0);
+    rc |= h5par_dataset_create(&ds[2], g, "tangential_force", H5T_IEEE_F64LE, nc_total, 0);
+    rc |= h5par_dataset_create(&ds[3], g, "sliding", H5T_STD_I8LE, nc_total, 0);
+    contact_record *mine = NULL;
+    int64_t cap = 0, col_cap = 0, base = 0, *pairs = NULL;
+    double *fn = NULL, *ft = NULL;
+    signed char *sl = NULL;
+    for (int r = 0; r < sr->n_rounds; r++) {
+        int64_t lo, hi;
+        h5par_round_range(r, sr->n_total, &lo, &hi);
+        const int64_t m = round_contacts(sr, r, &mine, &cap);
+        contact_record *rec;
+        int64_t off;
+        const int64_t n = h5par_redistribute_rows(mine, m, sizeof *mine, lo, hi, 2, (char **)&rec, &base, &off);
+        if (n + 1 > col_cap) {
+            col_cap = n + 1;
+            pairs = sc_realloc(pairs, 2 * (size_t)col_cap * sizeof *pairs);
+            fn = sc_realloc(fn, (size_t)col_cap * sizeof *fn);
+            ft = sc_realloc(ft, (size_t)col_cap * sizeof *ft);
+            sl = sc_realloc(sl, (size_t)col_cap);
+        }
+        for (int64_t k = 0; k < n; k++) {
+            pairs[2 * k] = rec[k].gi;
+            pairs[2 * k + 1] = rec[k].gj;
+            fn[k] = rec[k].fn;
+            ft[k] = rec[k].ft;
+            sl[k] = (signed char)rec[k].sliding;
+        }
+        free(rec);
+        h5par_dataset_write(&ds[0], H5T_NATIVE_INT64, off, n, pairs);
+        h5par_dataset_write(&ds[1], H5T_NATIVE_DOUBLE, off, n, fn);
+        h5par_dataset_write(&ds[2], H5T_NATIVE_DOUBLE, off, n, ft);
+        h5par_dataset_write(&ds[3], H5T_NATIVE_SCHAR, off, n, sl);
+    }
+    free(mine); free(pairs); free(fn); free(ft); free(sl);
+    rc |= h5par_dataset_close(&ds[0], "1", "global ids (i, j) of discs in contact, i < j, rows sorted by (i, j)");
+    rc |= h5par_dataset_close(&ds[1], "P_ext d", "normal force magnitude k_n delta (repulsive)");
+    rc |= h5par_dataset_close(&ds[2], "P_ext d",
+                              "signed tangential force -k_t xi on i along t = (-n_y, n_x), n from i to j");
+    rc |= h5par_dataset_close(&ds[3], "1", "1 where the spring is at the Coulomb limit k_t |xi| = mu_p k_n delta");
+    return rc;
 }
 
 static void snapshot_path(char *out, size_t n, const char *dir, int64_t index, const char *suffix)
@@ -94,65 +274,36 @@ static int write_snapshot_file(simulation *s, const char *path, const char *tmp,
     const double t = (double)s->step * sc->dt;
     walls_update_images(wl, &s->d); /* idempotent: the next step does the same */
 
-    /* records: owned discs, plus every wall disc from rank 0 */
     const int root = par_rank() == 0;
-    int64_t n_mine = s->d.n_owned + (root ? n_wall : 0);
-    disc_record *mine = sc_malloc((size_t)(n_mine + 1) * sizeof *mine);
-    int64_t m = 0;
-    for (int i = 0; i < s->d.n_owned; i++)
-        mine[m++] = (disc_record){s->d.gid[i], periodic_wrap(s->d.x[i], s->length_x), s->d.y[i],
-                                  s->d.vx[i], s->d.vy[i], s->d.w[i], 2.0 * s->d.rad[i], 0};
-    if (root)
-        for (int w = 0; w < 2; w++)
-            for (int k = 0; k < wl->n[w]; k++)
-                mine[m++] = (disc_record){wl->gid0[w] + k, walls_disc_x(wl, w, k), wl->y[w],
-                                          wl->vx[w], wl->vy[w], 0.0, 2.0 * wl->rad[w][k], w + 1};
-    char *buf;
-    int64_t n = h5par_redistribute(mine, m, sizeof *mine, 0, n_total, 1, &buf);
-    free(mine);
-    const disc_record *rec = (const disc_record *)buf;
-    int64_t offset = par_exscan_i64(n);
-
-    int64_t *gid = sc_malloc((size_t)(n + 1) * sizeof *gid);
-    double *pos = sc_malloc((size_t)(2 * n + 1) * sizeof *pos), *vel = sc_malloc((size_t)(2 * n + 1) * sizeof *vel);
-    double *omega = sc_malloc((size_t)(n + 1) * sizeof *omega), *diam = sc_malloc((size_t)(n + 1) * sizeof *diam);
-    signed char *wall = sc_malloc((size_t)(n + 1));
-    int consistent = 1;
-    for (int64_t i = 0; i < n; i++) {
-        gid[i] = rec[i].gid;
-        consistent &= rec[i].gid == offset + i;
-        pos[2 * i] = rec[i].x;
-        pos[2 * i + 1] = rec[i].y;
-        vel[2 * i] = rec[i].vx;
-        vel[2 * i + 1] = rec[i].vy;
-        omega[i] = rec[i].w;
-        diam[i] = rec[i].diam;
-        wall[i] = (signed char)rec[i].wall;
+    snapshot_rounds sr = {.s = s, .n_total = n_total, .n_rounds = h5par_n_rounds(n_total)};
+    h5par_bucket_by_round(s->d.gid, s->d.n_owned, n_total, &sr.first, &sr.order);
+    int max_owned = 0; /* in one round: the range's size unless ids repeat (a broken state) */
+    for (int r = 0; r < sr.n_rounds; r++)
+        if (sr.first[r + 1] - sr.first[r] > max_owned) max_owned = sr.first[r + 1] - sr.first[r];
+    sr.max_records = max_owned + H5PAR_ROUND_ROWS; /* and the walls in the range */
+    int64_t gathered;
+    if (!ids_consistent(&sr, &gathered)) {
+        free(sr.first);
+        free(sr.order);
+        if (note) {
+            if (root)
+                fprintf(stderr, "shearcell: fault snapshot skipped: %lld of %lld discs gathered, ids not contiguous\n",
+                        (long long)gathered, (long long)n_total);
+            *bytes = 0;
+            *n_contacts = -1;
+            return EXIT_RUNTIME;
+        }
+        SC_CHECK(0, "snapshot: %lld of %lld discs gathered, ids not contiguous", (long long)gathered,
+                 (long long)n_total);
     }
-    free(buf);
-    int64_t check[2] = {!consistent, n};
-    par_sum_i64(check, 2);
-    if (note && (check[0] != 0 || check[1] != n_total)) {
-        if (root)
-            fprintf(stderr, "shearcell: fault snapshot skipped: %lld of %lld discs gathered, ids not contiguous\n",
-                    (long long)check[1], (long long)n_total);
-        free(gid); free(pos); free(vel); free(omega); free(diam); free(wall);
-        *bytes = 0;
-        *n_contacts = -1;
-        return EXIT_RUNTIME;
-    }
-    SC_CHECK(check[0] == 0 && check[1] == n_total, "snapshot: %lld of %lld discs gathered, ids not contiguous",
-             (long long)check[1], (long long)n_total);
-
-    contact_record *crec = NULL;
-    int64_t nc = 0, c_offset = 0, nc_total = -1;
+    int64_t nc_total = -1;
     if (s->cfg.contacts) {
-        contact_record *cl;
-        int64_t ncl = collect_contacts(s, &cl);
-        nc = h5par_redistribute(cl, ncl, sizeof *cl, 0, n_total, 2, (char **)&crec);
-        free(cl);
-        c_offset = par_exscan_i64(nc);
-        nc_total = nc;
+        int max_deg = 1;
+        for (int i = 0; i < s->d.n_owned && listed(s, i); i++)
+            if (s->nl.start[i + 1] - s->nl.start[i] > max_deg) max_deg = s->nl.start[i + 1] - s->nl.start[i];
+        sr.scratch = sc_malloc((size_t)max_deg * sizeof *sr.scratch);
+        nc_total = 0;
+        for (int i = 0; i < s->d.n_owned && listed(s, i); i++) nc_total += disc_contacts(s, i, sr.scratch);
         par_sum_i64(&nc_total, 1);
     }
 
@@ -189,46 +340,16 @@ static int write_snapshot_file(simulation *s, const char *path, const char *tmp,
         h5_attr_int(f, "n_contacts", (long long)nc_total);
         if (note) h5_attr_string(f, "fault", note);
         hid_t g = h5par_group(f, "discs");
-        rc |= h5par_write(g, "gid", H5T_STD_I64LE, H5T_NATIVE_INT64, n_total, 0, offset, n, gid, "1",
-                          "global id: flowing discs 0..N-1, then bottom wall, then top wall (rows sorted by id)");
-        rc |= h5par_write(g, "position", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n_total, 2, offset, n, pos, "d",
-                          "centre (x wrapped into [0, L_x), y)");
-        rc |= h5par_write(g, "velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n_total, 2, offset, n, vel,
-                          "d P_ext/eta_f", "velocity (vx, vy) during the last step");
-        rc |= h5par_write(g, "angular_velocity", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n_total, 0, offset, n,
-                          omega, "P_ext/eta_f", "angular velocity, counter-clockwise positive (0 for wall discs)");
-        rc |= h5par_write(g, "diameter", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, n_total, 0, offset, n, diam, "d",
-                          "disc diameter");
-        rc |= h5par_write(g, "wall", H5T_STD_I8LE, H5T_NATIVE_SCHAR, n_total, 0, offset, n, wall, "1",
-                          "0: flowing disc, 1: bottom wall disc, 2: top wall disc");
+        rc |= write_disc_rounds(&sr, g);
         H5Gclose(g);
         if (s->cfg.contacts) {
-            int64_t *pairs = sc_malloc((size_t)(2 * nc + 1) * sizeof *pairs);
-            double *fn = sc_malloc((size_t)(nc + 1) * sizeof *fn), *ft = sc_malloc((size_t)(nc + 1) * sizeof *ft);
-            signed char *sl = sc_malloc((size_t)nc + 1);
-            for (int64_t k = 0; k < nc; k++) {
-                pairs[2 * k] = crec[k].gi;
-                pairs[2 * k + 1] = crec[k].gj;
-                fn[k] = crec[k].fn;
-                ft[k] = crec[k].ft;
-                sl[k] = (signed char)crec[k].sliding;
-            }
-            hid_t cg = h5par_group(f, "contacts");
-            rc |= h5par_write(cg, "pairs", H5T_STD_I64LE, H5T_NATIVE_INT64, nc_total, 2, c_offset, nc, pairs,
-                              "1", "global ids (i, j) of discs in contact, i < j, rows sorted by (i, j)");
-            rc |= h5par_write(cg, "normal_force", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, nc_total, 0, c_offset, nc,
-                              fn, "P_ext d", "normal force magnitude k_n delta (repulsive)");
-            rc |= h5par_write(cg, "tangential_force", H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, nc_total, 0, c_offset,
-                              nc, ft, "P_ext d", "signed tangential force -k_t xi on i along t = (-n_y, n_x), n from i to j");
-            rc |= h5par_write(cg, "sliding", H5T_STD_I8LE, H5T_NATIVE_SCHAR, nc_total, 0, c_offset, nc, sl, "1",
-                              "1 where the spring is at the Coulomb limit k_t |xi| = mu_p k_n delta");
-            H5Gclose(cg);
-            free(pairs); free(fn); free(ft); free(sl);
+            g = h5par_group(f, "contacts");
+            rc |= write_contact_rounds(&sr, g, nc_total);
+            H5Gclose(g);
         }
         rc |= h5par_close_commit(f, tmp, path, 0);
     }
-    free(crec);
-    free(gid); free(pos); free(vel); free(omega); free(diam); free(wall);
+    free(sr.first); free(sr.order); free(sr.scratch);
     *bytes = (double)n_total * (8 + 16 + 16 + 8 + 8 + 1) + (nc_total > 0 ? (double)nc_total * (16 + 8 + 8 + 1) : 0);
     *n_contacts = nc_total;
     if (rc) {
