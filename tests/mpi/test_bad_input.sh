@@ -28,7 +28,7 @@ grep -qF "system.length_x = '16x' is not a number" "$TMP/e2" || fail "malformed 
 grep -qF "shear.mode = 'sideways' is not allowed (allowed: steady | oscillatory)" "$TMP/e2" || fail "bad enum not reported"
 
 # too many ranks for the channel: refused before any work
-expect_rc 2 "$TMP/e3" "${MPIRUN[@]}" -np 4 "$BIN" --set system.length_x=5 --set system.n_discs=300 --set output.dir="$out"
+expect_rc 2 "$TMP/e3" "${MPIRUN[@]}" -np 4 "$BIN" --set system.length_x=4 --set system.n_discs=300 --set output.dir="$out"
 grep -q "narrower than the interaction range plus skin" "$TMP/e3" || { cat "$TMP/e3"; fail "too many ranks not reported"; }
 [[ ! -e "$out" ]] || fail "a refused run created $out"
 
