@@ -246,9 +246,14 @@ static inline void stepping_two_pairs(const pair_ctx *c, int p, int mirrored, __
 #endif
 
 /* Pass 1 over pairs [p0, p1).  Returns the number of contacts; the largest
- * overlap goes into *dmax (a max: order-free). */
-static int64_t stepping_pairs(const pair_ctx *c, int p0, int p1, int mirrored, double *dmax)
+ * overlap goes into *dmax (a max: order-free).  Inlined into each call with
+ * its own `mirrored` constant, and c taken by value: gcc then keeps the
+ * array bases and parameters in registers instead of reloading them from
+ * memory that a spring store might alias. */
+static inline __attribute__((always_inline)) int64_t stepping_pairs(const pair_ctx cv, int p0, int p1,
+                                                                   int mirrored, double *dmax)
 {
+    const pair_ctx *c = &cv;
     int64_t n_on = 0;
     int q = p0;
 #ifdef __SSE4_1__
@@ -278,49 +283,54 @@ static double stepping_all_pairs(const disc_arrays *d, neighbor_list *nl, const 
         .L = p->length_x, .inv_L = 1.0 / p->length_x, .kn = p->kn, .kt = p->kt, .dt = p->dt,
         .mu_over_kt = p->mu_p / p->kt};
     double dmax = 0;
-    *n_contacts += 2 * stepping_pairs(&c, 0, nl->n_mirrored, 1, &dmax);
-    *n_contacts += stepping_pairs(&c, nl->n_mirrored, nl->n_pairs, 0, &dmax);
+    *n_contacts += 2 * stepping_pairs(c, 0, nl->n_mirrored, 1, &dmax);
+    *n_contacts += stepping_pairs(c, nl->n_mirrored, nl->n_pairs, 0, &dmax);
     return dmax;
 }
 
-/* Pass 2: disc i's sums over its entries in list order (a mirror entry adds
- * -f: the pair's force on j), then its wall partners. */
+/* Pass 2: each disc's sums over its entries in list order (a mirror entry
+ * adds -f: the pair's force on j), then its wall partners. */
 static void disc_sums_stepping(disc_arrays *d, neighbor_list *nl, const contact_params *p,
-                               contact_result *res, int i, int check_overlaps)
+                               contact_result *res, int check_overlaps)
 {
-    const int *restrict ep = nl->entry_pair;
+    const int *restrict ep = nl->entry_pair, *restrict start = nl->start, *restrict wall_start = nl->wall_start;
     const double *restrict fxy = nl->pair_f, *restrict pft = fxy + 2 * (size_t)nl->cap_pairs;
-    const int k0 = nl->start[i], kw = nl->wall_start[i], k1 = nl->start[i + 1];
-    const double a = d->rad[i];
-    double f[3] = {0, 0, 0};
 #ifdef __SSE4_1__
     const __m128d flip[2] = {_mm_setzero_pd(), _mm_set1_pd(-0.0)};
-    __m128d sum = _mm_setzero_pd(); /* (fx, fy): each lane adds in list order */
-    for (int k = k0; k < kw; k++) {
-        const int e = ep[k], q = e >> 1;
-        sum = _mm_add_pd(sum, _mm_xor_pd(_mm_loadu_pd(fxy + 2 * q), flip[e & 1]));
-        f[2] += a * pft[q];
-    }
-    f[0] = _mm_cvtsd_f64(sum);
-    f[1] = _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum));
-#else
-    for (int k = k0; k < kw; k++) {
-        const int e = ep[k], q = e >> 1;
-        const double s = e & 1 ? -1.0 : 1.0; /* exact */
-        f[0] += s * fxy[2 * q];
-        f[1] += s * fxy[2 * q + 1];
-        f[2] += a * pft[q];
-    }
 #endif
-    if (check_overlaps) /* name the contacts (rare: the run stops) */
+    for (int i = 0; i < d->n_owned; i++) {
+        const int k0 = start[i], kw = wall_start[i], k1 = start[i + 1];
+        const double a = d->rad[i];
+        double f[3] = {0, 0, 0};
+#ifdef __SSE4_1__
+        __m128d sum = _mm_setzero_pd(); /* (fx, fy): each lane adds in list order */
+#pragma GCC unroll 2
         for (int k = k0; k < kw; k++) {
-            int j = nl->idx[k];
-            double dx = periodic_dx(d->x[j] - d->x[i], p->length_x), dy = d->y[j] - d->y[i];
-            double rs = a + d->rad[j], delta = rs - sqrt(dx * dx + dy * dy);
-            if (dx * dx + dy * dy < rs * rs && delta > p->max_overlap) record_fault(res, 1, d->gid[i], delta);
+            const int e = ep[k], q = e >> 1;
+            sum = _mm_add_pd(sum, _mm_xor_pd(_mm_loadu_pd(fxy + 2 * q), flip[e & 1]));
+            f[2] += a * pft[q];
         }
-    if (kw < k1) entries_scalar(d, nl, p, NULL, res, i, kw, k1, f); /* the wall partners */
-    store_disc(d, res, i, f);
+        f[0] = _mm_cvtsd_f64(sum);
+        f[1] = _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum));
+#else
+        for (int k = k0; k < kw; k++) {
+            const int e = ep[k], q = e >> 1;
+            const double s = e & 1 ? -1.0 : 1.0; /* exact */
+            f[0] += s * fxy[2 * q];
+            f[1] += s * fxy[2 * q + 1];
+            f[2] += a * pft[q];
+        }
+#endif
+        if (check_overlaps) /* name the contacts (rare: the run stops) */
+            for (int k = k0; k < kw; k++) {
+                int j = nl->idx[k];
+                double dx = periodic_dx(d->x[j] - d->x[i], p->length_x), dy = d->y[j] - d->y[i];
+                double rs = a + d->rad[j], delta = rs - sqrt(dx * dx + dy * dy);
+                if (dx * dx + dy * dy < rs * rs && delta > p->max_overlap) record_fault(res, 1, d->gid[i], delta);
+            }
+        if (kw < k1) entries_scalar(d, nl, p, NULL, res, i, kw, k1, f); /* the wall partners */
+        store_disc(d, res, i, f);
+    }
 }
 
 void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
@@ -334,7 +344,7 @@ void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
         const double dmax = stepping_all_pairs(d, nl, &P, &res->n_contacts);
         if (dmax > res->max_overlap) res->max_overlap = dmax;
         const int check_overlaps = dmax > P.max_overlap;
-        for (int i = 0; i < d->n_owned; i++) disc_sums_stepping(d, nl, &P, res, i, check_overlaps);
+        disc_sums_stepping(d, nl, &P, res, check_overlaps);
     } else
         for (int i = 0; i < d->n_owned; i++) {
             double f[3] = {0, 0, 0};
