@@ -11,7 +11,9 @@ KILLS=${RELIABILITY_KILLS:-20}
 RANDOM=${RELIABILITY_SEED:-12345}
 CASE=("${SMALL[@]}" --set shear.mode=steady --set shear.J=0.05 --set contact.mu_p=0.4
       --set run.pre_strain=0.02 --set run.sample_strain=0.005 --set output.snapshot_strain=0.05
-      --set run.strain=2.5)
+      --set run.strain=8)
+# 8 strain: long enough that KILLS random kills find it running (with 2.5 the
+# faster kernel of session 4 finished it after 12 kills on the 2-core machine)
 rank_pids() { pgrep -f -- "$1( |/|$)" | while read -r p; do
     [[ $(cat /proc/"$p"/comm 2>/dev/null) == shearcell ]] && echo "$p"; done; }
 ck_step() { "$PY" -c 'import h5py,sys; print(int(h5py.File(sys.argv[1],"r").attrs["step"]))' "$1"; }
@@ -25,7 +27,7 @@ last=$(ck_step "$TMP/k/checkpoint.h5")
 resumed=0 killed=0
 for i in $(seq 1 "$KILLS"); do
     np=$((1 + RANDOM % 2))
-    "${MPIRUN[@]}" -np $np "$BIN" --restart "$TMP/k/checkpoint.h5" --set run.strain=2.5 \
+    "${MPIRUN[@]}" -np $np "$BIN" --restart "$TMP/k/checkpoint.h5" --set run.strain=8 \
         --set output.checkpoint_minutes=1e-9 > "$TMP/k$i.log" 2>&1 &
     job=$!
     # a random moment between 0.2 and 1.1 s after the start (reading, restoring, stepping, writing)
@@ -43,7 +45,7 @@ for i in $(seq 1 "$KILLS"); do
     # the run may have finished before the kill: then the loop has nothing left to kill
     grep -q "^wrote " "$TMP/k$i.log" && { echo "run completed before kill $i"; break; }
 done
-"${MPIRUN[@]}" -np 2 "$BIN" --restart "$TMP/k/checkpoint.h5" --set run.strain=2.5 > "$TMP/kend.log" 2>&1 \
+"${MPIRUN[@]}" -np 2 "$BIN" --restart "$TMP/k/checkpoint.h5" --set run.strain=8 > "$TMP/kend.log" 2>&1 \
     || { cat "$TMP/kend.log"; fail "final restart"; }
 "$PY" "$ROOT/tests/mpi/h5_equal.py" "$TMP/full/timeseries.h5" "$TMP/k/timeseries.h5" --min-rows 100 \
     || fail "time series after $killed kills differs from the uninterrupted run"
