@@ -195,16 +195,17 @@ static int listed(const simulation *s, int i) { return i < s->nl.n_owned; }
 /* The contacts of round r's discs into *rec (grown as needed); returns the count. */
 static int64_t round_contacts(const snapshot_rounds *sr, int r, contact_record **rec, int64_t *cap)
 {
-    int64_t n = 0;
-    for (int q = sr->first[r]; q < sr->first[r + 1]; q++)
-        if (listed(sr->s, sr->order[q])) n += disc_contacts(sr->s, sr->order[q], sr->scratch);
-    if (n + 1 > *cap) {
-        *cap = n + 1;
-        *rec = sc_realloc(*rec, (size_t)*cap * sizeof **rec);
-    }
     int64_t m = 0;
-    for (int q = sr->first[r]; q < sr->first[r + 1]; q++)
-        if (listed(sr->s, sr->order[q])) m += disc_contacts(sr->s, sr->order[q], *rec + m);
+    for (int q = sr->first[r]; q < sr->first[r + 1]; q++) {
+        if (!listed(sr->s, sr->order[q])) continue;
+        const int c = disc_contacts(sr->s, sr->order[q], sr->scratch); /* each disc's contacts once */
+        if (m + c + 1 > *cap) {
+            *cap = 2 * (m + c) + 1;
+            *rec = sc_realloc(*rec, (size_t)*cap * sizeof **rec);
+        }
+        memcpy(*rec + m, sr->scratch, (size_t)c * sizeof **rec);
+        m += c;
+    }
     return m;
 }
 
