@@ -267,13 +267,15 @@ static void displacement_since_build(const simulation *s, double *d_abs, double 
     *d_nonaffine = sqrt(e2);
 }
 
-/* A step longer than this is a runaway.  It is not what keeps the lists
- * valid (the rebuild trigger checks the positions after every step,
- * whatever the step's length), so a small skin, which only makes the lists
- * shorter, does not tighten it below half the former default skin 0.15. */
+/* A step longer than this is a runaway: half the skin, but at least
+ * RUNAWAY_STEP_MIN.  It is not what keeps the lists valid (the rebuild
+ * trigger checks the positions after every step, whatever the step's
+ * length), so a small skin, which only makes the lists shorter, does not
+ * tighten it below half the former default skin 0.15. */
+#define RUNAWAY_STEP_MIN 0.075 /* d */
 static double runaway_step(const sc_config *c)
 {
-    return 0.5 * fmax(c->skin, 0.15);
+    return fmax(0.5 * c->skin, RUNAWAY_STEP_MIN);
 }
 
 static const char *fault_name(int kind)
