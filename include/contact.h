@@ -11,6 +11,7 @@
 #include <stdint.h>
 
 #include "discs.h"
+#include "integrate.h"
 #include "measure.h"
 #include "neighbor.h"
 
@@ -51,6 +52,22 @@ int contact_pair(const contact_params *p, double dx, double dy, double ai, doubl
  * faults into res; bulk sums into sample when it is not NULL. */
 void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
                     sample_accum *sample, contact_result *res);
+
+/* A stepping step of scheme 1 in one sweep over the discs: the forces of
+ * contact_forces on a step that does not sample (the stepping kernel), each
+ * block of discs moved (integrate_overdamped_range) as soon as its sums are
+ * done, and the rebuild trigger's displacements measured on the way: the
+ * same bits as contact_forces, integrate_overdamped and the trigger's scan
+ * in turn. */
+typedef struct {
+    overdamped_params op;
+    double affine[5];        /* the walls' affine map since the build (neighbor_departure) */
+    integrate_result result; /* out: faults of the move */
+    double a2, e2;           /* out: largest squared displacement and departure since the build */
+} contact_move;
+
+void contact_forces_and_move(disc_arrays *d, neighbor_list *nl, const contact_params *p,
+                             contact_move *move, contact_result *res);
 
 /* O(N^2) reference for tests: forces on owned discs from every local entry,
  * without history (fresh springs, xi = v_t dt). */

@@ -28,6 +28,13 @@ typedef struct {
 } integrate_result;
 
 void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res);
+/* The same move for owned discs [i0, i1) only, without naming the faults:
+ * returns whether one of them is a fault (integrate_name_faults names it).
+ * The stepping kernel moves each block of discs as soon as its forces are
+ * summed (contact.c). */
+int integrate_overdamped_range(disc_arrays *d, const overdamped_params *p, int i0, int i1);
+/* Names the discs whose move was a fault (rare: the run stops). */
+void integrate_name_faults(const disc_arrays *d, const overdamped_params *p, integrate_result *res);
 
 /* Fault of one disc's move by (sx, sy) to (x, y), 0 if none; shared by both schemes. */
 static inline int integrate_move_fault(double max_step, double y_min, double y_max, double sx,

@@ -21,16 +21,25 @@ typedef struct {
     int last_entries; /* entries of the last build: the next one is sized from it */
     int with_history;
     /* The half list of the stepping kernel (NULL entry_pair until made from
-     * the current lists by neighbor_build_pairs): each pair
-     * once (a pair of owned discs from its lower local index, a pair with a
-     * ghost from its owned side), wall partners left out.  Pairs
-     * [0, n_mirrored) have a mirror entry in the partner's list; the rest
-     * (partners that are ghosts) do not. */
-    int n_pairs, n_mirrored, cap_pairs;
+     * the current lists by neighbor_build_pairs): each pair once (a pair of
+     * owned discs from its lower local index, a pair with a ghost from its
+     * owned side), wall partners left out.  The owned discs are cut into
+     * blocks of block_discs; block b's pairs are [block_pair[b],
+     * block_pair[b + 1]), the first block_single[b] - block_pair[b] of them
+     * with a mirror entry in the partner's list, the rest (partners that are
+     * ghosts) without.  The kernel evaluates a block's pairs, then sums (and
+     * moves) the block's discs, so a pair's force is needed only while it
+     * is recent: the forces live in a ring of n_slots pairs that stays in
+     * the cache, block b's at slots block_slot[b] + (p - block_pair[b])
+     * (a block never wraps; the ring is long enough that no slot is reused
+     * before the last block that reads it). */
+    int n_pairs, cap_pairs, n_blocks, block_discs, n_slots;
+    int *block_pair, *block_single, *block_slot; /* n_blocks + 1 each */
     int *pair_i, *pair_j;  /* local indices, i owned */
-    int *pair_k, *pair_m;  /* spring slots: i's entry; j's mirror entry (-1 past n_mirrored) */
-    double *pair_f;        /* 3 x cap_pairs: (fx, fy) on i per pair (0 out of contact), then ft */
-    int *entry_pair;       /* per entry: pair << 1, | 1 on the mirror side */
+    int *pair_k, *pair_m;  /* spring slots: i's entry; j's mirror entry (-1 without) */
+    double *pair_f;        /* 3 x n_slots: (fx, fy) on i per pair (0 out of contact), then ft */
+    double *pair_delta;    /* n_slots overlaps, made only to name the discs of an overlap fault */
+    int *entry_pair;       /* per entry: the pair's ring slot << 1, | 1 on the mirror side */
     int *wall_start;       /* per owned disc: its first wall entry */
     /* cell grid scratch, reused from build to build */
     int *cell_start, *cell_items;
@@ -63,6 +72,11 @@ void neighbor_free(neighbor_list *nl);
  * hist (aligned with owned discs; may be NULL). */
 void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid *grid,
                     const contact_history *hist);
+/* Discs per block of the half list (see neighbor_list): the pairs of 512
+ * dense discs (~1800) and their forces, 43 kB, stay in L2 (measured:
+ * 128, 256, 512, 1024 and 2048 within 4 %, 512 among the fastest at
+ * N = 1024 and 262144; docs/performance.md). */
+#define NEIGHBOR_BLOCK_DISCS 512
 /* The half list of the current lists; wall images are the local entries
  * from first_wall on.  Freed by the next build or by neighbor_release_pairs. */
 void neighbor_build_pairs(neighbor_list *nl, int first_wall);
@@ -82,6 +96,14 @@ void neighbor_extract_history(const neighbor_list *nl, const disc_arrays *d,
  * gid and xi, which hold nl->start[i + 1] - nl->start[i] entries; returns
  * their count.  Lets a writer visit the springs without a copy of them all. */
 int neighbor_live_springs(const neighbor_list *nl, const disc_arrays *d, int i, int64_t *gid, double *xi);
+
+/* The rebuild trigger's measures of discs 0..n-1 (see sim.c): the largest
+ * squared displacement since the build (*a2) and the largest squared
+ * departure from the affine map y0, bx, by, gx, gy of the walls'
+ * displacement (*e2).  A max: the same for any split of the range. */
+void neighbor_largest_departure(int n, const double affine[5], const double *restrict x,
+                                const double *restrict y, const double *restrict x_build,
+                                const double *restrict y_build, double *a2_out, double *e2_out);
 
 void history_init(contact_history *h);
 void history_free(contact_history *h);

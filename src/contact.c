@@ -4,6 +4,7 @@
 #include <math.h>
 #include <string.h>
 
+#include "error.h"
 #include "fixedpoint.h"
 #include "geometry.h"
 
@@ -133,20 +134,23 @@ static inline void store_disc(disc_arrays *d, contact_result *res, int i, const 
  * get the same value.  Pass 2 sums each disc's entries in its list's
  * partner-id order, as the sampling loop does: the same bits (tested).  Wall
  * partners close each list and go through the scalar path, which also adds
- * their force to the walls' fixed-point sums. */
+ * their force to the walls' fixed-point sums.  Both passes run block by
+ * block (stepping_kernel below). */
 
 typedef struct {
     const double *restrict X, *restrict Y, *restrict R, *restrict VX, *restrict VY, *restrict W;
     const int *restrict pi, *restrict pj, *restrict pk, *restrict pm;
     double *restrict xi; /* NULL when frictionless */
-    double *restrict fxy, *restrict ft; /* per pair: (fx, fy) on i, f_t */
+    double *restrict fxy, *restrict ft; /* per pair of the block, from the block's first ring slot: (fx, fy) on i, f_t */
+    int p0;                             /* the block's first pair */
     double L, inv_L, kn, kt, dt, mu_over_kt;
 } pair_ctx;
 
 /* Pair p (the reference arithmetic; the two-pair step below performs the
  * same operations in the same order, lane by lane).  `mirrored`: the pair
  * has a spring copy in j's list too (a constant: the half list puts these
- * pairs first).  Returns the overlap (0 out of contact); counts a contact. */
+ * pairs first in each block).  Returns the overlap (0 out of contact);
+ * counts a contact. */
 static inline double stepping_pair(const pair_ctx *c, int p, int mirrored, int64_t *n_on)
 {
     const int i = c->pi[p], j = c->pj[p];
@@ -175,9 +179,10 @@ static inline double stepping_pair(const pair_ctx *c, int p, int mirrored, int64
         fxk += ft * tx;
         fyk += ft * ty;
     }
-    c->fxy[2 * p] = fxk * on;
-    c->fxy[2 * p + 1] = fyk * on;
-    c->ft[p] = ft;
+    const int slot = p - c->p0;
+    c->fxy[2 * slot] = fxk * on;
+    c->fxy[2 * slot + 1] = fyk * on;
+    c->ft[slot] = ft;
     *n_on += touching;
     return delta * on;
 }
@@ -237,9 +242,10 @@ static inline void stepping_two_pairs(const pair_ctx *c, int p, int mirrored, __
     }
     fxk = _mm_mul_pd(fxk, on);
     fyk = _mm_mul_pd(fyk, on);
-    _mm_storeu_pd(c->fxy + 2 * p, _mm_unpacklo_pd(fxk, fyk));
-    _mm_storeu_pd(c->fxy + 2 * p + 2, _mm_unpackhi_pd(fxk, fyk));
-    _mm_storeu_pd(c->ft + p, ft);
+    const int slot = p - c->p0;
+    _mm_storeu_pd(c->fxy + 2 * slot, _mm_unpacklo_pd(fxk, fyk));
+    _mm_storeu_pd(c->fxy + 2 * slot + 2, _mm_unpackhi_pd(fxk, fyk));
+    _mm_storeu_pd(c->ft + slot, ft);
     *n_on = _mm_sub_epi64(*n_on, _mm_castpd_si128(touching));
     *dmax = _mm_max_pd(_mm_mul_pd(delta, on), *dmax);
 }
@@ -271,34 +277,54 @@ static inline __attribute__((always_inline)) int64_t stepping_pairs(const pair_c
     return n_on;
 }
 
-/* Pass 1: every pair once; a mirrored pair's contact counts for both discs. */
-static double stepping_all_pairs(const disc_arrays *d, neighbor_list *nl, const contact_params *p,
-                                 int64_t *n_contacts)
+/* Pass 1 over block b's pairs; a mirrored pair's contact counts for both
+ * discs.  Returns the block's largest overlap.  Not inlined: pass 1 needs
+ * every register, and its own function gets them. */
+static __attribute__((noinline)) double stepping_block_pairs(const pair_ctx *cp, const neighbor_list *nl,
+                                                             int b, int64_t *n_contacts)
 {
-    const pair_ctx c = {
-        .X = d->x, .Y = d->y, .R = d->rad, .VX = d->vx, .VY = d->vy, .W = d->w,
-        .pi = nl->pair_i, .pj = nl->pair_j, .pk = nl->pair_k, .pm = nl->pair_m,
-        .xi = p->friction ? nl->xi : NULL,
-        .fxy = nl->pair_f, .ft = nl->pair_f + 2 * (size_t)nl->cap_pairs,
-        .L = p->length_x, .inv_L = 1.0 / p->length_x, .kn = p->kn, .kt = p->kt, .dt = p->dt,
-        .mu_over_kt = p->mu_p / p->kt};
+    pair_ctx c = *cp;
+    c.p0 = nl->block_pair[b];
+    c.fxy += 2 * (size_t)nl->block_slot[b];
+    c.ft += nl->block_slot[b];
     double dmax = 0;
-    *n_contacts += 2 * stepping_pairs(c, 0, nl->n_mirrored, 1, &dmax);
-    *n_contacts += stepping_pairs(c, nl->n_mirrored, nl->n_pairs, 0, &dmax);
+    *n_contacts += 2 * stepping_pairs(c, nl->block_pair[b], nl->block_single[b], 1, &dmax);
+    *n_contacts += stepping_pairs(c, nl->block_single[b], nl->block_pair[b + 1], 0, &dmax);
     return dmax;
 }
 
-/* Pass 2: each disc's sums over its entries in list order (a mirror entry
- * adds -f: the pair's force on j), then its wall partners. */
-static void disc_sums_stepping(disc_arrays *d, neighbor_list *nl, const contact_params *p,
-                               contact_result *res, int check_overlaps)
+/* The overlaps of block b's pairs into the ring pair_delta, once a block
+ * has an overlap fault: pass 2 then names the discs of each contact beyond
+ * safety.max_overlap in its own order (the partners of earlier blocks may
+ * have moved, so it cannot measure them).  Pairs of the blocks before the
+ * first such block read 0: their overlaps were below the limit. */
+static void block_overlaps(const disc_arrays *d, neighbor_list *nl, const contact_params *p, int b,
+                           int *naming)
+{
+    if (!nl->pair_delta) nl->pair_delta = sc_realloc(NULL, (size_t)nl->n_slots * sizeof(double));
+    if (!*naming) memset(nl->pair_delta, 0, (size_t)nl->n_slots * sizeof(double));
+    *naming = 1;
+    for (int q = nl->block_pair[b]; q < nl->block_pair[b + 1]; q++) {
+        const int i = nl->pair_i[q], j = nl->pair_j[q];
+        const double dx = periodic_dx(d->x[j] - d->x[i], p->length_x), dy = d->y[j] - d->y[i];
+        const double rs = d->rad[i] + d->rad[j], r2 = dx * dx + dy * dy;
+        nl->pair_delta[nl->block_slot[b] + (q - nl->block_pair[b])] = r2 < rs * rs ? rs - sqrt(r2) : 0.0;
+    }
+}
+
+/* Pass 2 for owned discs [i0, i1): each disc's sums over its entries in list
+ * order (a mirror entry adds -f: the pair's force on j), then its wall
+ * partners, into d->fx, fy, tq. */
+static __attribute__((noinline)) void disc_sums_stepping(disc_arrays *d, neighbor_list *nl,
+                                                        const contact_params *p, int i0, int i1,
+                                                        int naming, contact_result *res)
 {
     const int *restrict ep = nl->entry_pair, *restrict start = nl->start, *restrict wall_start = nl->wall_start;
-    const double *restrict fxy = nl->pair_f, *restrict pft = fxy + 2 * (size_t)nl->cap_pairs;
+    const double *restrict fxy = nl->pair_f, *restrict pft = fxy + 2 * (size_t)nl->n_slots;
 #ifdef __SSE4_1__
     const __m128d flip[2] = {_mm_setzero_pd(), _mm_set1_pd(-0.0)};
 #endif
-    for (int i = 0; i < d->n_owned; i++) {
+    for (int i = i0; i < i1; i++) {
         const int k0 = start[i], kw = wall_start[i], k1 = start[i + 1];
         const double a = d->rad[i];
         double f[3] = {0, 0, 0};
@@ -321,15 +347,58 @@ static void disc_sums_stepping(disc_arrays *d, neighbor_list *nl, const contact_
             f[2] += a * pft[q];
         }
 #endif
-        if (check_overlaps) /* name the contacts (rare: the run stops) */
+        if (naming) /* the contacts beyond the limit (rare: the run stops) */
             for (int k = k0; k < kw; k++) {
-                int j = nl->idx[k];
-                double dx = periodic_dx(d->x[j] - d->x[i], p->length_x), dy = d->y[j] - d->y[i];
-                double rs = a + d->rad[j], delta = rs - sqrt(dx * dx + dy * dy);
-                if (dx * dx + dy * dy < rs * rs && delta > p->max_overlap) record_fault(res, 1, d->gid[i], delta);
+                const double delta = nl->pair_delta[ep[k] >> 1];
+                if (delta > p->max_overlap) record_fault(res, 1, d->gid[i], delta);
             }
         if (kw < k1) entries_scalar(d, nl, p, NULL, res, i, kw, k1, f); /* the wall partners */
         store_disc(d, res, i, f);
+    }
+}
+
+/* The stepping kernel, block by block: a block's pairs (pass 1), then its
+ * discs' sums (pass 2), and with a move the block's discs moved at once.  A
+ * block's discs read pairs of that block and of recent ones only
+ * (neighbor.h), so the pair forces live in a ring in the cache; every pair
+ * that involves a disc belongs to its block or to an earlier one, so the
+ * disc can move as soon as its block is summed, while its forces and
+ * positions are still in the cache (one pass over the disc arrays per step
+ * instead of three). */
+static inline __attribute__((always_inline)) void stepping_kernel(disc_arrays *d, neighbor_list *nl,
+                                                                 const contact_params *p, contact_move *move,
+                                                                 contact_result *res)
+{
+    /* made after the rebuild has freed its history and grid: a lower peak */
+    if (!nl->entry_pair) neighbor_build_pairs(nl, d->n_owned + d->n_ghost);
+    const pair_ctx c = {
+        .X = d->x, .Y = d->y, .R = d->rad, .VX = d->vx, .VY = d->vy, .W = d->w,
+        .pi = nl->pair_i, .pj = nl->pair_j, .pk = nl->pair_k, .pm = nl->pair_m,
+        .xi = p->friction ? nl->xi : NULL,
+        .fxy = nl->pair_f, .ft = nl->pair_f + 2 * (size_t)nl->n_slots,
+        .L = p->length_x, .inv_L = 1.0 / p->length_x, .kn = p->kn, .kt = p->kt, .dt = p->dt,
+        .mu_over_kt = p->mu_p / p->kt};
+    int naming = 0, bad = 0;
+    double a2 = 0, e2 = 0;
+    for (int b = 0; b < nl->n_blocks; b++) {
+        const double dmax = stepping_block_pairs(&c, nl, b, &res->n_contacts);
+        if (dmax > res->max_overlap) res->max_overlap = dmax;
+        if (dmax > p->max_overlap || naming) block_overlaps(d, nl, p, b, &naming);
+        const int i0 = b * nl->block_discs, i1 = i0 + nl->block_discs < d->n_owned ? i0 + nl->block_discs : d->n_owned;
+        disc_sums_stepping(d, nl, p, i0, i1, naming, res);
+        if (!move) continue;
+        bad |= integrate_overdamped_range(d, &move->op, i0, i1);
+        double ab, eb;
+        neighbor_largest_departure(i1 - i0, move->affine, d->x + i0, d->y + i0, d->x_build + i0,
+                                   d->y_build + i0, &ab, &eb);
+        a2 = ab > a2 ? ab : a2;
+        e2 = eb > e2 ? eb : e2;
+    }
+    if (move) {
+        move->a2 = a2;
+        move->e2 = e2;
+        move->result.n_faults = 0;
+        if (bad) integrate_name_faults(d, &move->op, &move->result);
     }
 }
 
@@ -338,19 +407,22 @@ void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
 {
     memset(res, 0, sizeof *res);
     const contact_params P = *p; /* a local copy: no aliasing with the arrays written below */
-    if (!sample && P.branch_free) {
-        /* made after the rebuild has freed its history and grid: a lower peak */
-        if (!nl->entry_pair) neighbor_build_pairs(nl, d->n_owned + d->n_ghost);
-        const double dmax = stepping_all_pairs(d, nl, &P, &res->n_contacts);
-        if (dmax > res->max_overlap) res->max_overlap = dmax;
-        const int check_overlaps = dmax > P.max_overlap;
-        disc_sums_stepping(d, nl, &P, res, check_overlaps);
-    } else
+    if (!sample && P.branch_free)
+        stepping_kernel(d, nl, &P, NULL, res);
+    else
         for (int i = 0; i < d->n_owned; i++) {
             double f[3] = {0, 0, 0};
             entries_scalar(d, nl, &P, sample, res, i, nl->start[i], nl->start[i + 1], f);
             store_disc(d, res, i, f);
         }
+}
+
+void contact_forces_and_move(disc_arrays *d, neighbor_list *nl, const contact_params *p,
+                             contact_move *move, contact_result *res)
+{
+    memset(res, 0, sizeof *res);
+    const contact_params P = *p;
+    stepping_kernel(d, nl, &P, move, res);
 }
 
 void contact_forces_brute_force(const disc_arrays *d, const contact_params *p, double *fx,

@@ -36,15 +36,25 @@ static int any_fault(int n, const overdamped_params *p, const double *restrict X
     return bad;
 }
 
+int integrate_overdamped_range(disc_arrays *d, const overdamped_params *p, int i0, int i1)
+{
+    const int n = i1 - i0;
+    move_discs(n, p, d->x + i0, d->y + i0, d->vx + i0, d->vy + i0, d->w + i0, d->fx + i0, d->fy + i0,
+               d->tq + i0, d->rad + i0);
+    return any_fault(n, p, d->x + i0, d->y + i0, d->vx + i0, d->vy + i0);
+}
+
 void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res)
 {
-    const int n = d->n_owned;
-    move_discs(n, p, d->x, d->y, d->vx, d->vy, d->w, d->fx, d->fy, d->tq, d->rad);
     res->n_faults = 0;
-    if (any_fault(n, p, d->x, d->y, d->vx, d->vy)) /* name the discs (rare: the run stops) */
-        for (int i = 0; i < n; i++) {
-            int kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, d->vx[i] * p->dt,
-                                            d->vy[i] * p->dt, d->x[i], d->y[i]);
-            if (kind) integrate_record_fault(res, d->gid[i], kind);
-        }
+    if (integrate_overdamped_range(d, p, 0, d->n_owned)) integrate_name_faults(d, p, res);
+}
+
+void integrate_name_faults(const disc_arrays *d, const overdamped_params *p, integrate_result *res)
+{
+    for (int i = 0; i < d->n_owned; i++) {
+        int kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, d->vx[i] * p->dt,
+                                        d->vy[i] * p->dt, d->x[i], d->y[i]);
+        if (kind) integrate_record_fault(res, d->gid[i], kind);
+    }
 }

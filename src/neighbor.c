@@ -1,6 +1,10 @@
 /* neighbor.c: cell binning, Verlet-list build and history merge. */
 #include "neighbor.h"
 
+#ifdef __SSE2__
+#include <emmintrin.h>
+#endif
+
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -17,10 +21,12 @@ void neighbor_init(neighbor_list *nl, int with_history)
 void neighbor_release_pairs(neighbor_list *nl)
 {
     free(nl->pair_i); free(nl->pair_j); free(nl->pair_k); free(nl->pair_m);
-    free(nl->pair_f); free(nl->entry_pair); free(nl->wall_start);
+    free(nl->pair_f); free(nl->pair_delta); free(nl->entry_pair); free(nl->wall_start);
+    free(nl->block_pair); free(nl->block_single); free(nl->block_slot);
     nl->pair_i = nl->pair_j = nl->pair_k = nl->pair_m = nl->entry_pair = nl->wall_start = NULL;
-    nl->pair_f = NULL;
-    nl->n_pairs = nl->cap_pairs = 0;
+    nl->block_pair = nl->block_single = nl->block_slot = NULL;
+    nl->pair_f = nl->pair_delta = NULL;
+    nl->n_pairs = nl->cap_pairs = nl->n_blocks = 0;
 }
 
 void neighbor_free(neighbor_list *nl)
@@ -122,6 +128,121 @@ static void grow_entries(neighbor_list *nl, int cap)
     if (nl->with_history) nl->xi = sc_realloc(nl->xi, (size_t)cap * sizeof(double));
 }
 
+/* Numbers the pairs of the half list block by block (block_discs discs per
+ * block), mirrored pairs first in each block; fills entry_pair, wall_start,
+ * block_pair and block_single.  Returns 0 when the blocks cannot be stepped
+ * one after the other: a pair without a mirror whose owned partner lies in
+ * an earlier block (a partner listed through another periodic image, in a
+ * strip a few discs wide) would read that partner after it has moved. */
+static int number_pairs(neighbor_list *nl, int first_wall, int block_discs)
+{
+    const int n_own = nl->n_owned, n_entries = nl->start[n_own];
+    const int n_blocks = n_own ? (n_own + block_discs - 1) / block_discs : 0;
+    nl->block_discs = block_discs;
+    nl->n_blocks = n_blocks;
+    nl->block_pair = sc_realloc(nl->block_pair, (size_t)(n_blocks + 1) * sizeof(int));
+    nl->block_single = sc_realloc(nl->block_single, (size_t)(n_blocks + 1) * sizeof(int));
+    nl->block_single[n_blocks] = 0;
+    for (int k = 0; k < n_entries; k++) nl->entry_pair[k] = -1;
+    int p = 0;
+    for (int b = 0; b < n_blocks; b++) {
+        const int i0 = b * block_discs, i1 = i0 + block_discs < n_own ? i0 + block_discs : n_own;
+        nl->block_pair[b] = p;
+        for (int i = i0; i < i1; i++) {
+            const int k0 = nl->start[i];
+            int kw = nl->start[i + 1];
+            while (kw > k0 && nl->idx[kw - 1] >= first_wall) kw--;
+            nl->wall_start[i] = kw;
+            for (int k = k0; k < kw; k++) {
+                const int j = nl->idx[k];
+                if (nl->entry_pair[k] != -1 || j < i || j >= n_own) continue; /* a mirror side, or no mirror */
+                for (int q = nl->start[j]; q < nl->start[j + 1]; q++)
+                    if (nl->idx[q] == i) {
+                        nl->entry_pair[k] = p << 1;
+                        nl->entry_pair[q] = p << 1 | 1;
+                        p++;
+                        break;
+                    }
+            }
+        }
+        nl->block_single[b] = p;
+        for (int i = i0; i < i1; i++)
+            for (int k = nl->start[i]; k < nl->wall_start[i]; k++) {
+                if (nl->entry_pair[k] != -1) continue;
+                const int j = nl->idx[k];
+                if (j < i0) return 0; /* owned (j < n_own), in an earlier block */
+                nl->entry_pair[k] = p++ << 1;
+            }
+    }
+    nl->block_pair[n_blocks] = p;
+    nl->n_pairs = p;
+    return 1;
+}
+
+static inline int block_end_disc(const neighbor_list *nl, int b)
+{
+    const int i1 = (b + 1) * nl->block_discs;
+    return i1 < nl->n_owned ? i1 : nl->n_owned;
+}
+
+/* The ring slot of pair p (its block found by bisection). */
+static int ring_slot(const neighbor_list *nl, int p)
+{
+    int lo = 0, hi = nl->n_blocks - 1; /* the block: the last with block_pair <= p */
+    while (lo < hi) {
+        const int mid = (lo + hi + 1) / 2;
+        if (nl->block_pair[mid] <= p) lo = mid;
+        else hi = mid - 1;
+    }
+    return nl->block_slot[lo] + (p - nl->block_pair[lo]);
+}
+
+/* Places the blocks in the ring: one after the other, a block that would
+ * run past the end starting again at 0.  In the unwrapped sequence of
+ * slots, a pair's slot is reused n_slots later, so block b may read pair p
+ * only if b's last slot lies less than n_slots after p's: n_slots grows
+ * (from the widest span, in powers of two) until every block satisfies
+ * that for the oldest pair its discs read. */
+static void place_ring(neighbor_list *nl)
+{
+    const int nb = nl->n_blocks;
+    nl->block_slot = sc_realloc(NULL, (size_t)(nb + 1) * sizeof(int));
+    long long *lin = sc_realloc(NULL, (size_t)(nb + 1) * sizeof(long long)); /* unwrapped starts */
+    int *oldest = sc_realloc(NULL, (size_t)(nb + 1) * sizeof(int));
+    int widest = 1;
+    for (int b = 0; b < nb; b++) {
+        oldest[b] = nl->block_pair[b];
+        for (int k = nl->start[b * nl->block_discs]; k < nl->start[block_end_disc(nl, b)]; k++)
+            if (nl->entry_pair[k] >= 0 && nl->entry_pair[k] >> 1 < oldest[b]) oldest[b] = nl->entry_pair[k] >> 1;
+        if (nl->block_pair[b + 1] - oldest[b] > widest) widest = nl->block_pair[b + 1] - oldest[b];
+    }
+    int n_slots = 64;
+    while (n_slots < widest) n_slots *= 2;
+    for (;;) {
+        long long at = 0;
+        for (int b = 0; b < nb; b++) {
+            const int np = nl->block_pair[b + 1] - nl->block_pair[b];
+            if (at % n_slots + np > n_slots) at += n_slots - at % n_slots; /* to the ring's start */
+            lin[b] = at;
+            nl->block_slot[b] = (int)(at % n_slots);
+            at += np;
+        }
+        int fits = 1;
+        for (int b = 0; b < nb && fits; b++) {
+            int a = b; /* the block of the oldest pair b reads */
+            while (nl->block_pair[a] > oldest[b]) a--;
+            const long long first = lin[a] + (oldest[b] - nl->block_pair[a]);
+            fits = lin[b] + (nl->block_pair[b + 1] - nl->block_pair[b]) - first <= n_slots;
+        }
+        if (fits) break;
+        n_slots *= 2;
+    }
+    nl->block_slot[nb] = 0;
+    nl->n_slots = n_slots;
+    free(lin);
+    free(oldest);
+}
+
 /* The half list.  A pair's force has the same bits from either side
  * (minimum image, commutative sums; see contact.c), so the stepping kernel
  * computes each pair once and the per-disc sums still run over the full,
@@ -135,45 +256,20 @@ void neighbor_build_pairs(neighbor_list *nl, int first_wall)
     const int n_own = nl->n_owned, n_entries = nl->start[n_own];
     nl->entry_pair = sc_realloc(NULL, (size_t)(n_entries + 1) * sizeof(int));
     nl->wall_start = sc_realloc(NULL, (size_t)(n_own + 1) * sizeof(int));
-    for (int k = 0; k < n_entries; k++) nl->entry_pair[k] = -1;
-    /* First the numbering: mirrored pairs count up from 0, the others are
-     * marked -2 - their rank among themselves until n_mirrored is known. */
-    int n_mirrored = 0, n_single = 0;
-    for (int i = 0; i < n_own; i++) {
-        const int k0 = nl->start[i];
-        int kw = nl->start[i + 1];
-        while (kw > k0 && nl->idx[kw - 1] >= first_wall) kw--;
-        nl->wall_start[i] = kw;
-        for (int k = k0; k < kw; k++) {
-            if (nl->entry_pair[k] != -1) continue; /* the mirror side of an earlier disc's pair */
-            const int j = nl->idx[k];
-            int m = -1;
-            if (j > i && j < n_own)
-                for (int q = nl->start[j]; q < nl->start[j + 1]; q++)
-                    if (nl->idx[q] == i) m = q;
-            if (m >= 0) {
-                nl->entry_pair[k] = n_mirrored << 1;
-                nl->entry_pair[m] = n_mirrored << 1 | 1;
-                n_mirrored++;
-            } else {
-                nl->entry_pair[k] = -2 - n_single++;
-            }
-        }
-    }
-    nl->n_mirrored = n_mirrored;
-    nl->n_pairs = n_mirrored + n_single;
+    if (!number_pairs(nl, first_wall, NEIGHBOR_BLOCK_DISCS))
+        number_pairs(nl, first_wall, n_own > 0 ? n_own : 1); /* one block: always valid */
     nl->cap_pairs = nl->n_pairs + 1;
     const size_t bytes = (size_t)nl->cap_pairs * sizeof(int);
     nl->pair_i = sc_realloc(NULL, bytes);
     nl->pair_j = sc_realloc(NULL, bytes);
     nl->pair_k = sc_realloc(NULL, bytes);
     nl->pair_m = sc_realloc(NULL, bytes);
-    nl->pair_f = sc_realloc(NULL, 3 * (size_t)nl->cap_pairs * sizeof(double));
+    place_ring(nl);
+    nl->pair_f = sc_realloc(NULL, 3 * (size_t)nl->n_slots * sizeof(double));
     for (int i = 0; i < n_own; i++)
         for (int k = nl->start[i]; k < nl->wall_start[i]; k++) {
-            int e = nl->entry_pair[k];
-            if (e <= -2) e = nl->entry_pair[k] = (n_mirrored + (-2 - e)) << 1;
-            const int p = e >> 1;
+            const int e = nl->entry_pair[k], p = e >> 1;
+            nl->entry_pair[k] = ring_slot(nl, p) << 1 | (e & 1); /* from now on: the ring slot */
             if (e & 1) {
                 nl->pair_m[p] = k;
                 continue;
@@ -365,4 +461,41 @@ int neighbor_brute_force(const disc_arrays *d, int i, double length_x, double sk
         if (!dup && n < max_out) out_gid[n++] = d->gid[j];
     }
     return n;
+}
+
+void neighbor_largest_departure(int n, const double affine[5], const double *restrict x,
+                                const double *restrict y, const double *restrict x_build,
+                                const double *restrict y_build, double *a2_out, double *e2_out)
+{
+    const double y0 = affine[0], bx = affine[1], by = affine[2], gx = affine[3], gy = affine[4];
+    double a2 = 0, e2 = 0;
+    int i = 0;
+#ifdef __SSE2__
+    /* two discs per register: maxpd ignores a NaN like the scalar test */
+    __m128d va = _mm_setzero_pd(), ve = _mm_setzero_pd();
+    for (; i + 1 < n; i += 2) {
+        const __m128d ex = _mm_sub_pd(_mm_loadu_pd(x + i), _mm_loadu_pd(x_build + i));
+        const __m128d ey = _mm_sub_pd(_mm_loadu_pd(y + i), _mm_loadu_pd(y_build + i));
+        const __m128d sy = _mm_sub_pd(_mm_loadu_pd(y_build + i), _mm_set1_pd(y0));
+        const __m128d nx = _mm_sub_pd(ex, _mm_add_pd(_mm_set1_pd(bx), _mm_mul_pd(_mm_set1_pd(gx), sy)));
+        const __m128d ny = _mm_sub_pd(ey, _mm_add_pd(_mm_set1_pd(by), _mm_mul_pd(_mm_set1_pd(gy), sy)));
+        va = _mm_max_pd(_mm_add_pd(_mm_mul_pd(ex, ex), _mm_mul_pd(ey, ey)), va);
+        ve = _mm_max_pd(_mm_add_pd(_mm_mul_pd(nx, nx), _mm_mul_pd(ny, ny)), ve);
+    }
+    double lanes[4];
+    _mm_storeu_pd(lanes, va);
+    _mm_storeu_pd(lanes + 2, ve);
+    a2 = lanes[0] > lanes[1] ? lanes[0] : lanes[1];
+    e2 = lanes[2] > lanes[3] ? lanes[2] : lanes[3];
+#endif
+    for (; i < n; i++) {
+        double ex = x[i] - x_build[i], ey = y[i] - y_build[i];
+        double sy = y_build[i] - y0;
+        double nx = ex - (bx + gx * sy), ny = ey - (by + gy * sy);
+        double a = ex * ex + ey * ey, e = nx * nx + ny * ny;
+        a2 = a > a2 ? a : a2;
+        e2 = e > e2 ? e : e2;
+    }
+    *a2_out = a2;
+    *e2_out = e2;
 }

@@ -111,8 +111,12 @@ static double engine_bytes(const simulation *s)
     double per_disc = 11 * sizeof(double) + sizeof(int64_t) + sizeof(int8_t) + sizeof(int);
     double b = (double)d->capacity * per_disc;
     b += (double)nl->cap_start * sizeof(int) + (double)nl->cap_entries * (sizeof(int) + (nl->with_history ? sizeof(double) : 0));
-    b += (double)nl->cap_pairs * (4 * sizeof(int) + 3 * sizeof(double)); /* the half list */
-    if (nl->entry_pair) b += (double)(nl->start[nl->n_owned] + 1 + nl->n_owned + 1) * sizeof(int);
+    b += (double)nl->cap_pairs * 4 * sizeof(int); /* the half list */
+    if (nl->entry_pair) {
+        b += (double)(nl->start[nl->n_owned] + 1 + nl->n_owned + 1) * sizeof(int);
+        b += (double)(3 * (nl->n_blocks + 1)) * sizeof(int);
+        b += (double)nl->n_slots * (3 + (nl->pair_delta ? 1 : 0)) * sizeof(double);
+    }
     b += (double)nl->cap_order * (2 * sizeof(int) + sizeof(double)); /* sort scratch */
     b += (double)(nl->cap_cells + nl->cap_items) * sizeof(int);
     const contact_history *h[2] = {&s->hist, &s->halo.scratch};
@@ -199,57 +203,17 @@ static void rebuild(simulation *s, int *escaped)
     timers_stop(&s->tm, TIMER_NEIGHBOR);
 }
 
-/* The largest squared displacement since the build (*a2) and the largest
- * squared departure from the affine map y0, bx, by, gx, gy (*e2). */
-static void largest_displacements(int n, const double affine[5], const double *restrict x,
-                                  const double *restrict y, const double *restrict x_build,
-                                  const double *restrict y_build, double *a2_out, double *e2_out)
-{
-    const double y0 = affine[0], bx = affine[1], by = affine[2], gx = affine[3], gy = affine[4];
-    double a2 = 0, e2 = 0;
-    int i = 0;
-#ifdef __SSE2__
-    /* two discs per register: maxpd ignores a NaN like the scalar test */
-    __m128d va = _mm_setzero_pd(), ve = _mm_setzero_pd();
-    for (; i + 1 < n; i += 2) {
-        const __m128d ex = _mm_sub_pd(_mm_loadu_pd(x + i), _mm_loadu_pd(x_build + i));
-        const __m128d ey = _mm_sub_pd(_mm_loadu_pd(y + i), _mm_loadu_pd(y_build + i));
-        const __m128d sy = _mm_sub_pd(_mm_loadu_pd(y_build + i), _mm_set1_pd(y0));
-        const __m128d nx = _mm_sub_pd(ex, _mm_add_pd(_mm_set1_pd(bx), _mm_mul_pd(_mm_set1_pd(gx), sy)));
-        const __m128d ny = _mm_sub_pd(ey, _mm_add_pd(_mm_set1_pd(by), _mm_mul_pd(_mm_set1_pd(gy), sy)));
-        va = _mm_max_pd(_mm_add_pd(_mm_mul_pd(ex, ex), _mm_mul_pd(ey, ey)), va);
-        ve = _mm_max_pd(_mm_add_pd(_mm_mul_pd(nx, nx), _mm_mul_pd(ny, ny)), ve);
-    }
-    double lanes[4];
-    _mm_storeu_pd(lanes, va);
-    _mm_storeu_pd(lanes + 2, ve);
-    a2 = lanes[0] > lanes[1] ? lanes[0] : lanes[1];
-    e2 = lanes[2] > lanes[3] ? lanes[2] : lanes[3];
-#endif
-    for (; i < n; i++) {
-        double ex = x[i] - x_build[i], ey = y[i] - y_build[i];
-        double sy = y_build[i] - y0;
-        double nx = ex - (bx + gx * sy), ny = ey - (by + gy * sy);
-        double a = ex * ex + ey * ey, e = nx * nx + ny * ny;
-        a2 = a > a2 ? a : a2;
-        e2 = e > e2 ? e : e2;
-    }
-    *a2_out = a2;
-    *e2_out = e2;
-}
-
 /* Since the last build: the largest displacement of a disc (d_abs), and the
  * largest departure from the affine map of the walls (d_nonaffine): the
  * displacement field interpolated linearly in y between the two walls'
  * displacements.  Sheared or compacting packings move mostly affinely, and
  * only the departure (plus the affine strain across a pair) can bring a pair
- * from outside the list into contact. */
-static void displacement_since_build(const simulation *s, double *d_abs, double *d_nonaffine)
+ * from outside the list into contact.  The map, for discs that have made
+ * this step's move while the walls have not yet: the walls moved on at
+ * their last velocity (the caller bounds the error). */
+static void walls_affine_since_build(const simulation *s, double affine[5])
 {
     const walls *wl = &s->wl;
-    const disc_arrays *d = &s->d;
-    /* the discs have made this step's move, the walls not yet: compare with
-     * the walls moved on at their last velocity (the caller bounds the error) */
     const double dt = s->sched.dt;
     double X[2], Y[2];
     for (int w = 0; w < 2; w++) {
@@ -258,13 +222,11 @@ static void displacement_since_build(const simulation *s, double *d_abs, double 
     }
     const double hb = wl->y_build[1] - wl->y_build[0];
     const double bx = X[0] - wl->X_build[0], by = Y[0] - wl->y_build[0];
-    const double gx = (X[1] - wl->X_build[1] - bx) / hb;
-    const double gy = (Y[1] - wl->y_build[1] - by) / hb;
-    const double affine[5] = {wl->y_build[0], bx, by, gx, gy};
-    double a2, e2;
-    largest_displacements(d->n_owned, affine, d->x, d->y, d->x_build, d->y_build, &a2, &e2);
-    *d_abs = sqrt(a2);
-    *d_nonaffine = sqrt(e2);
+    affine[0] = wl->y_build[0];
+    affine[1] = bx;
+    affine[2] = by;
+    affine[3] = (X[1] - wl->X_build[1] - bx) / hb;
+    affine[4] = (Y[1] - wl->y_build[1] - by) / hb;
 }
 
 /* A step longer than this is a runaway: half the skin, but at least
@@ -310,19 +272,6 @@ int sim_step(simulation *s, const step_controls *ctl)
         sample_add_discs(&s->sample, d);
         sample = &s->sample;
     }
-    timers_start(&s->tm, TIMER_FORCE);
-    contact_result cres;
-    contact_forces(d, &s->nl, &s->cp, sample, &cres);
-    /* The branch-free loop evaluates every list entry; the scalar one skips
-     * entries out of contact but mispredicts where contacts and gaps mix.
-     * Measured (docs/performance.md): branch-free is faster in the dense
-     * phi 0.8 packing, slower in the default scene (phi ~ 0.70); half the
-     * entries in contact is a threshold between the two, not a measured
-     * crossover.  Both give the same bits, so the choice may follow the packing. */
-    s->cp.branch_free = 2 * cres.n_contacts > (int64_t)s->nl.start[d->n_owned];
-    timers_stop(&s->tm, TIMER_FORCE);
-
-    timers_start(&s->tm, TIMER_INTEGRATE);
     const double H = walls_height(wl);
     overdamped_params op = {
         .dt = s->sched.dt,
@@ -342,12 +291,44 @@ int sim_step(simulation *s, const step_controls *ctl)
         op.compaction_v0 = vw[0];
         op.compaction_rate = (vw[1] - vw[0]) / H;
     }
+    const int lubricated = s->cfg.scheme == SCHEME_LUBRICATION && !ctl->force_overdamped;
+    contact_result cres;
     integrate_result ires;
-    if (s->cfg.scheme == SCHEME_LUBRICATION && !ctl->force_overdamped)
-        sim_lubrication_step(s, ctl, &op, &cres, sample, &ires); /* scheme 2 */
-    else
-        integrate_overdamped(d, &op, &ires);
-    timers_stop(&s->tm, TIMER_INTEGRATE);
+    double moved[3]; /* largest displacement and departure since the build, largest overlap */
+    timers_start(&s->tm, TIMER_FORCE);
+    if (!sample && s->cp.branch_free && !lubricated) {
+        /* scheme 1 between samples: forces, move and trigger in one sweep */
+        contact_move mv = {.op = op};
+        walls_affine_since_build(s, mv.affine);
+        contact_forces_and_move(d, &s->nl, &s->cp, &mv, &cres);
+        ires = mv.result;
+        moved[0] = sqrt(mv.a2);
+        moved[1] = sqrt(mv.e2);
+        timers_stop(&s->tm, TIMER_FORCE);
+    } else {
+        contact_forces(d, &s->nl, &s->cp, sample, &cres);
+        timers_stop(&s->tm, TIMER_FORCE);
+        timers_start(&s->tm, TIMER_INTEGRATE);
+        if (lubricated)
+            sim_lubrication_step(s, ctl, &op, &cres, sample, &ires); /* scheme 2 */
+        else
+            integrate_overdamped(d, &op, &ires);
+        timers_stop(&s->tm, TIMER_INTEGRATE);
+        timers_start(&s->tm, TIMER_COMM);
+        double affine[5], a2, e2;
+        walls_affine_since_build(s, affine);
+        neighbor_largest_departure(d->n_owned, affine, d->x, d->y, d->x_build, d->y_build, &a2, &e2);
+        moved[0] = sqrt(a2);
+        moved[1] = sqrt(e2);
+        timers_stop(&s->tm, TIMER_COMM);
+    }
+    /* The branch-free loop evaluates every list entry; the scalar one skips
+     * entries out of contact but mispredicts where contacts and gaps mix.
+     * Measured (docs/performance.md): branch-free is faster in the dense
+     * phi 0.8 packing, slower in the default scene (phi ~ 0.70); half the
+     * entries in contact is a threshold between the two, not a measured
+     * crossover.  Both give the same bits, so the choice may follow the packing. */
+    s->cp.branch_free = 2 * cres.n_contacts > (int64_t)s->nl.start[d->n_owned];
 
     /* one exact reduction: wall forces, fault count, largest displacement;
      * the ghost refresh (this step's positions) runs while it is in flight */
@@ -355,8 +336,6 @@ int sim_step(simulation *s, const step_controls *ctl)
     int overflow = cres.overflow || (sample && sample->overflow);
     int64_t sums[5] = {cres.wall_force[0], cres.wall_force[1], cres.wall_force[2],
                        cres.wall_force[3], cres.n_faults + ires.n_faults + escaped + overflow};
-    double moved[3];
-    displacement_since_build(s, &moved[0], &moved[1]);
     moved[2] = cres.max_overlap; /* the step's largest overlap, all ranks */
     par_step_reduce_start(sums, 5, moved, 3);
     halo_update(&s->halo, d);

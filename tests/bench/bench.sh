@@ -25,6 +25,10 @@ have_lmp=1; command -v lmp >/dev/null || have_lmp=0
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END{print (NR%2)?a[(NR+1)/2]:(a[NR/2]+a[NR/2+1])/2}'; }
 steps_for() { case $1 in 1024) echo 20000;; 16384) echo 2000;; *) echo 300;; esac; }
+# sample intervals continued per run: at N >= 262144 four (1200 steps), so
+# that the build forced by the restart and the final checkpoint (7 % of a
+# 300-step run at 262144) weigh what they weigh in a production run, not 4x more
+units_for() { if (($1 >= 262144)); then echo 4; else echo 1; fi; }
 
 echo "# shearcell benchmark, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "revision $("$BIN" --version | awk '{print $4}' | tr -d ')'), medians of $REPS alternating repetitions"
@@ -45,8 +49,9 @@ for n in $SIZES; do
         --set run.sample_strain="$unit" --set output.snapshot_strain=0 \
         --set run.progress_seconds=0 --set output.checkpoint_minutes=0 --set output.dir="$prep" \
         > "$prep.log" 2>&1 || { cat "$prep.log" >&2; exit 1; }
-    # the continuation: one more sample interval (2.001: no rounding below 2)
-    more=$(awk -v u="$unit" 'BEGIN{printf "%.8g", 2.001 * u}')
+    # the continuation: k more sample intervals (+0.001: no rounding below)
+    k=$(units_for "$n"); run_steps=$((k * steps))
+    more=$(awk -v u="$unit" -v k="$k" 'BEGIN{printf "%.8g", (1 + k + 0.001) * u}')
     declare -A ours=() peer=() mem=() rss=() split=()
     for r in $(seq "$REPS"); do
         for np in 1 2; do
@@ -60,7 +65,7 @@ for n in $SIZES; do
             split[$np]=$(awk '/^  time /{sub(/.*\(/,""); sub(/%\)/,""); printf "%s%% | ", $1}' "$out.log" | cut -d'|' -f1-6)
             rm -rf "$out"
             if ((have_lmp)) && [[ $MU == 0.4 ]]; then
-                s=$(cd "$tmp" && "${MPIRUN[@]}" -np "$np" lmp -in "$LMP_IN" -var nx "$lx" -var nsteps "$steps" \
+                s=$(cd "$tmp" && "${MPIRUN[@]}" -np "$np" lmp -in "$LMP_IN" -var nx "$lx" -var nsteps "$run_steps" \
                     -log none 2>/dev/null | sed -n 's/^Performance: .* \([0-9.]*\) timesteps\/s.*/\1/p' | tail -1)
                 peer[$np]+="$(awk -v s="$s" -v n="$((lx * lx))" 'BEGIN{print s*n}') "
             fi
@@ -77,7 +82,7 @@ for n in $SIZES; do
             # shellcheck disable=SC2086
             mp=$(median ${peer[$np]}); ratio=$(awk -v a="$mo" -v b="$mp" 'BEGIN{printf "%.2f", a/b}')
         else mp="-"; ratio="-"; fi
-        echo "| $n | $MU | $np | $steps | $mo | $ns | $eff | $mp | $ratio | ${mem[$np]} | ${rss[$np]} | ${split[$np]}|"
+        echo "| $n | $MU | $np | $run_steps | $mo | $ns | $eff | $mp | $ratio | ${mem[$np]} | ${rss[$np]} | ${split[$np]}|"
     done
     unset ours peer mem rss split
   done

@@ -361,6 +361,145 @@ static void test_stepping_kernel_equals_sampling_frictionless(void **state)
     check_stepping_equals_sampling(0);
 }
 
+/* The stepping step of scheme 1 in one sweep (contact_forces_and_move:
+ * the half list in blocks, the pair forces in a ring, each block moved once
+ * summed) against the three calls it replaces, contact_forces,
+ * integrate_overdamped and the rebuild trigger's scan: the same positions,
+ * velocities, springs, wall sums, contacts, overlaps and faults, bit for bit.
+ * The discs are in cell order, as in a run, over enough blocks that the
+ * ring is reused (n_slots < n_pairs); overlaps beyond max_overlap (named in
+ * the same order), and moves beyond max_step in one of the two cases, make
+ * both kinds of fault. */
+static void check_fused_equals_separate(int friction, int move_faults, double length_x)
+{
+    sc_config c = ts_default_config();
+    c.length_x = length_x;
+    c.skin = 0.15;
+    if (!friction) c.mu_p = 0;
+    const int n = 2600, n_wall = (int)length_x;
+    const double L = c.length_x, halo = config_halo_width(&c), H = n / L;
+    disc_arrays d;
+    ts_random_discs(&d, n, L, 0.3, H - 0.3, c.polydispersity, 1.0, 21 + (uint64_t)friction);
+    neighbor_list nl;
+    neighbor_init(&nl, friction);
+    neighbor_grid g = {.length_x = L, .x_lo = -halo, .x_hi = L + halo, .y_lo = -halo,
+                       .y_hi = H + halo, .cell_size = halo, .skin = c.skin};
+    contact_history hist, scratch;
+    history_init(&hist);
+    history_init(&scratch);
+    history_reserve(&hist, n, 0);
+    memset(hist.start, 0, (size_t)(n + 1) * sizeof(int));
+    hist.n_discs = n;
+    neighbor_sort_owned(&nl, &d, &g, &hist, &scratch); /* cell order, as rebuild() leaves it */
+    ts_rng rng = {7};
+    for (int i = 0; i < n; i++) { /* positions at the last build: a little behind */
+        d.x_build[i] = d.x[i] - 0.02 * (ts_uniform(&rng) - 0.5);
+        d.y_build[i] = d.y[i] - 0.02 * (ts_uniform(&rng) - 0.5);
+    }
+    const double yw[2] = {0.0, H};
+    ts_add_ghosts_and_walls(&d, L, halo, n_wall, yw, n);
+    contact_params p = ts_contact_params(&c, 1e-3);
+    p.first_wall_gid = n;
+    p.first_top_gid = n + n_wall;
+    p.max_overlap = 0.45;
+    p.branch_free = 1;
+    neighbor_build(&nl, &d, &g, NULL);
+    const int n_local = discs_n_local(&d), n_entries = nl.start[n];
+    if (friction) /* equal spring copies on both sides of a pair, as in a run */
+        for (int i = 0; i < n; i++)
+            for (int k = nl.start[i]; k < nl.start[i + 1]; k++) {
+                const int j = nl.idx[k];
+                nl.xi[k] = 0.05 * (ts_uniform(&rng) - 0.5);
+                if (j >= i || j >= n) continue;
+                for (int m = nl.start[j]; m < nl.start[j + 1]; m++)
+                    if (nl.idx[m] == i) nl.xi[k] = nl.xi[m];
+            }
+    /* random overlapping discs: forces of order k_n d/2, moves of order 1e3 dt */
+    overdamped_params op = {.dt = move_faults ? 1e-3 : 1e-5, .gdot = 0.3, .y_mid = 0.5 * H, .zeta = config_zeta(&c),
+                            .zeta_r_coeff = 4.0 * M_PI / (1.0 - c.phi0), .y_min = 0, .y_max = H,
+                            .max_step = move_faults ? 0.02 : 1.0};
+    const double affine[5] = {0.0, 0.003, -0.001, 0.02, 0.001};
+    /* the state before the step, to run it twice */
+    double *saved = malloc(5 * (size_t)n_local * sizeof *saved), *xi0 = malloc(((size_t)n_entries + 1) * sizeof *xi0);
+    double *fields[5] = {d.x, d.y, d.vx, d.vy, d.w};
+    for (int f = 0; f < 5; f++) memcpy(saved + f * (size_t)n_local, fields[f], (size_t)n_local * sizeof *saved);
+    if (friction) memcpy(xi0, nl.xi, (size_t)n_entries * sizeof *xi0);
+
+    contact_result a, b;
+    integrate_result ia;
+    contact_forces(&d, &nl, &p, NULL, &a);
+    integrate_overdamped(&d, &op, &ia);
+    double a2, e2;
+    neighbor_largest_departure(n, affine, d.x, d.y, d.x_build, d.y_build, &a2, &e2);
+    if (L > 4 * halo)
+        assert_true(nl.n_blocks >= 5 && nl.n_slots < nl.n_pairs); /* the ring is reused */
+    else /* a strip two cells wide: a partner listed through another image in an earlier block */
+        assert_true(nl.n_blocks == 1);
+    double *after = malloc(5 * (size_t)n_local * sizeof *after), *xi_a = malloc(((size_t)n_entries + 1) * sizeof *xi_a);
+    for (int f = 0; f < 5; f++) memcpy(after + f * (size_t)n_local, fields[f], (size_t)n_local * sizeof *after);
+    if (friction) memcpy(xi_a, nl.xi, (size_t)n_entries * sizeof *xi_a);
+
+    for (int f = 0; f < 5; f++) memcpy(fields[f], saved + f * (size_t)n_local, (size_t)n_local * sizeof *saved);
+    if (friction) memcpy(nl.xi, xi0, (size_t)n_entries * sizeof *xi0);
+    contact_move mv = {.op = op};
+    memcpy(mv.affine, affine, sizeof affine);
+    contact_forces_and_move(&d, &nl, &p, &mv, &b);
+
+    for (int f = 0; f < 5; f++)
+        assert_memory_equal(after + f * (size_t)n_local, fields[f], (size_t)n * sizeof *after);
+    if (friction) assert_memory_equal(xi_a, nl.xi, (size_t)n_entries * sizeof *xi_a);
+    assert_memory_equal(&a2, &mv.a2, sizeof a2);
+    assert_memory_equal(&e2, &mv.e2, sizeof e2);
+    assert_true(a2 > 0 && e2 > 0);
+    for (int w = 0; w < 4; w++) assert_true(a.wall_force[w] == b.wall_force[w]);
+    assert_true(a.wall_force[1] != 0 && a.wall_force[3] != 0);
+    assert_true(a.max_overlap == b.max_overlap);
+    assert_true(a.n_contacts > 0 && a.n_contacts == b.n_contacts);
+    assert_true(a.n_faults > 2 && a.n_faults == b.n_faults); /* overlaps beyond 0.45 d */
+    for (int q = 0; q < CONTACT_MAX_FAULTS && q < a.n_faults; q++) {
+        assert_true(a.fault_gid[q] == b.fault_gid[q] && a.fault_kind[q] == b.fault_kind[q]);
+        assert_true(a.fault_value[q] == b.fault_value[q]);
+    }
+    assert_int_equal(ia.n_faults, mv.result.n_faults);
+    if (move_faults) {
+        assert_true(ia.n_faults > 0);
+        assert_true(ia.fault_gid == mv.result.fault_gid && ia.fault_kind == mv.result.fault_kind);
+    } else {
+        assert_int_equal(ia.n_faults, 0);
+    }
+    free(saved); free(xi0); free(after); free(xi_a);
+    history_free(&hist);
+    history_free(&scratch);
+    neighbor_free(&nl);
+    discs_free(&d);
+}
+
+static void test_fused_step_equals_separate_friction(void **state)
+{
+    (void)state;
+    check_fused_equals_separate(1, 0, 24);
+}
+
+static void test_fused_step_equals_separate_frictionless(void **state)
+{
+    (void)state;
+    check_fused_equals_separate(0, 0, 24);
+}
+
+static void test_fused_step_equals_separate_move_faults(void **state)
+{
+    (void)state;
+    check_fused_equals_separate(1, 1, 24);
+}
+
+/* A strip narrower than two halos: the blocks cannot be stepped in turn
+ * (neighbor.c number_pairs), and the kernel takes one block. */
+static void test_fused_step_equals_separate_narrow_strip(void **state)
+{
+    (void)state;
+    check_fused_equals_separate(1, 0, 3.0);
+}
+
 int main(int argc, char **argv)
 {
     ts_mpi_init(&argc, &argv);
@@ -374,6 +513,10 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_lists_equal_brute_force_frictionless),
         cmocka_unit_test(test_stepping_kernel_equals_sampling_friction),
         cmocka_unit_test(test_stepping_kernel_equals_sampling_frictionless),
+        cmocka_unit_test(test_fused_step_equals_separate_friction),
+        cmocka_unit_test(test_fused_step_equals_separate_frictionless),
+        cmocka_unit_test(test_fused_step_equals_separate_move_faults),
+        cmocka_unit_test(test_fused_step_equals_separate_narrow_strip),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     par_finalize();
