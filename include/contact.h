@@ -58,7 +58,7 @@ void contact_forces(disc_arrays *d, neighbor_list *nl, const contact_params *p,
  * block of discs moved (integrate_overdamped_range) as soon as its sums are
  * done, and the rebuild trigger's displacements measured on the way: the
  * same bits as contact_forces, integrate_overdamped and the trigger's scan
- * in turn. */
+ * in turn.  d->fx, fy, tq are not stored: only the move reads them. */
 typedef struct {
     overdamped_params op;
     double affine[5];        /* the walls' affine map since the build (neighbor_departure) */

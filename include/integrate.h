@@ -28,11 +28,13 @@ typedef struct {
 } integrate_result;
 
 void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res);
-/* The same move for owned discs [i0, i1) only, without naming the faults:
- * returns whether one of them is a fault (integrate_name_faults names it).
- * The stepping kernel moves each block of discs as soon as its forces are
- * summed (contact.c). */
-int integrate_overdamped_range(disc_arrays *d, const overdamped_params *p, int i0, int i1);
+/* The same move for owned discs [i0, i1) only, their forces and torques
+ * in fx, fy, tq (disc i0 first), without naming the faults: returns whether
+ * one of them is a fault (integrate_name_faults names it).  The stepping
+ * kernel moves each block of discs as soon as its forces are summed
+ * (contact.c). */
+int integrate_overdamped_range(disc_arrays *d, const overdamped_params *p, int i0, int i1,
+                               const double *fx, const double *fy, const double *tq);
 /* Names the discs whose move was a fault (rare: the run stops). */
 void integrate_name_faults(const disc_arrays *d, const overdamped_params *p, integrate_result *res);
 

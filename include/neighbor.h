@@ -37,9 +37,16 @@ typedef struct {
     int *block_pair, *block_single, *block_slot; /* n_blocks + 1 each */
     int *pair_i, *pair_j;  /* local indices, i owned */
     int *pair_k, *pair_m;  /* spring slots: i's entry; j's mirror entry (-1 without) */
-    double *pair_f;        /* 3 x n_slots: (fx, fy) on i per pair (0 out of contact), then ft */
+    double *pair_f;        /* 3 x (n_slots + 1): (fx, fy) on i per pair (0 out of contact), then ft */
     double *pair_delta;    /* n_slots overlaps, made only to name the discs of an overlap fault */
     int *entry_pair;       /* per entry: the pair's ring slot << 1, | 1 on the mirror side */
+    /* Pass 2 sums a fixed sum_width entries per disc (sum_slot[i * sum_width
+     * + q], as entry_pair), padded with the ring's last slot, n_slots, which
+     * holds -0.0 (x + -0.0 == x exactly); entries beyond sum_width (a few
+     * discs) follow from entry_pair.  A fixed count: the loop over a disc's
+     * entries mispredicted its exit about once per disc. */
+    int sum_width;
+    int *sum_slot;
     int *wall_start;       /* per owned disc: its first wall entry */
     /* cell grid scratch, reused from build to build */
     int *cell_start, *cell_items;

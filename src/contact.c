@@ -112,14 +112,22 @@ static inline void entries_scalar(disc_arrays *d, neighbor_list *nl, const conta
     res->n_contacts += n_contacts;
 }
 
-/* Stores disc i's sums; a non-finite one is a fault. */
-static inline void store_disc(disc_arrays *d, contact_result *res, int i, const double f[3])
+/* Stores disc i's sums at out[0..2][q]; a non-finite one is a fault. */
+static inline void store_sums(const disc_arrays *d, contact_result *res, int i, const double f[3],
+                              double *const out[3], int q)
 {
     /* x - x is 0 for finite x and NaN otherwise: one test for all three */
     if (!((f[0] - f[0]) + (f[1] - f[1]) + (f[2] - f[2]) == 0)) record_fault(res, 2, d->gid[i], f[0]);
-    d->fx[i] = f[0];
-    d->fy[i] = f[1];
-    d->tq[i] = f[2];
+    out[0][q] = f[0];
+    out[1][q] = f[1];
+    out[2][q] = f[2];
+}
+
+/* Stores disc i's sums in d->fx, fy, tq. */
+static inline void store_disc(disc_arrays *d, contact_result *res, int i, const double f[3])
+{
+    double *const out[3] = {d->fx, d->fy, d->tq};
+    store_sums(d, res, i, f, out, i);
 }
 
 /* The stepping kernel (every step that does not sample), in two passes.
@@ -315,36 +323,42 @@ static void block_overlaps(const disc_arrays *d, neighbor_list *nl, const contac
 /* Pass 2 for owned discs [i0, i1): each disc's sums over its entries in list
  * order (a mirror entry adds -f: the pair's force on j), then its wall
  * partners, into d->fx, fy, tq. */
-static __attribute__((noinline)) void disc_sums_stepping(disc_arrays *d, neighbor_list *nl,
-                                                        const contact_params *p, int i0, int i1,
-                                                        int naming, contact_result *res)
+static inline __attribute__((always_inline)) void disc_sums_width(disc_arrays *d, neighbor_list *nl,
+                                                                 const contact_params *p, int i0, int i1,
+                                                                 int naming, double *const out[3],
+                                                                 contact_result *res, const int width)
 {
     const int *restrict ep = nl->entry_pair, *restrict start = nl->start, *restrict wall_start = nl->wall_start;
-    const double *restrict fxy = nl->pair_f, *restrict pft = fxy + 2 * (size_t)nl->n_slots;
+    const double *restrict fxy = nl->pair_f, *restrict pft = fxy + 2 * ((size_t)nl->n_slots + 1);
 #ifdef __SSE4_1__
     const __m128d flip[2] = {_mm_setzero_pd(), _mm_set1_pd(-0.0)};
 #endif
     for (int i = i0; i < i1; i++) {
         const int k0 = start[i], kw = wall_start[i], k1 = start[i + 1];
+        const int *restrict ss = nl->sum_slot + (size_t)i * width;
         const double a = d->rad[i];
         double f[3] = {0, 0, 0};
 #ifdef __SSE4_1__
         __m128d sum = _mm_setzero_pd(); /* (fx, fy): each lane adds in list order */
-#pragma GCC unroll 2
-        for (int k = k0; k < kw; k++) {
-            const int e = ep[k], q = e >> 1;
-            sum = _mm_add_pd(sum, _mm_xor_pd(_mm_loadu_pd(fxy + 2 * q), flip[e & 1]));
-            f[2] += a * pft[q];
+        for (int q = 0; q < width; q++) { /* the same count for every disc: no mispredicted exit */
+            const int e = ss[q], s = e >> 1;
+            sum = _mm_add_pd(sum, _mm_xor_pd(_mm_loadu_pd(fxy + 2 * s), flip[e & 1]));
+            f[2] += a * pft[s];
+        }
+        for (int k = k0 + width; k < kw; k++) { /* the rest, for the few discs with more */
+            const int e = ep[k], s = e >> 1;
+            sum = _mm_add_pd(sum, _mm_xor_pd(_mm_loadu_pd(fxy + 2 * s), flip[e & 1]));
+            f[2] += a * pft[s];
         }
         f[0] = _mm_cvtsd_f64(sum);
         f[1] = _mm_cvtsd_f64(_mm_unpackhi_pd(sum, sum));
 #else
-        for (int k = k0; k < kw; k++) {
-            const int e = ep[k], q = e >> 1;
-            const double s = e & 1 ? -1.0 : 1.0; /* exact */
-            f[0] += s * fxy[2 * q];
-            f[1] += s * fxy[2 * q + 1];
-            f[2] += a * pft[q];
+        for (int q = 0; q < width + (kw - k0 > width ? kw - k0 - width : 0); q++) {
+            const int e = q < width ? ss[q] : ep[k0 + q], s = e >> 1;
+            const double sg = e & 1 ? -1.0 : 1.0; /* exact */
+            f[0] += sg * fxy[2 * s];
+            f[1] += sg * fxy[2 * s + 1];
+            f[2] += a * pft[s];
         }
 #endif
         if (naming) /* the contacts beyond the limit (rare: the run stops) */
@@ -353,7 +367,37 @@ static __attribute__((noinline)) void disc_sums_stepping(disc_arrays *d, neighbo
                 if (delta > p->max_overlap) record_fault(res, 1, d->gid[i], delta);
             }
         if (kw < k1) entries_scalar(d, nl, p, NULL, res, i, kw, k1, f); /* the wall partners */
-        store_disc(d, res, i, f);
+        store_sums(d, res, i, f, out, i - i0);
+    }
+}
+
+/* Pass 2 with the table's width a constant for the common widths (the loop
+ * over a disc's entries then unrolls); not inlined into the kernel, whose
+ * registers pass 1 needs. */
+#define DISC_SUMS_OF_WIDTH(W)                                                                      \
+    static __attribute__((noinline)) void disc_sums_w##W(disc_arrays *d, neighbor_list *nl,         \
+                                                         const contact_params *p, int i0, int i1,   \
+                                                         int naming, double *const out[3],          \
+                                                         contact_result *res)                       \
+    {                                                                                              \
+        disc_sums_width(d, nl, p, i0, i1, naming, out, res, W);                                    \
+    }
+DISC_SUMS_OF_WIDTH(3)
+DISC_SUMS_OF_WIDTH(4)
+DISC_SUMS_OF_WIDTH(5)
+DISC_SUMS_OF_WIDTH(6)
+DISC_SUMS_OF_WIDTH(7)
+
+static void disc_sums_stepping(disc_arrays *d, neighbor_list *nl, const contact_params *p, int i0, int i1,
+                               int naming, double *const out[3], contact_result *res)
+{
+    switch (nl->sum_width) {
+    case 3: disc_sums_w3(d, nl, p, i0, i1, naming, out, res); break;
+    case 4: disc_sums_w4(d, nl, p, i0, i1, naming, out, res); break;
+    case 5: disc_sums_w5(d, nl, p, i0, i1, naming, out, res); break;
+    case 6: disc_sums_w6(d, nl, p, i0, i1, naming, out, res); break;
+    case 7: disc_sums_w7(d, nl, p, i0, i1, naming, out, res); break;
+    default: disc_sums_width(d, nl, p, i0, i1, naming, out, res, nl->sum_width);
     }
 }
 
@@ -375,19 +419,26 @@ static inline __attribute__((always_inline)) void stepping_kernel(disc_arrays *d
         .X = d->x, .Y = d->y, .R = d->rad, .VX = d->vx, .VY = d->vy, .W = d->w,
         .pi = nl->pair_i, .pj = nl->pair_j, .pk = nl->pair_k, .pm = nl->pair_m,
         .xi = p->friction ? nl->xi : NULL,
-        .fxy = nl->pair_f, .ft = nl->pair_f + 2 * (size_t)nl->n_slots,
+        .fxy = nl->pair_f, .ft = nl->pair_f + 2 * ((size_t)nl->n_slots + 1),
         .L = p->length_x, .inv_L = 1.0 / p->length_x, .kn = p->kn, .kt = p->kt, .dt = p->dt,
         .mu_over_kt = p->mu_p / p->kt};
     int naming = 0, bad = 0;
     double a2 = 0, e2 = 0;
+    /* with a move, a block's sums are read once, by its move: they stay in
+     * this buffer in L1 instead of d->fx, fy, tq (except in the one-block
+     * fallback of a narrow strip) */
+    double fbuf[3 * NEIGHBOR_BLOCK_DISCS];
+    const int buffered = move && nl->block_discs <= NEIGHBOR_BLOCK_DISCS;
     for (int b = 0; b < nl->n_blocks; b++) {
         const double dmax = stepping_block_pairs(&c, nl, b, &res->n_contacts);
         if (dmax > res->max_overlap) res->max_overlap = dmax;
         if (dmax > p->max_overlap || naming) block_overlaps(d, nl, p, b, &naming);
         const int i0 = b * nl->block_discs, i1 = i0 + nl->block_discs < d->n_owned ? i0 + nl->block_discs : d->n_owned;
-        disc_sums_stepping(d, nl, p, i0, i1, naming, res);
+        double *const out[3] = {buffered ? fbuf : d->fx + i0, buffered ? fbuf + NEIGHBOR_BLOCK_DISCS : d->fy + i0,
+                                buffered ? fbuf + 2 * NEIGHBOR_BLOCK_DISCS : d->tq + i0};
+        disc_sums_stepping(d, nl, p, i0, i1, naming, out, res);
         if (!move) continue;
-        bad |= integrate_overdamped_range(d, &move->op, i0, i1);
+        bad |= integrate_overdamped_range(d, &move->op, i0, i1, out[0], out[1], out[2]);
         double ab, eb;
         neighbor_largest_departure(i1 - i0, move->affine, d->x + i0, d->y + i0, d->x_build + i0,
                                    d->y_build + i0, &ab, &eb);

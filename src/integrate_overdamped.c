@@ -36,18 +36,18 @@ static int any_fault(int n, const overdamped_params *p, const double *restrict X
     return bad;
 }
 
-int integrate_overdamped_range(disc_arrays *d, const overdamped_params *p, int i0, int i1)
+int integrate_overdamped_range(disc_arrays *d, const overdamped_params *p, int i0, int i1,
+                               const double *fx, const double *fy, const double *tq)
 {
     const int n = i1 - i0;
-    move_discs(n, p, d->x + i0, d->y + i0, d->vx + i0, d->vy + i0, d->w + i0, d->fx + i0, d->fy + i0,
-               d->tq + i0, d->rad + i0);
+    move_discs(n, p, d->x + i0, d->y + i0, d->vx + i0, d->vy + i0, d->w + i0, fx, fy, tq, d->rad + i0);
     return any_fault(n, p, d->x + i0, d->y + i0, d->vx + i0, d->vy + i0);
 }
 
 void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res)
 {
     res->n_faults = 0;
-    if (integrate_overdamped_range(d, p, 0, d->n_owned)) integrate_name_faults(d, p, res);
+    if (integrate_overdamped_range(d, p, 0, d->n_owned, d->fx, d->fy, d->tq)) integrate_name_faults(d, p, res);
 }
 
 void integrate_name_faults(const disc_arrays *d, const overdamped_params *p, integrate_result *res)

@@ -21,7 +21,8 @@ void neighbor_init(neighbor_list *nl, int with_history)
 void neighbor_release_pairs(neighbor_list *nl)
 {
     free(nl->pair_i); free(nl->pair_j); free(nl->pair_k); free(nl->pair_m);
-    free(nl->pair_f); free(nl->pair_delta); free(nl->entry_pair); free(nl->wall_start);
+    free(nl->pair_f); free(nl->pair_delta); free(nl->entry_pair); free(nl->wall_start); free(nl->sum_slot);
+    nl->sum_slot = NULL;
     free(nl->block_pair); free(nl->block_single); free(nl->block_slot);
     nl->pair_i = nl->pair_j = nl->pair_k = nl->pair_m = nl->entry_pair = nl->wall_start = NULL;
     nl->block_pair = nl->block_single = nl->block_slot = NULL;
@@ -243,6 +244,32 @@ static void place_ring(neighbor_list *nl)
     free(oldest);
 }
 
+/* Pass 2's fixed-width entry table (neighbor_list.sum_slot): the width
+ * covers the entries of all but about 2 % of the discs. */
+static void build_sum_slots(neighbor_list *nl)
+{
+    enum { MAX_WIDTH = 16 };
+    const int n_own = nl->n_owned;
+    int count[MAX_WIDTH + 2] = {0};
+    for (int i = 0; i < n_own; i++) {
+        const int n = nl->wall_start[i] - nl->start[i];
+        count[n < MAX_WIDTH + 1 ? n : MAX_WIDTH + 1]++;
+    }
+    int width = MAX_WIDTH, beyond = 0;
+    for (int m = MAX_WIDTH + 1; m > 2; m--) { /* beyond: discs with more than m - 1 entries */
+        beyond += count[m];
+        if (beyond > n_own / 50) break;
+        width = m - 1;
+    }
+    nl->sum_width = width;
+    nl->sum_slot = sc_realloc(NULL, ((size_t)n_own * width + 1) * sizeof(int));
+    const int pad = nl->n_slots << 1;
+    for (int i = 0; i < n_own; i++) {
+        const int k0 = nl->start[i], n = nl->wall_start[i] - k0;
+        for (int q = 0; q < width; q++) nl->sum_slot[(size_t)i * width + q] = q < n ? nl->entry_pair[k0 + q] : pad;
+    }
+}
+
 /* The half list.  A pair's force has the same bits from either side
  * (minimum image, commutative sums; see contact.c), so the stepping kernel
  * computes each pair once and the per-disc sums still run over the full,
@@ -265,7 +292,9 @@ void neighbor_build_pairs(neighbor_list *nl, int first_wall)
     nl->pair_k = sc_realloc(NULL, bytes);
     nl->pair_m = sc_realloc(NULL, bytes);
     place_ring(nl);
-    nl->pair_f = sc_realloc(NULL, 3 * (size_t)nl->n_slots * sizeof(double));
+    const size_t ring = (size_t)nl->n_slots + 1; /* the last: the padding slot */
+    nl->pair_f = sc_realloc(NULL, 3 * ring * sizeof(double));
+    nl->pair_f[2 * nl->n_slots] = nl->pair_f[2 * nl->n_slots + 1] = nl->pair_f[2 * ring + nl->n_slots] = -0.0;
     for (int i = 0; i < n_own; i++)
         for (int k = nl->start[i]; k < nl->wall_start[i]; k++) {
             const int e = nl->entry_pair[k], p = e >> 1;
@@ -279,6 +308,7 @@ void neighbor_build_pairs(neighbor_list *nl, int first_wall)
             nl->pair_k[p] = k;
             nl->pair_m[p] = -1; /* until its mirror, in a later disc's list, is met */
         }
+    build_sum_slots(nl);
 }
 
 void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid *g,

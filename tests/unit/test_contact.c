@@ -370,14 +370,14 @@ static void test_stepping_kernel_equals_sampling_frictionless(void **state)
  * ring is reused (n_slots < n_pairs); overlaps beyond max_overlap (named in
  * the same order), and moves beyond max_step in one of the two cases, make
  * both kinds of fault. */
-static void check_fused_equals_separate(int friction, int move_faults, double length_x)
+static int check_fused_equals_separate(int friction, int move_faults, double length_x, double density)
 {
     sc_config c = ts_default_config();
     c.length_x = length_x;
     c.skin = 0.15;
     if (!friction) c.mu_p = 0;
     const int n = 2600, n_wall = (int)length_x;
-    const double L = c.length_x, halo = config_halo_width(&c), H = n / L;
+    const double L = c.length_x, halo = config_halo_width(&c), H = n / (L * density);
     disc_arrays d;
     ts_random_discs(&d, n, L, 0.3, H - 0.3, c.polydispersity, 1.0, 21 + (uint64_t)friction);
     neighbor_list nl;
@@ -444,6 +444,7 @@ static void check_fused_equals_separate(int friction, int move_faults, double le
     contact_move mv = {.op = op};
     memcpy(mv.affine, affine, sizeof affine);
     contact_forces_and_move(&d, &nl, &p, &mv, &b);
+    const int width = nl.sum_width;
 
     for (int f = 0; f < 5; f++)
         assert_memory_equal(after + f * (size_t)n_local, fields[f], (size_t)n * sizeof *after);
@@ -472,24 +473,35 @@ static void check_fused_equals_separate(int friction, int move_faults, double le
     history_free(&scratch);
     neighbor_free(&nl);
     discs_free(&d);
+    return width;
 }
 
 static void test_fused_step_equals_separate_friction(void **state)
 {
     (void)state;
-    check_fused_equals_separate(1, 0, 24);
+    check_fused_equals_separate(1, 0, 24, 1.0);
 }
 
 static void test_fused_step_equals_separate_frictionless(void **state)
 {
     (void)state;
-    check_fused_equals_separate(0, 0, 24);
+    check_fused_equals_separate(0, 0, 24, 1.0);
 }
 
 static void test_fused_step_equals_separate_move_faults(void **state)
 {
     (void)state;
-    check_fused_equals_separate(1, 1, 24);
+    check_fused_equals_separate(1, 1, 24, 1.0);
+}
+
+/* Looser packings: pass 2's table is narrower, and its loop then has a
+ * constant trip count (contact.c disc_sums_w3 .. w7). */
+static void test_fused_step_equals_separate_narrow_tables(void **state)
+{
+    (void)state;
+    int seen = 0; /* the widths met, one bit each */
+    for (double density = 0.35; density < 0.75; density += 0.1) seen |= 1 << check_fused_equals_separate(1, 0, 24, density);
+    assert_true((seen & 0xf8) == (seen & 0xff) && __builtin_popcount(seen & 0xf8) >= 3); /* 3 of the widths 3..7 */
 }
 
 /* A strip narrower than two halos: the blocks cannot be stepped in turn
@@ -497,7 +509,7 @@ static void test_fused_step_equals_separate_move_faults(void **state)
 static void test_fused_step_equals_separate_narrow_strip(void **state)
 {
     (void)state;
-    check_fused_equals_separate(1, 0, 3.0);
+    check_fused_equals_separate(1, 0, 3.0, 1.0);
 }
 
 int main(int argc, char **argv)
@@ -517,6 +529,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_fused_step_equals_separate_frictionless),
         cmocka_unit_test(test_fused_step_equals_separate_move_faults),
         cmocka_unit_test(test_fused_step_equals_separate_narrow_strip),
+        cmocka_unit_test(test_fused_step_equals_separate_narrow_tables),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     par_finalize();

@@ -133,7 +133,10 @@ static void test_drag_inside_step(void **state)
     double *wall = ts_wall_row(L, 16);
     simulation s;
     sim_setup_direct(&s, &c, 2, x, y, diam, wall, 16, wall, 16, 0.0, 20.0);
-    step_controls ctl = {.gdot = gdot, .walls_follow_pressure = 0, .friction = 1};
+    /* sampling steps: they keep the step's forces in d.fx, fy, tq (the
+     * stepping steps move each block from a buffer; test_contact's
+     * test_fused_step_equals_separate_* shows them the same bits) */
+    step_controls ctl = {.gdot = gdot, .walls_follow_pressure = 0, .friction = 1, .sample = 1};
     const double zeta = 3 * M_PI / (1 - c.phi0);
     for (int n = 0; n < 3; n++) {
         double yb[2];
