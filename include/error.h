@@ -26,6 +26,13 @@ _Noreturn void sc_fatal_at(const char *file, int line, const char *func,
         if (!(cond)) sc_fatal_at(__FILE__, __LINE__, __func__, EXIT_RUNTIME, __VA_ARGS__); \
     } while (0)
 
+/* Large blocks (>= 256 kB) always from their own mappings, which free()
+ * returns to the system.  glibc otherwise raises its mmap threshold after
+ * the first such free, and later lists and histories come from the heap,
+ * where freed ones stay resident (measured: peak resident set at N = 10^6 on
+ * 2 ranks 306 -> 282 B/disc; docs/performance.md).  Call first in main. */
+void sc_alloc_init(void);
+
 /* malloc/realloc that abort with a message instead of returning NULL. */
 void *sc_malloc(size_t bytes);
 void *sc_calloc(size_t count, size_t size);

@@ -4,6 +4,9 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
+#ifdef __GLIBC__
+#include <malloc.h>
+#endif
 
 #include "parallel.h"
 
@@ -20,6 +23,13 @@ _Noreturn void sc_fatal_at(const char *file, int line, const char *func, int cod
     if (par_size() > 1) par_abort(code);
     par_finalize();
     exit(code);
+}
+
+void sc_alloc_init(void)
+{
+#ifdef __GLIBC__
+    mallopt(M_MMAP_THRESHOLD, 256 * 1024); /* a fixed threshold: no dynamic raise */
+#endif
 }
 
 void *sc_malloc(size_t bytes)

@@ -175,6 +175,7 @@ static int config_differs(const char *ini_a, const char *ini_b, char *out, size_
 
 int main(int argc, char **argv)
 {
+    sc_alloc_init();
     par_init(&argc, &argv);
     signals_install();
     const int root = par_rank() == 0;
