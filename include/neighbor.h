@@ -80,7 +80,7 @@ void neighbor_free(neighbor_list *nl);
 void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid *grid,
                     const contact_history *hist);
 /* Discs per block of the half list (see neighbor_list): the pairs of 512
- * dense discs (~1800) and their forces, 43 kB, stay in L2 (measured:
+ * dense discs (~1000 at skin 0.05) and their forces, 24 kB, stay in L2 (measured:
  * 128, 256, 512, 1024 and 2048 within 4 %, 512 among the fastest at
  * N = 1024 and 262144; docs/performance.md). */
 #define NEIGHBOR_BLOCK_DISCS 512
