@@ -81,9 +81,15 @@ void neighbor_build(neighbor_list *nl, const disc_arrays *d, const neighbor_grid
                     const contact_history *hist);
 /* Discs per block of the half list (see neighbor_list): the pairs of 512
  * dense discs (~1000 at skin 0.05) and their forces, 24 kB, stay in L2 (measured:
- * 128, 256, 512, 1024 and 2048 within 4 %, 512 among the fastest at
+ * 128, 256, 512, 1024 and 2048 within 5 %, 512 among the fastest at
  * N = 1024 and 262144; docs/performance.md). */
 #define NEIGHBOR_BLOCK_DISCS 512
+/* One past the last owned disc of block b of the half list. */
+static inline int neighbor_block_end(const neighbor_list *nl, int b)
+{
+    const int i1 = (b + 1) * nl->block_discs;
+    return i1 < nl->n_owned ? i1 : nl->n_owned;
+}
 /* The half list of the current lists; wall images are the local entries
  * from first_wall on.  Freed by the next build or by neighbor_release_pairs. */
 void neighbor_build_pairs(neighbor_list *nl, int first_wall);

@@ -433,7 +433,7 @@ static inline __attribute__((always_inline)) void stepping_kernel(disc_arrays *d
         const double dmax = stepping_block_pairs(&c, nl, b, &res->n_contacts);
         if (dmax > res->max_overlap) res->max_overlap = dmax;
         if (dmax > p->max_overlap || naming) block_overlaps(d, nl, p, b, &naming);
-        const int i0 = b * nl->block_discs, i1 = i0 + nl->block_discs < d->n_owned ? i0 + nl->block_discs : d->n_owned;
+        const int i0 = b * nl->block_discs, i1 = neighbor_block_end(nl, b);
         double *const out[3] = {buffered ? fbuf : d->fx + i0, buffered ? fbuf + NEIGHBOR_BLOCK_DISCS : d->fy + i0,
                                 buffered ? fbuf + 2 * NEIGHBOR_BLOCK_DISCS : d->tq + i0};
         disc_sums_stepping(d, nl, p, i0, i1, naming, out, res);

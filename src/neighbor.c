@@ -147,7 +147,7 @@ static int number_pairs(neighbor_list *nl, int first_wall, int block_discs)
     for (int k = 0; k < n_entries; k++) nl->entry_pair[k] = -1;
     int p = 0;
     for (int b = 0; b < n_blocks; b++) {
-        const int i0 = b * block_discs, i1 = i0 + block_discs < n_own ? i0 + block_discs : n_own;
+        const int i0 = b * block_discs, i1 = neighbor_block_end(nl, b);
         nl->block_pair[b] = p;
         for (int i = i0; i < i1; i++) {
             const int k0 = nl->start[i];
@@ -180,12 +180,6 @@ static int number_pairs(neighbor_list *nl, int first_wall, int block_discs)
     return 1;
 }
 
-static inline int block_end_disc(const neighbor_list *nl, int b)
-{
-    const int i1 = (b + 1) * nl->block_discs;
-    return i1 < nl->n_owned ? i1 : nl->n_owned;
-}
-
 /* The ring slot of pair p (its block found by bisection). */
 static int ring_slot(const neighbor_list *nl, int p)
 {
@@ -213,7 +207,7 @@ static void place_ring(neighbor_list *nl)
     int widest = 1;
     for (int b = 0; b < nb; b++) {
         oldest[b] = nl->block_pair[b];
-        for (int k = nl->start[b * nl->block_discs]; k < nl->start[block_end_disc(nl, b)]; k++)
+        for (int k = nl->start[b * nl->block_discs]; k < nl->start[neighbor_block_end(nl, b)]; k++)
             if (nl->entry_pair[k] >= 0 && nl->entry_pair[k] >> 1 < oldest[b]) oldest[b] = nl->entry_pair[k] >> 1;
         if (nl->block_pair[b + 1] - oldest[b] > widest) widest = nl->block_pair[b + 1] - oldest[b];
     }

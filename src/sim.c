@@ -1,10 +1,6 @@
 /* sim.c: simulation state, one time step, and the preparation of the packing. */
 #include "sim.h"
 
-#ifdef __SSE2__
-#include <emmintrin.h>
-#endif
-
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
