@@ -111,7 +111,8 @@ static double engine_bytes(const simulation *s)
     if (nl->entry_pair) {
         b += (double)(nl->start[nl->n_owned] + 1 + nl->n_owned + 1) * sizeof(int);
         b += (double)(3 * (nl->n_blocks + 1)) * sizeof(int);
-        b += (double)nl->n_slots * (3 + (nl->pair_delta ? 1 : 0)) * sizeof(double);
+        b += ((double)nl->n_owned * nl->sum_width + 1) * sizeof(int); /* pass 2's table */
+        b += ((double)nl->n_slots + 1) * 3 * sizeof(double) + (nl->pair_delta ? (double)nl->n_slots * sizeof(double) : 0);
     }
     b += (double)nl->cap_order * (2 * sizeof(int) + sizeof(double)); /* sort scratch */
     b += (double)(nl->cap_cells + nl->cap_items) * sizeof(int);
