@@ -2,7 +2,7 @@
 
 A sweep file (INI, or TOML when its name ends in .toml) has the sections
 
-    [sweep]  name, out, base, ranks, measure_strain, measure_periods, description
+    [sweep]  name, out, base, ranks, measure_strain, measure_periods, description, chain
     [grid]   one axis per line: KEY = v1, v2, ...   (TOML: an array)
     [set]    fixed configuration keys for every point: section.key = value
     [slurm]  options of the job-array script (see slurm.py)
@@ -11,12 +11,22 @@ Grid and set keys are configuration keys of bin/shearcell (section.key); the
 aliases mu_p, gamma0 (gamma_0), J and seed stand for contact.mu_p,
 shear.gamma0, shear.J and system.seed.  Points are the Cartesian product of
 the axes in the order they are written (the last axis varies fastest); the
-point index (0-based) is also the SLURM array task id.
+point index (0-based) is also the SLURM array task id of an unchained sweep.
+
+Chains ([sweep] chain = AXIS [asc|desc]): the points that differ only along
+AXIS form a chain, ordered as the axis values are written (asc/desc: sorted
+numerically).  Every point but the first of its chain gets
+system.start_from = ../<previous point>/checkpoint.h5 (relative to its own
+directory, which is both the directory of its config.ini and the working
+directory of every run, so a moved sweep directory still works).  Chains are
+numbered in the order of their first point; in an unchained sweep every point
+is a chain of its own.
 
 Layout of the sweep directory OUT:
 
     OUT/sweep.json          manifest: name, source file, points (index, name, dir, params)
-    OUT/points.txt          line i+1 = directory of point i (read by the SLURM script)
+    OUT/points.txt          line i+1 = directory of point i
+    OUT/chains.txt          line c+1 = directories of chain c in chain order (read by the SLURM script)
     OUT/sweep.ini|.toml     copy of the sweep file that was expanded
     OUT/<point>/config.ini  the full configuration of the point (defaults filled in,
                             output.dir = . : the runner always sets output.dir=OUT/<point>)
@@ -49,9 +59,13 @@ ALIASES = {
 # short names used in point directory names
 SHORT = {"contact.mu_p": "mu", "shear.gamma0": "g", "shear.J": "J", "system.seed": "s"}
 
-SWEEP_KEYS = {"name", "description", "out", "base", "ranks", "measure_strain", "measure_periods"}
+SWEEP_KEYS = {"name", "description", "out", "base", "ranks", "measure_strain", "measure_periods", "chain"}
 MANIFEST = "sweep.json"
 POINTS_TXT = "points.txt"
+CHAINS_TXT = "chains.txt"
+START_FROM = "system.start_from"
+EQ_CAP = "run.pre_strain_max"  # the cap of run.equilibrate's pre-shear
+CHAIN_ORDERS = ("asc", "desc")
 CONFIG_NAME = "config.ini"
 
 
@@ -141,7 +155,36 @@ class Sweep:
             raise SweepError(f"{path}: key(s) {sorted(clash)} both in [grid] and [set]")
         if any(k == "output.dir" for k, _ in self.fixed + self.grid):
             raise SweepError(f"{path}: output.dir is set by the sweep (one directory per point); remove it")
+        self.chain, self.chain_order = self._chain(path, str(sw.get("chain", "")).strip())
         self.slurm = {k: _value_str(v) for k, v in raw.get("slurm", {}).items()}
+
+    def _chain(self, path, text):
+        """[sweep] chain = AXIS [asc|desc] -> (full key or None, None | 'asc' | 'desc')."""
+        if not text:
+            return None, None
+        words = text.split()
+        order = words[1] if len(words) > 1 else None
+        if len(words) > 2 or (order is not None and order not in CHAIN_ORDERS):
+            raise SweepError(f"{path}: [sweep] chain = {text}: give one [grid] axis, optionally followed by "
+                             f"asc or desc (default: the order of its values as written)")
+        try:
+            key = full_key(words[0])
+        except SweepError:
+            key = words[0]
+        axes = [k for k, _ in self.grid]
+        if key not in axes:
+            raise SweepError(f"{path}: [sweep] chain = {text}: '{words[0]}' is not a [grid] axis "
+                             f"(axes: {', '.join(axes) or 'none'})")
+        if any(k == START_FROM for k, _ in self.fixed + self.grid):
+            raise SweepError(f"{path}: {START_FROM} is set by the chain (each point starts from the one "
+                             "before it); remove it from [set]/[grid] or remove [sweep] chain")
+        if order:
+            try:
+                [float(v) for v in dict(self.grid)[key]]
+            except ValueError:
+                raise SweepError(f"{path}: [sweep] chain = {text}: {order} needs numeric values of "
+                                 f"{key}, got {', '.join(dict(self.grid)[key])}") from None
+        return key, order
 
     @staticmethod
     def _read(path):
@@ -177,19 +220,37 @@ class Sweep:
 
     # ------------------------------------------------------------------ points
     def points(self):
-        """[{index, name, params}], params: full key -> value string (grid values only)."""
+        """[{index, name, params, chain, link, previous}], params: full key -> value string (grid
+        values only); chain: its chain's number, link: its place in the chain, previous: the index
+        of the point it starts from (None for the first of a chain)."""
         keys = [k for k, _ in self.grid]
         pts = []
         for i, combo in enumerate(itertools.product(*[v for _, v in self.grid])):
             params = dict(zip(keys, combo))
             parts = [f"{SHORT.get(k, k.split('.')[-1])}{v}" for k, v in params.items()]
             name = re.sub(r"[^A-Za-z0-9._+-]", "_", "_".join(parts)) or "point"
-            pts.append({"index": i, "name": f"p{i:03d}_{name}" if parts else "p000", "params": params})
+            pts.append({"index": i, "name": f"p{i:03d}_{name}" if parts else "p000", "params": params,
+                        "chain": i, "link": 0, "previous": None})
+        if self.chain:
+            values = dict(self.grid)[self.chain]
+            if self.chain_order:
+                values = sorted(values, key=float, reverse=self.chain_order == "desc")
+            chains = {}  # the other axes' values -> points, in order of the first point
+            for p in pts:
+                rest = tuple(v for k, v in p["params"].items() if k != self.chain)
+                chains.setdefault(rest, []).append(p)
+            for c, members in enumerate(chains.values()):
+                members.sort(key=lambda p: values.index(p["params"][self.chain]))
+                for k, p in enumerate(members):
+                    p.update(chain=c, link=k, previous=members[k - 1]["index"] if k else None)
         return pts
 
-    def overrides(self, params, mode=None, gamma0=None):
-        """--set list for a point: [set] keys, grid values, derived run.strain."""
+    def overrides(self, params, mode=None, gamma0=None, previous=None):
+        """--set list for a point: [set] keys, grid values, start_from the previous point of its
+        chain (its directory name), derived run.strain."""
         sets = list(self.fixed) + list(params.items())
+        if previous:
+            sets.append((START_FROM, start_from_path(previous)))
         keys = {k for k, _ in sets}
         if "run.strain" not in keys and (self.measure_strain or self.measure_periods):
             strain = self.measure_strain or 0.0
@@ -197,6 +258,11 @@ class Sweep:
                 strain = max(strain, self.measure_periods * 4 * float(gamma0))
             sets.append(("run.strain", _value_str(float(strain))))
         return [f"{k}={v}" for k, v in sets] + ["output.dir=."]
+
+
+def start_from_path(previous_dir):
+    """system.start_from of a chained point: relative to its own directory (see the module doc)."""
+    return f"../{previous_dir}/checkpoint.h5"
 
 
 def _print_config(base, sets):
@@ -218,7 +284,7 @@ def parse_ini_text(text):
 
 
 def expand(sweep, out=None):
-    """Write OUT/<point>/config.ini for every point, OUT/sweep.json and OUT/points.txt.
+    """Write OUT/<point>/config.ini for every point, OUT/sweep.json, points.txt and chains.txt.
 
     Idempotent: an existing point whose config.ini differs from the one the
     sweep file gives now is an error (the sweep file changed under finished
@@ -228,12 +294,13 @@ def expand(sweep, out=None):
     pts = sweep.points()
 
     def make(p):
-        sets = sweep.overrides(p["params"])
+        prev = pts[p["previous"]]["name"] if p["previous"] is not None else None
+        sets = sweep.overrides(p["params"], previous=prev)
         cfg = _print_config(sweep.base, sets)
         if sweep.measure_strain or sweep.measure_periods:
             # run.strain from the point's mode and gamma0, written into its [run] section
             flat = parse_ini_text(cfg)
-            sets = sweep.overrides(p["params"], flat["shear.mode"], flat["shear.gamma0"])
+            sets = sweep.overrides(p["params"], flat["shear.mode"], flat["shear.gamma0"], previous=prev)
             strain = dict(s.split("=", 1) for s in sets)["run.strain"]
             cfg = re.sub(r"(\[run\][^\[]*?^strain = )[^\n]*", lambda m: m.group(1) + strain, cfg, count=1,
                          flags=re.M | re.S)
@@ -255,7 +322,8 @@ def expand(sweep, out=None):
         _atomic_write(path, cfg)
         _atomic_write(os.path.join(d, "point.json"),
                       json.dumps({"sweep": sweep.name, "index": p["index"], "name": p["name"],
-                                  "params": p["params"], "overrides": sets}, indent=1) + "\n")
+                                  "params": p["params"], **_chain_fields(p, pts), "overrides": sets},
+                                 indent=1) + "\n")
     flat_all = [parse_ini_text(cfg) for _, cfg in made]
     manifest = {
         "schema": "shearcell-sweep",
@@ -268,20 +336,43 @@ def expand(sweep, out=None):
         "grid": [{"key": k, "values": v} for k, v in sweep.grid],
         "set": dict(sweep.fixed),
         "slurm": sweep.slurm,
+        "chain": {"axis": sweep.chain, "order": sweep.chain_order or "as written"} if sweep.chain else None,
         "points": [{"index": p["index"], "name": p["name"], "dir": p["name"], "params": p["params"],
-                    "config": {k: f[k] for k in COST_KEYS if k in f}}
+                    **_chain_fields(p, pts), "config": {k: f[k] for k in COST_KEYS if k in f}}
                    for p, f in zip(pts, flat_all)],
     }
     _atomic_write(os.path.join(out, MANIFEST), json.dumps(manifest, indent=1) + "\n")
     _atomic_write(os.path.join(out, POINTS_TXT), "".join(p["name"] + "\n" for p in pts))
+    write_chains_txt(out, manifest["points"])
     ext = ".toml" if sweep.path.endswith(".toml") else ".ini"
     shutil.copyfile(sweep.path, os.path.join(out, "sweep" + ext))
     return SweepDir(out)
 
 
+def _chain_fields(p, pts):
+    prev = p["previous"]
+    return {"chain": p["chain"], "link": p["link"], "previous": prev,
+            "start_from": start_from_path(pts[prev]["name"]) if prev is not None else None}
+
+
+def chains(points):
+    """Chains of a manifest's points: [[point, ...] in chain order], numbered as in sweep.json
+    (a manifest written before chains existed: every point alone)."""
+    out = {}
+    for p in points:
+        out.setdefault(p.get("chain", p["index"]), []).append(p)
+    return [sorted(c, key=lambda p: p.get("link", 0)) for _, c in sorted(out.items())]
+
+
+def write_chains_txt(out, points):
+    """OUT/chains.txt: line c+1 = the directories of chain c, in chain order (the SLURM script's input)."""
+    _atomic_write(os.path.join(out, CHAINS_TXT), "".join(" ".join(p["dir"] for p in c) + "\n"
+                                                         for c in chains(points)))
+
+
 COST_KEYS = ("system.n_discs", "system.length_x", "shear.mode", "shear.J", "shear.gamma0", "contact.mu_p",
              "contact.kn_over_P", "fluid.phi0", "integrator.dt_over_t0", "run.pre_strain", "run.strain",
-             "system.seed")
+             "system.seed", START_FROM, "run.equilibrate", EQ_CAP)
 
 
 def _atomic_write(path, text):
@@ -312,6 +403,12 @@ class SweepDir:
         self.points = self.manifest["points"]
         for p in self.points:
             p["path"] = os.path.join(self.path, p["dir"])
+        self.chains = chains(self.points)
+
+    def previous(self, p):
+        """The point p starts from (None: first of its chain, or no chain)."""
+        i = p.get("previous")
+        return self.points[i] if i is not None else None
 
     def select(self, only=None):
         if not only:
