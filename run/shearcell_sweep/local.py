@@ -10,6 +10,8 @@ State of a point directory (state()):
                   bin/shearcell --restart DIR/checkpoint.h5
     started       results but no checkpoint (killed before the first one): rerun with --force
     pending       nothing yet
+    blocked       (chains, sweep_states()) pending or started, and the point it starts from
+                  failed or is blocked itself: not run until that one is done
 
 Records written around each run (by this module locally, by the job script on SLURM):
 
@@ -34,7 +36,7 @@ import threading
 import time
 
 from . import EXIT_CHECKPOINTED
-from .spec import CONFIG_NAME, _atomic_write, shearcell_bin
+from .spec import CONFIG_NAME, SweepError, _atomic_write, shearcell_bin
 
 RUN_JSON = "run.json"
 ATTEMPTS = "attempts.jsonl"
@@ -66,6 +68,36 @@ def state(d):
     if any(os.path.exists(os.path.join(d, f)) for f in ("timeseries.h5", "run.ini", "snapshots.xdmf")):
         return "started"
     return "pending"
+
+
+def sweep_states(sd):
+    """{index: state} of every point of SweepDir sd, with 'blocked' for a chained point that
+    cannot start because the point before it failed or is blocked (a checkpointed one can: it
+    continues from its own checkpoint)."""
+    out = {}
+    for c in sd.chains:
+        for p in c:
+            st = state(p["path"])
+            prev = sd.previous(p)
+            if st in ("pending", "started") and prev is not None and out[prev["index"]] in ("failed", "blocked"):
+                st = "blocked"
+            out[p["index"]] = st
+    return out
+
+
+def check_selection(sd, selected):
+    """--only: refuse a chained point that must start fresh while the point before it is not done
+    and not selected too (it could only be blocked or wait forever)."""
+    chosen = {p["index"] for p in selected}
+    for p in selected:
+        prev = sd.previous(p)
+        if prev is None or prev["index"] in chosen or state(p["path"]) not in ("pending", "started"):
+            continue
+        st = state(prev["path"])
+        if st != "done":
+            raise SweepError(f"point [{p['index']}] {p['name']} starts from [{prev['index']}] {prev['name']}, "
+                             f"which is {st}, not done: select it too (--only {prev['index']},{p['index']}) "
+                             "or run it first")
 
 
 def state_of_exit(rc):
@@ -265,22 +297,30 @@ def run_queue(sd, jobs=None, ranks=None, launcher="auto", retry_failed=False, on
               binary=None, out=sys.stdout):
     """Run every unfinished point of SweepDir sd, `jobs` at a time.
 
+    A chained point starts only once the point before it is done (or at once if it has a
+    checkpoint of its own); when that one fails, it and the rest of its chain are blocked.
+    Points are taken chain position by chain position (every chain's first point, then every
+    second...), so independent chains run side by side.
     SIGTERM/SIGINT/SIGHUP to the queue: no new point starts, running points are asked to
     checkpoint (exit 75) and the queue exits 75 once they have; a second signal is forwarded
-    again.  Returns the exit code: 0 all selected points done, 75 interrupted, 1 a point failed."""
+    again.  Returns the exit code: 0 all selected points done, 75 interrupted, 1 a point failed
+    or is blocked."""
     ranks = ranks or sd.ranks
     ncpu = os.cpu_count() or 1
     jobs = jobs or max(1, ncpu // ranks)
+    selected = sd.select(only)
+    if only:
+        check_selection(sd, selected)
     to_run, skipped = [], []
-    for p in sd.select(only):
+    for p in sorted(selected, key=lambda p: (p.get("link", 0), p.get("chain", p["index"]))):
         st = state(p["path"])
         if st == "done" or (st == "failed" and not retry_failed):
             skipped.append((p, st))
         else:
             to_run.append(p)
     if max_points is not None:
-        to_run = to_run[:max_points]
-    for p, st in skipped:
+        to_run = to_run[:max_points]  # chain position order: a point's predecessor comes before it
+    for p, st in sorted(skipped, key=lambda x: x[0]["index"]):
         print(f"[{p['index']}] {p['name']}: {st}, skipped" + (" (--retry-failed reruns it)" if st == "failed" else ""),
               file=out, flush=True)
     stop = threading.Event()
@@ -294,13 +334,42 @@ def run_queue(sd, jobs=None, ranks=None, launcher="auto", retry_failed=False, on
         for r in running:
             r.forward()
 
+    def readiness(p, queued):
+        """'ready', 'wait' (its predecessor is queued or running here), 'blocked' or 'elsewhere'."""
+        prev = sd.previous(p)
+        if prev is None or state(p["path"]) == "checkpointed":
+            return "ready"
+        st = state(prev["path"])
+        if st == "done":
+            return "ready"
+        if prev["index"] in queued or any(r.point["index"] == prev["index"] for r in running):
+            return "wait"
+        return "blocked" if st == "failed" or prev["index"] in blocked else "elsewhere"
+
     old = {s: signal.signal(s, on_signal) for s in (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)}
     failed = 0
+    blocked = {}  # index -> the failed or blocked point it starts from
     try:
         queue = list(to_run)
         while queue or running:
-            while queue and len(running) < jobs and not stop.is_set():
-                p = queue.pop(0)
+            for p in list(queue):  # in chain order: a blocked point blocks the next one in this pass
+                why = readiness(p, {q["index"] for q in queue})
+                if why in ("blocked", "elsewhere"):
+                    queue.remove(p)
+                    prev = sd.previous(p)
+                    if why == "blocked":
+                        blocked[p["index"]] = prev
+                    print(f"[{p['index']}] {p['name']}: " + (
+                        f"blocked: [{prev['index']}] {prev['name']} is {'blocked' if prev['index'] in blocked else 'failed'}"
+                        if why == "blocked" else
+                        f"not started: it starts from [{prev['index']}] {prev['name']}, which is "
+                        f"{state(prev['path'])} and not in this queue"), file=out, flush=True)
+            while len(running) < jobs and not stop.is_set():
+                queued = {q["index"] for q in queue}
+                p = next((q for q in queue if readiness(q, queued) == "ready"), None)
+                if p is None:
+                    break
+                queue.remove(p)
                 r = PointRun(p, ranks=ranks, launcher=launcher, binary=binary, sweep_name=sd.name)
                 if not r.lock():
                     print(f"[{p['index']}] {p['name']}: locked by another queue, skipped", file=out, flush=True)
@@ -313,8 +382,10 @@ def run_queue(sd, jobs=None, ranks=None, launcher="auto", retry_failed=False, on
                     failed += 1
                     continue
                 running.append(r)
+                prev = sd.previous(p)
+                after = f", from [{prev['index']}] {prev['name']}" if prev and r.before != "checkpointed" else ""
                 print(f"[{p['index']}] {p['name']}: {'restart' if r.before == 'checkpointed' else 'start'} "
-                      f"({r.before}): {shlex.join(r.cmd)}", file=out, flush=True)
+                      f"({r.before}{after}): {shlex.join(r.cmd)}", file=out, flush=True)
             if stop.is_set():
                 queue.clear()
             time.sleep(0.05)
@@ -333,9 +404,12 @@ def run_queue(sd, jobs=None, ranks=None, launcher="auto", retry_failed=False, on
     finally:
         for s, h in old.items():
             signal.signal(s, h)
-    unfinished = [p for p in to_run if state(p["path"]) not in ("done", "failed")]
+    if blocked:
+        print(f"shearcell-sweep: {len(blocked)} point(s) blocked (not run: the point each starts from failed): "
+              + ", ".join(f"[{i}]" for i in sorted(blocked)), file=out, flush=True)
+    unfinished = [p for p in to_run if p["index"] not in blocked and state(p["path"]) not in ("done", "failed")]
     if stop.is_set() or unfinished:
         print("shearcell-sweep: interrupted; run the same command again to resume "
               "(finished points are skipped, checkpointed ones restart)", file=out, flush=True)
         return EXIT_CHECKPOINTED
-    return 1 if failed else 0
+    return 1 if failed or blocked else 0
