@@ -18,8 +18,8 @@ import subprocess
 import sys
 
 from . import EXIT_RUNTIME, EXIT_USAGE, __version__
-from .local import RUN_JSON, read_json, run_queue, state
-from .spec import SweepError, post_bin, resolve
+from .local import ATTEMPTS, RUN_JSON, read_json, run_queue, sweep_states
+from .spec import EQ_CAP, SweepError, post_bin, resolve
 
 # measured on the development machine (docs/workflow.md): 1 rank, N = 300..500
 DEFAULT_SPEED = 6.0e6
@@ -48,9 +48,10 @@ def cmd_expand(a):
 
 def _status_rows(sd):
     rows = []
+    states = sweep_states(sd)
     for p in sd.points:
         rec = read_json(os.path.join(p["path"], RUN_JSON)) or {}
-        st = state(p["path"])
+        st = states[p["index"]]
         if rec.get("state") == "running" and _locked(p["path"]):
             st = "running"
         rows.append((p, st, rec))
@@ -78,14 +79,17 @@ def cmd_status(a):
     if a.json:
         print(json.dumps([{"index": p["index"], "name": p["name"], "state": st,
                            "exit_status": rec.get("exit_status"), "n_attempts": rec.get("n_attempts", 0),
-                           "total_wall_s": rec.get("total_wall_s")} for p, st, rec in rows], indent=1))
+                           "total_wall_s": rec.get("total_wall_s"), "chain": p.get("chain", p["index"]),
+                           "link": p.get("link", 0), "previous": p.get("previous")}
+                          for p, st, rec in rows], indent=1))
         return 0
     counts = {}
     for p, st, rec in rows:
         counts[st] = counts.get(st, 0) + 1
         wall = rec.get("total_wall_s")
+        prev = p.get("previous")
         print(f"  [{p['index']:3d}] {p['name']:<40s} {st:<12s} attempts {rec.get('n_attempts', 0)}"
-              + (f"  wall {wall:.1f} s" if wall else ""))
+              + (f"  wall {wall:.1f} s" if wall else "") + (f"  after [{prev}]" if prev is not None else ""))
     print(f"{sd.name}: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
     return 0
 
@@ -102,15 +106,19 @@ def cmd_slurm(a):
     path, _rev = write_script(sd, a.output, ranks=a.ranks, relative=a.relative, time=a.time,
                               signal_lead=a.signal_lead, launcher=a.launcher, partition=a.partition,
                               account=a.account, max_parallel=a.max_parallel)
-    print(f"wrote {path} ({len(sd.points)} array task(s))")
+    chained = len(sd.chains) < len(sd.points)
+    print(f"wrote {path} ({len(sd.chains)} array task(s)" + (f", one per chain of {len(sd.points)} points)"
+                                                             if chained else ")"))
     if not a.submit:
         print(f"submit with: sbatch {path}")
         return 0
     indices = None
-    if a.unfinished:
-        indices = [p["index"] for p in sd.points if state(p["path"]) not in ("done", "failed")]
+    if a.unfinished:  # array task c = chain c: the chains with a point still to run
+        states = sweep_states(sd)
+        indices = [c for c, members in enumerate(sd.chains)
+                   if any(states[p["index"]] not in ("done", "failed", "blocked") for p in members)]
         if not indices:
-            print("every point is done or failed: nothing to submit")
+            print("every point is done, failed or blocked: nothing to submit")
             return 0
     rc, out, err, cmd = submit(path, indices, sbatch=a.sbatch)
     print(" ".join(cmd))
@@ -202,24 +210,31 @@ def cmd_gather(a):
     return rc_all
 
 
+def _true(v):
+    return str(v).strip().lower() in ("true", "1", "yes", "on")
+
+
 def point_cost(cfg, speed):
-    """(steps, seconds of one rank-set) for a point, from its configuration.
+    """(steps, seconds) of a point at `speed` particle-steps/s, each a (least, most) pair.
 
     t_0 = 3 pi/((1 - phi0) k_n/P), dt = dt_over_t0 t_0; steady: steps = (pre + strain)/(J dt);
     oscillatory (J = peak): |gdot| averages (2/pi) J, so steps = (pi/2)(pre + strain)/(J dt),
-    the measured strain rounded up to whole periods of 4 gamma0."""
+    the measured strain rounded up to whole periods of 4 gamma0.  With run.equilibrate the
+    run shears until its trailing window of run.strain is steady: pre is then anything from
+    run.pre_strain to the cap run.pre_strain_max."""
     t0 = 3 * math.pi / ((1 - float(cfg["fluid.phi0"])) * float(cfg["contact.kn_over_P"]))
     dt = float(cfg["integrator.dt_over_t0"]) * t0
     J = float(cfg["shear.J"])
     pre, strain = float(cfg["run.pre_strain"]), float(cfg["run.strain"])
+    pre_max = float(cfg[EQ_CAP]) if _true(cfg.get("run.equilibrate", "false")) else pre
+    factor = 1.0
     if cfg["shear.mode"] == "oscillatory":
         per = 4 * float(cfg["shear.gamma0"])
         strain = math.ceil(strain / per - 1e-9) * per
-        steps = (math.pi / 2) * (pre + strain) / (J * dt)
-    else:
-        steps = (pre + strain) / (J * dt)
+        factor = math.pi / 2
+    steps = tuple(factor * (x + strain) / (J * dt) for x in (pre, pre_max))
     n = int(cfg["system.n_discs"])
-    return steps, n * steps / speed
+    return steps, tuple(n * x / speed for x in steps)
 
 
 def _hms(s):
@@ -232,20 +247,110 @@ def _hms(s):
     return f"{s / 86400:.1f} d"
 
 
+def _range(lo, hi, fmt):
+    return fmt(lo) if hi == lo else f"{fmt(lo)} .. {fmt(hi)}"
+
+
 def cmd_cost(a):
-    sd = resolve(a.sweep, a.out)
+    sd = resolve(a.sweep, a.out, expand_file=not a.measured)
+    if a.measured:
+        return cost_measured(sd, a)
     speed = a.speed or DEFAULT_SPEED
-    total = 0.0
-    rows = []
+    total, longest = [0.0, 0.0], [0.0, 0.0]
     for p in sd.points:
-        steps, sec = point_cost(p["config"], speed)
-        total += sec
-        rows.append((p, steps, sec))
+        try:
+            steps, sec = point_cost(p["config"], speed)
+        except KeyError as e:
+            raise SweepError(f"{sd.path}: point {p['name']} lacks {e} in sweep.json: expand it again") from None
+        for k in (0, 1):
+            total[k] += sec[k]
+            longest[k] = max(longest[k], sec[k])
         if not a.quiet:
-            print(f"  [{p['index']:3d}] {p['name']:<40s} {steps:10.3g} steps  {_hms(sec):>10s}")
+            print(f"  [{p['index']:3d}] {p['name']:<40s} {_range(*steps, lambda x: f'{x:.3g}'):>20s} steps  "
+                  f"{_range(*sec, _hms):>20s}")
     ranks = a.ranks or sd.ranks
-    print(f"{sd.name}: {len(sd.points)} point(s), {_hms(total)} at {speed:.3g} particle-steps/s per run "
-          f"({ranks} rank(s) each: {total * ranks / 3600:.3g} core-h); longest point {_hms(max(r[2] for r in rows))}")
+    ranged = total[1] != total[0]
+    print(f"{sd.name}: {len(sd.points)} point(s), {_range(*total, _hms)} at {speed:.3g} particle-steps/s per run "
+          f"({ranks} rank(s) each: {_range(total[0] * ranks / 3600, total[1] * ranks / 3600, lambda x: f'{x:.3g}')}"
+          f" core-h); longest point {_range(*longest, _hms)}")
+    if ranged:
+        print("  (a range: run.equilibrate stops pre-shear anywhere between run.pre_strain and "
+              f"{EQ_CAP}; least .. most)")
+    return 0
+
+
+def _measured_row(p):
+    """Measured cost of a finished point from its attempts.jsonl (and timeseries.h5)."""
+    wall = cpu = 0.0
+    n = 0
+    speeds = []
+    try:
+        with open(os.path.join(p["path"], ATTEMPTS)) as f:
+            for line in f:
+                try:
+                    at = json.loads(line)
+                except ValueError:
+                    continue
+                n += 1
+                w = float(at.get("wall_s") or 0.0)
+                wall += w
+                cpu += w * int(at.get("ranks") or 1)
+                if at.get("particle_steps_per_s"):
+                    speeds.append(float(at["particle_steps_per_s"]))
+    except OSError:
+        pass
+    eq, source, equilibrated = None, None, None
+    ts = os.path.join(p["path"], "timeseries.h5")
+    try:
+        import h5py  # in .venv (the launcher's Python); only this report needs it
+        with h5py.File(ts, "r") as f:
+            if "equilibration_strain" in f.attrs:
+                eq, source = float(f.attrs["equilibration_strain"]), "timeseries.h5"
+            if "equilibrated" in f.attrs:
+                equilibrated = bool(f.attrs["equilibrated"])
+    except (ImportError, OSError):
+        pass
+    if eq is None:
+        eq, source = float(p["config"].get("run.pre_strain", "nan")), "run.pre_strain"
+    return {"index": p["index"], "name": p["name"], "attempts": n, "wall_s": round(wall, 3),
+            "cpu_s": round(cpu, 3), "equilibration_strain": eq, "equilibration_source": source,
+            "equilibrated": equilibrated, "particle_steps_per_s": speeds[-1] if speeds else None}
+
+
+def cost_measured(sd, a):
+    """cost --measured: wall and CPU time (sum of wall_s x ranks over attempts.jsonl) and the
+    equilibration strain of every done point, next to the prediction at --speed."""
+    speed = a.speed or DEFAULT_SPEED
+    states = sweep_states(sd)
+    rows, missing = [], []
+    for p in sd.points:
+        if states[p["index"]] != "done":
+            missing.append({"index": p["index"], "name": p["name"], "state": states[p["index"]]})
+            continue
+        r = _measured_row(p)
+        try:
+            _steps, sec = point_cost(p["config"], speed)
+            r["predicted_s"] = [round(x, 3) for x in sec]
+        except (KeyError, ValueError):
+            r["predicted_s"] = None
+        rows.append(r)
+    tot = {"wall_s": sum(r["wall_s"] for r in rows), "cpu_s": sum(r["cpu_s"] for r in rows),
+           "predicted_s": [sum(r["predicted_s"][k] for r in rows if r["predicted_s"]) for k in (0, 1)]}
+    if a.json:
+        print(json.dumps({"sweep": sd.name, "speed": speed, "points": rows, "not_finished": missing,
+                          "total": tot}, indent=1))
+        return 0
+    for r in rows:
+        eq = f"{r['equilibration_strain']:.4g}" + (" (run.pre_strain)" if r["equilibration_source"] != "timeseries.h5"
+                                                   else "" if r["equilibrated"] is not False else " (cap reached)")
+        pred = _range(*r["predicted_s"], _hms) if r["predicted_s"] else "?"
+        print(f"  [{r['index']:3d}] {r['name']:<40s} wall {_hms(r['wall_s']):>9s}  cpu {_hms(r['cpu_s']):>9s}  "
+              f"attempts {r['attempts']}  equilibration strain {eq}  predicted {pred}")
+    for m in missing:
+        print(f"  [{m['index']:3d}] {m['name']:<40s} not finished ({m['state']})")
+    print(f"{sd.name}: {len(rows)} finished point(s): wall {_hms(tot['wall_s'])}, cpu {tot['cpu_s'] / 3600:.3g} "
+          f"core-h; predicted {_range(*tot['predicted_s'], _hms)} at {speed:.3g} particle-steps/s per run; "
+          f"{len(missing)} not finished")
     return 0
 
 
@@ -308,11 +413,15 @@ def build_parser():
     p.add_argument("-v", "--verbose", action="store_true", help="show shearcell-post notes")
     p.set_defaults(func=cmd_gather)
 
-    p = sub.add_parser("cost", help="estimated run time of every point")
+    p = sub.add_parser("cost", help="estimated (or with --measured, measured) run time of every point")
     common(p)
     p.add_argument("--speed", type=float, help=f"particle-steps/s of one run (default {DEFAULT_SPEED:g})")
     p.add_argument("--ranks", type=int)
     p.add_argument("-q", "--quiet", action="store_true")
+    p.add_argument("--measured", action="store_true",
+                   help="wall and CPU time and equilibration strain of every finished point (attempts.jsonl, "
+                        "timeseries.h5), next to the estimate")
+    p.add_argument("--json", action="store_true", help="with --measured: JSON")
     p.set_defaults(func=cmd_cost)
     return ap
 

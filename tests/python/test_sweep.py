@@ -80,6 +80,20 @@ def wait_for(cond, seconds, what):
     raise AssertionError(f"timed out waiting for {what}")
 
 
+def interrupt(cmd, env, ready, what, seconds=20, settle=0.2):
+    """Start cmd, wait until ready(), give it `settle` s, SIGTERM it; -> (exit code, output)."""
+    q = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
+    try:
+        wait_for(ready, seconds, what)
+        time.sleep(settle)
+        q.send_signal(signal.SIGTERM)
+        o, _ = q.communicate(timeout=30)
+    finally:
+        if q.poll() is None:
+            q.kill()
+    return q.returncode, o
+
+
 def n_rows(d):
     with h5py.File(d / "timeseries.h5", "r") as f:
         return len(f["strain_abs"]) if "strain_abs" in f else len(f[list(f.keys())[0]])
@@ -221,18 +235,10 @@ def test_queue_signal_before_checkpoint_is_not_a_failure(tmp_path):
     fake.write_text('#!/bin/sh\ncase "$1" in --version) echo "shearcell fake"; exit 0;; esac\nexec sleep 30\n')
     fake.chmod(0o755)
     env = dict(os.environ, PYTHONPATH=RUN, SHEARCELL_BIN=str(fake))
-    q = subprocess.Popen([sys.executable, "-m", "shearcell_sweep", "run", out, "--only", "2", "-j", "1"],
-                         stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env)
     d = out / "p002_mu0_J0.1"
-    try:
-        wait_for(lambda: (d / "run.json").exists(), 20, "the point to start")
-        time.sleep(0.2)
-        q.send_signal(signal.SIGTERM)
-        o, _ = q.communicate(timeout=30)
-    finally:
-        if q.poll() is None:
-            q.kill()
-    assert q.returncode == 75, o
+    rc, o = interrupt([sys.executable, "-m", "shearcell_sweep", "run", out, "--only", "2", "-j", "1"], env,
+                      lambda: (d / "run.json").exists(), "the point to start")
+    assert rc == 75, o
     r = run_json(d)
     assert r["state"] == "interrupted" and r["exit_status"] == -signal.SIGTERM, r
     st = json.loads(sweep_cli("status", out, "--json").stdout)
