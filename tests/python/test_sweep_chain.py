@@ -9,6 +9,7 @@ the end run the real bin/shearcell once it knows system.start_from and run.equil
 
 import json
 import os
+import re
 import subprocess
 import sys
 
@@ -417,3 +418,70 @@ def test_cost_measured(tmp_path):
     t = sweep_cli("cost", out, "--measured", env=env).stdout
     assert "equilibration strain 7.25 (cap reached)" in t and "not finished (checkpointed)" in t
     assert "2 finished point(s)" in t and "core-h" in t
+
+
+# ---------------------------------------------------------------- the real bin/shearcell
+def _unknown_key(key, value):
+    """Why bin/shearcell cannot take `key` yet (None once it can)."""
+    if not os.access(SHEARCELL, os.X_OK):
+        return "bin/shearcell not built (make all)"
+    p = subprocess.run([SHEARCELL, "--print-config", "--set", f"{key}={value}"], capture_output=True, text=True,
+                       timeout=60)
+    if p.returncode != 0 and f"unknown key {key}" in p.stderr:
+        return f"bin/shearcell does not know {key} yet (being added to src/)"
+    return None
+
+
+REAL = """\
+system.n_discs = 200
+system.length_x = 16
+run.sample_strain = 0.005
+run.progress_seconds = 0
+output.snapshot_strain = 0
+"""
+
+
+NO_START_FROM = _unknown_key("system.start_from", "x")
+NO_EQUILIBRATE = _unknown_key("run.equilibrate", "true")
+
+
+@pytest.mark.skipif(NO_START_FROM is not None, reason=str(NO_START_FROM))
+def test_real_chain_runs_from_the_previous_state_after_a_move(tmp_path):
+    """A 2-point chain with bin/shearcell: the second point starts from the first's final state
+    (timeseries.h5 start_from* attributes), also after the sweep directory was moved."""
+    f, out = write_chain(tmp_path, grid="J = 0.1, 0.05", extra=REAL)
+    f.write_text(f.read_text().replace("run.pre_strain = 1\nrun.strain = 4", "run.pre_strain = 0.02\nrun.strain = 0.1"))
+    p = sweep_cli("run", f, "--only", "0")
+    assert p.returncode == 0, p.stdout + p.stderr
+    moved = tmp_path / "moved"
+    os.rename(out, moved)
+    p = sweep_cli("run", moved)
+    assert p.returncode == 0, p.stdout + p.stderr
+    d0, d1 = moved / "p000_J0.1", moved / "p001_J0.05"
+    assert "start_from = ../p000_J0.1/checkpoint.h5" in (d1 / "run.ini").read_text()
+    with h5py.File(d1 / "timeseries.h5", "r") as h, h5py.File(d0 / "timeseries.h5", "r") as h0:
+        a = {k: v.decode() if isinstance(v, bytes) else v for k, v in h.attrs.items()}
+        assert a["start_from"] == "../p000_J0.1/checkpoint.h5"
+        assert float(re.search(r"^J = (\S+)$", a["start_from_config"], re.M).group(1)) == 0.1
+        assert a["start_from_strain"] == pytest.approx(h0["strain_abs"][-1], rel=0.05)
+    with h5py.File(d0 / "timeseries.h5", "r") as h:
+        assert "start_from" not in h.attrs
+    assert [s["state"] for s in json.loads(sweep_cli("status", moved, "--json").stdout)] == ["done", "done"]
+
+
+@pytest.mark.skipif(NO_EQUILIBRATE is not None, reason=str(NO_EQUILIBRATE))
+def test_real_equilibrate_cost_range_and_measured(tmp_path):
+    """run.equilibrate with bin/shearcell: cost gives the range from its own configuration
+    (run.pre_strain .. the cap), and after the run cost --measured reads the equilibration strain."""
+    f, out = write_chain(tmp_path, grid="J = 0.1", extra=REAL + "run.equilibrate = true\nrun.pre_strain_max = 0.5\n")
+    f.write_text(f.read_text().replace("run.pre_strain = 1\nrun.strain = 4", "run.pre_strain = 0.05\nrun.strain = 0.2"))
+    p = sweep_cli("cost", f, "--speed", "1e6")
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert " .. " in p.stdout and "least .. most" in p.stdout
+    cfg = manifest(out)["points"][0]["config"]
+    assert cfg["run.equilibrate"] == "true" and float(cfg["run.pre_strain_max"]) == 0.5
+    assert sweep_cli("run", out).returncode == 0
+    m = json.loads(sweep_cli("cost", out, "--measured", "--json").stdout)
+    r = m["points"][0]
+    assert r["equilibration_source"] == "timeseries.h5" and 0.05 <= r["equilibration_strain"] <= 0.5 + 1e-9
+    assert r["cpu_s"] > 0 and r["equilibrated"] in (True, False)
