@@ -24,8 +24,9 @@ int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snaps
 
 typedef struct {
     hid_t file; /* open after checkpoint_read: the discs and springs stay in it */
-    char *config_ini;
+    char *config_ini, *code_revision;
     int64_t step, n_rows, n_discs, n_hist;
+    double strain; /* absolute strain of the saved state */
     int n_wall[2];
     double wall_y[2], wall_X[2], wall_vx[2], wall_vy[2];
     double *wall_diam[2];
@@ -40,6 +41,15 @@ int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg
 /* Checks that cd fits configuration c (counts, schedule); 0 or 1 with a message. */
 int checkpoint_check_config(const checkpoint_data *cd, const sc_config *c, char *msg, size_t msg_len);
 void checkpoint_data_free(checkpoint_data *cd);
+/* system.start_from (path): checks that the checkpoint cd can start a new run
+ * of configuration c, i.e. that the keys fixing the discs and walls
+ * (system.n_discs, length_x, polydispersity) agree; 0, or 1 with a message
+ * naming the key, both values and the file. */
+int checkpoint_check_source(const checkpoint_data *cd, const char *path, const sc_config *c, char *msg,
+                            size_t msg_len);
+/* Builds this rank's state from cd as the start of a new run of c: discs,
+ * velocities, springs and walls as saved, at step 0 of c's schedule. */
+void checkpoint_start_from(simulation *s, const sc_config *c, const checkpoint_data *cd);
 /* Builds this rank's state from cd (c: the configuration to continue with),
  * reading its discs and springs in rounds and keeping its strip's. */
 void checkpoint_restore(simulation *s, const sc_config *c, const checkpoint_data *cd);

@@ -10,6 +10,8 @@
 
 #include "diagnostics_config.h"
 
+#define SC_PATH_MAX 1024 /* path keys: bytes including the terminating 0 */
+
 typedef enum { SHEAR_STEADY = 0, SHEAR_OSCILLATORY = 1 } shear_mode;
 typedef enum { SCHEME_OVERDAMPED = 0, SCHEME_LUBRICATION = 1 } integrator_scheme;
 
@@ -20,6 +22,7 @@ typedef struct {
     double polydispersity;
     int64_t seed;
     double phi_start; /* 0 = estimate from the reference law at shear.J */
+    char start_from[SC_PATH_MAX]; /* another run's checkpoint to start from ("" = new packing) */
     /* [contact] */
     double kn_over_P;
     double kt_over_kn;
@@ -53,7 +56,7 @@ typedef struct {
     /* [safety] */
     double max_overlap;
     /* [output] */
-    char dir[1024];
+    char dir[SC_PATH_MAX];
     double snapshot_strain;   /* absolute strain between snapshots (0: none) */
     int contacts;             /* snapshots also hold the contact network */
     double checkpoint_minutes;/* wall minutes between checkpoints (0: only at the end and on signals) */

@@ -34,6 +34,11 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
 timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, const sc_config *c,
                                           const shear_schedule *s, const char *config_ini,
                                           char *msg, size_t msg_len, int *io_error);
+/* system.start_from: records the run the state came from as root attributes
+ * (start_from, start_from_revision, start_from_config, start_from_step,
+ * start_from_strain).  0 or -1. */
+int timeseries_set_source(timeseries_writer *w, const char *path, const char *revision, const char *config_ini,
+                          long long step, double strain);
 /* The `config` attribute of an existing time series (malloc'd), or NULL. */
 char *timeseries_read_config(const char *path);
 /* Optional float64 columns (diagnostics, docs/hdf5-schema.md), registered

@@ -265,6 +265,19 @@ static int read_attr_int(reader *r, hid_t f, const char *name, long long *v)
     return 0;
 }
 
+static int read_attr_double(reader *r, hid_t f, const char *name, double *v)
+{
+    if (r->failed) return -1;
+    hid_t a = H5Aopen(f, name, H5P_DEFAULT);
+    if (a < 0 || H5Aread(a, H5T_NATIVE_DOUBLE, v) < 0 || !isfinite(*v)) {
+        if (a >= 0) H5Aclose(a);
+        fail(r, "attribute '%s' is missing or not a finite number", name);
+        return -1;
+    }
+    H5Aclose(a);
+    return 0;
+}
+
 static char *read_attr_string(reader *r, hid_t f, const char *name)
 {
     if (r->failed) return NULL;
@@ -466,6 +479,8 @@ int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg
              CHECKPOINT_SCHEMA_VERSION);
     free(schema);
     cd->config_ini = read_attr_string(&r, f, "config");
+    cd->code_revision = read_attr_string(&r, f, "code_revision");
+    read_attr_double(&r, f, "strain", &cd->strain);
     if (!read_attr_int(&r, f, "step", &v)) cd->step = v;
     if (!read_attr_int(&r, f, "n_samples", &v)) cd->n_rows = v;
     if (!read_attr_int(&r, f, "n_discs", &v)) cd->n_discs = v;
@@ -552,10 +567,53 @@ int checkpoint_check_config(const checkpoint_data *cd, const sc_config *c, char 
     return 1;
 }
 
+/* v as %g when that reads back as v, else with all 17 digits (values that differ in the last bits). */
+static void format_exact(double v, char *out, size_t n)
+{
+    snprintf(out, n, "%g", v);
+    if (strtod(out, NULL) != v) snprintf(out, n, "%.17g", v);
+}
+
+int checkpoint_check_source(const checkpoint_data *cd, const char *path, const sc_config *c, char *msg,
+                            size_t msg_len)
+{
+    sc_config src;
+    config_errors errs = {0};
+    config_set_defaults(&src);
+    config_parse(&src, cd->config_ini, path, NULL, 0, &errs);
+    if (errs.count) {
+        snprintf(msg, msg_len, "system.start_from = '%s': the configuration saved in it cannot be read: %s",
+                 path, errs.lines[0]);
+        config_errors_free(&errs);
+        return 1;
+    }
+    char here[64] = "", there[64] = "";
+    const char *key = NULL;
+    if (cd->n_discs != c->n_discs || src.n_discs != c->n_discs) {
+        key = "system.n_discs";
+        snprintf(here, sizeof here, "%lld", (long long)c->n_discs);
+        snprintf(there, sizeof there, "%lld", (long long)cd->n_discs);
+    } else if (src.length_x != c->length_x) {
+        key = "system.length_x";
+        format_exact(c->length_x, here, sizeof here);
+        format_exact(src.length_x, there, sizeof there);
+    } else if (src.polydispersity != c->polydispersity) {
+        key = "system.polydispersity";
+        format_exact(c->polydispersity, here, sizeof here);
+        format_exact(src.polydispersity, there, sizeof there);
+    }
+    if (!key) return 0;
+    snprintf(msg, msg_len, "system.start_from = '%s': %s = %s in this configuration but %s in the run that "
+             "wrote the checkpoint; they must agree (the discs and walls come from the file)", path, key, here,
+             there);
+    return 1;
+}
+
 void checkpoint_data_free(checkpoint_data *cd)
 {
     if (cd->file > 0) H5Fclose(cd->file);
     free(cd->config_ini);
+    free(cd->code_revision);
     free(cd->wall_diam[0]); free(cd->wall_diam[1]);
     snapshot_catalog_free(&cd->cat);
     memset(cd, 0, sizeof *cd);
@@ -655,4 +713,10 @@ void checkpoint_restore(simulation *s, const sc_config *c, const checkpoint_data
     s->step = cd->step;
     s->history_valid = 1;
     s->need_rebuild = 1;
+}
+
+void checkpoint_start_from(simulation *s, const sc_config *c, const checkpoint_data *cd)
+{
+    checkpoint_restore(s, c, cd);
+    s->step = 0; /* time, strain and schedule start anew: only the state is the file's */
 }

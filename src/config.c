@@ -12,7 +12,7 @@
 
 #include "error.h"
 
-typedef enum { K_DOUBLE, K_INT, K_MODE, K_SCHEME, K_STRING, K_BOOL } key_type;
+typedef enum { K_DOUBLE, K_INT, K_MODE, K_SCHEME, K_STRING, K_PATH, K_BOOL } key_type; /* K_PATH: may be empty */
 
 typedef struct {
     const char *section, *name;
@@ -32,6 +32,7 @@ static const key_spec KEYS[] = {
     {"system", "polydispersity", K_DOUBLE, OFF(polydispersity), "0.2", 0, 1, 0, 1, "1", "diameters uniform in [1-p, 1+p]"},
     {"system", "seed", K_INT, OFF(seed), "1", 0, 4294967295.0, 0, 0, "1", "random seed (GSL mt19937)"},
     {"system", "phi_start", K_DOUBLE, OFF(phi_start), "0", 0, 0.9, 0, 0, "1", "packing fraction of the start (0: estimate from MODEL.md's phi(J))"},
+    {"system", "start_from", K_PATH, OFF(start_from), "", 0, 0, 0, 0, "", "start from the final state in another run's checkpoint.h5 instead of a new packing (empty: new packing; docs/model.md)"},
     {"contact", "kn_over_P", K_DOUBLE, OFF(kn_over_P), "3e4", 1e2, 1e8, 0, 0, "1", "normal stiffness k_n / P_ext"},
     {"contact", "kt_over_kn", K_DOUBLE, OFF(kt_over_kn), "0.5", 0, 1, 1, 0, "1", "tangential over normal stiffness"},
     {"contact", "mu_p", K_DOUBLE, OFF(mu_p), "0.4", 0, 10, 0, 0, "1", "Coulomb friction between discs (0: frictionless, no tangential spring)"},
@@ -111,6 +112,7 @@ static void range_text(const key_spec *k, char *out, size_t n)
     case K_MODE: snprintf(out, n, "steady | oscillatory"); return;
     case K_SCHEME: snprintf(out, n, "overdamped | lubrication"); return;
     case K_STRING: snprintf(out, n, "a non-empty path"); return;
+    case K_PATH: snprintf(out, n, "a path, or empty for none"); return;
     case K_BOOL: snprintf(out, n, "true | false"); return;
     default: break;
     }
@@ -201,9 +203,10 @@ static int set_key(sc_config *c, const key_spec *k, const char *value, const cha
         }
         return 1;
     case K_STRING:
-        if (!*value || strlen(value) >= sizeof c->dir) {
-            config_errors_add(errs, "%s: %s.%s = '%s' is not allowed (allowed: %s, under %zu characters)",
-                              where, k->section, k->name, value, allowed, sizeof c->dir);
+    case K_PATH:
+        if ((k->type == K_STRING && !*value) || strlen(value) >= SC_PATH_MAX) {
+            config_errors_add(errs, "%s: %s.%s = '%s' is not allowed (allowed: %s, under %d characters)",
+                              where, k->section, k->name, value, allowed, SC_PATH_MAX);
             return 0;
         }
         strcpy(base, value);
@@ -390,7 +393,8 @@ char *config_to_ini(const sc_config *c)
         case K_INT: snprintf(value, sizeof value, "%lld", (long long)*(const int64_t *)base); break;
         case K_MODE: snprintf(value, sizeof value, "%s", *(const shear_mode *)base == SHEAR_STEADY ? "steady" : "oscillatory"); break;
         case K_SCHEME: snprintf(value, sizeof value, "%s", *(const integrator_scheme *)base == SCHEME_OVERDAMPED ? "overdamped" : "lubrication"); break;
-        case K_STRING: snprintf(value, sizeof value, "%s", base); break;
+        case K_STRING:
+        case K_PATH: snprintf(value, sizeof value, "%s", base); break;
         case K_BOOL: snprintf(value, sizeof value, "%s", *(const int *)base ? "true" : "false"); break;
         }
         char line[1300];
@@ -420,7 +424,7 @@ char *config_help(void)
         char allowed[96], line[512];
         range_text(k, allowed, sizeof allowed);
         int n = snprintf(line, sizeof line, "  %s.%-20s default %-14s %s; allowed %s%s%s\n", k->section,
-                         k->name, k->default_text, k->description, allowed,
+                         k->name, *k->default_text ? k->default_text : "(empty)", k->description, allowed,
                          *k->units ? "; units " : "", k->units);
         if (len + (size_t)n + 1 > cap) {
             cap *= 2;

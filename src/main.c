@@ -128,6 +128,15 @@ static int file_exists(const char *path)
     return stat(path, &st) == 0;
 }
 
+/* 1 when path names the checkpoint that a run into dir would write. */
+static int same_file(const char *path, const char *dir)
+{
+    char ck[1300];
+    snprintf(ck, sizeof ck, "%s/%s", dir, CHECKPOINT_NAME);
+    struct stat a, b;
+    return stat(path, &a) == 0 && stat(ck, &b) == 0 && a.st_dev == b.st_dev && a.st_ino == b.st_ino;
+}
+
 /* Keys a restart may change: how far to run and what to write. */
 static int key_may_change_on_restart(const char *key)
 {
@@ -294,6 +303,33 @@ int main(int argc, char **argv)
         finish(EXIT_OK);
     }
 
+    /* system.start_from: the source is read and checked before anything is written */
+    checkpoint_data src;
+    memset(&src, 0, sizeof src);
+    const int chained = !restart_path && cfg.start_from[0];
+    if (chained) {
+        char msg[1400] = "";
+        int64_t bad = checkpoint_read(cfg.start_from, &src, msg, sizeof msg);
+        int64_t any = bad;
+        par_sum_i64(&any, 1);
+        if (any) {
+            char why[1400];
+            snprintf(why, sizeof why, "system.start_from: %s", bad ? msg : "the checkpoint could not be read on every rank");
+            snprintf(msg, sizeof msg, "%s", why);
+        } else bad = checkpoint_check_source(&src, cfg.start_from, &cfg, msg, sizeof msg);
+        int refused = any || bad;
+        if (!refused && root && same_file(cfg.start_from, cfg.dir)) {
+            snprintf(msg, sizeof msg, "system.start_from = '%s' is output.dir's own checkpoint, which this run "
+                     "would replace: copy it elsewhere first", cfg.start_from);
+            refused = 1;
+        }
+        par_bcast_int(&refused);
+        if (refused) {
+            if (root) fprintf(stderr, "shearcell: %s\n", msg);
+            finish(EXIT_USAGE);
+        }
+    }
+
     /* the output directory: never overwrite results without --force */
     char ts_path[1200], ini_path[1200], ck_path[1200], xdmf_path[1200];
     snprintf(ts_path, sizeof ts_path, "%s/timeseries.h5", cfg.dir);
@@ -373,19 +409,29 @@ int main(int argc, char **argv)
 
     double t_prep = par_wtime();
     if (root)
-        fprintf(stderr, "shearcell %s: %lld discs, L_x %g, %d rank(s), %s shear, J %g%s; preparing the packing\n",
+        fprintf(stderr, "shearcell %s: %lld discs, L_x %g, %d rank(s), %s shear, J %g%s; %s\n",
                 SHEARCELL_VERSION, (long long)cfg.n_discs, cfg.length_x, par_size(),
                 cfg.mode == SHEAR_STEADY ? "steady" : "oscillatory", cfg.J,
-                cfg.mode == SHEAR_STEADY ? "" : " (peak)");
-    status = sim_create(&sim, &cfg);
-    if (status == EXIT_NUMERICAL) run_fault_dump(&sim, cfg.dir, 0, 0);
-    if (status) finish(status);
-    if (root)
-        fprintf(stderr, "shearcell: packing ready in %.1f s (H %.3f, phi %.4g, largest overlap while preparing %.3g d); "
-                        "dt/t0 %.4g, %lld steps per sample, %lld samples\n",
-                par_wtime() - t_prep, walls_height(&sim.wl), sim.prep_phi, sim.max_overlap_run,
-                sim.sched.dt / config_t0(&cfg),
-                (long long)sim.sched.steps_per_sample, (long long)sim.sched.n_samples);
+                cfg.mode == SHEAR_STEADY ? "" : " (peak)", chained ? "reading the start state" : "preparing the packing");
+    if (chained) {
+        checkpoint_start_from(&sim, &cfg, &src);
+        if (root)
+            fprintf(stderr, "shearcell: packing ready in %.1f s: the state of '%s' (its step %lld, absolute strain "
+                            "%.6g, revision %s; H %.3f); dt/t0 %.4g, %lld steps per sample, %lld samples\n",
+                    par_wtime() - t_prep, cfg.start_from, (long long)src.step, src.strain, src.code_revision,
+                    walls_height(&sim.wl), sim.sched.dt / config_t0(&cfg), (long long)sim.sched.steps_per_sample,
+                    (long long)sim.sched.n_samples);
+    } else {
+        status = sim_create(&sim, &cfg);
+        if (status == EXIT_NUMERICAL) run_fault_dump(&sim, cfg.dir, 0, 0);
+        if (status) finish(status);
+        if (root)
+            fprintf(stderr, "shearcell: packing ready in %.1f s (H %.3f, phi %.4g, largest overlap while preparing %.3g d); "
+                            "dt/t0 %.4g, %lld steps per sample, %lld samples\n",
+                    par_wtime() - t_prep, walls_height(&sim.wl), sim.prep_phi, sim.max_overlap_run,
+                    sim.sched.dt / config_t0(&cfg),
+                    (long long)sim.sched.steps_per_sample, (long long)sim.sched.n_samples);
+    }
 
     if (root) {
         if (force) {
@@ -401,8 +447,14 @@ int main(int argc, char **argv)
         } else {
             tw = timeseries_create(ts_path, &cfg, &sim.sched, ini);
             if (!tw) status = EXIT_RUNTIME;
+            else if (chained && timeseries_set_source(tw, cfg.start_from, src.code_revision, src.config_ini,
+                                                      (long long)src.step, src.strain)) {
+                fprintf(stderr, "shearcell: cannot write %s\n", ts_path);
+                status = EXIT_RUNTIME;
+            }
         }
     }
+    checkpoint_data_free(&src);
     par_bcast_int(&status);
     if (status) finish(status);
 

@@ -159,6 +159,17 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
     return w;
 }
 
+int timeseries_set_source(timeseries_writer *w, const char *path, const char *revision, const char *config_ini,
+                          long long step, double strain)
+{
+    h5_attr_string(w->file, "start_from", path);
+    h5_attr_string(w->file, "start_from_revision", revision);
+    h5_attr_string(w->file, "start_from_config", config_ini);
+    h5_attr_int(w->file, "start_from_step", step);
+    h5_attr_double(w->file, "start_from_strain", strain);
+    return H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0 ? -1 : 0;
+}
+
 static void replace_attr_double(hid_t obj, const char *name, double v)
 {
     H5Adelete(obj, name);
