@@ -21,6 +21,9 @@ from test_sweep import FAKE_SBATCH, FAKE_SCONTROL, FAKE_SRUN, _fake_bin, interru
 
 RUN = os.path.join(REPO, "run")
 SHEARCELL = os.path.join(REPO, "bin", "shearcell")
+sys.path.insert(0, RUN)
+from shearcell_sweep.local import sweep_states  # noqa: E402
+from shearcell_sweep.spec import SweepDir  # noqa: E402
 
 FAKE_SHEARCELL = r'''#!/bin/bash
 # Stand-in for bin/shearcell in the sweep-chain tests (SHEARCELL_BIN): fast, and it checks what a
@@ -150,10 +153,11 @@ def manifest(out):
     return json.loads((out / "sweep.json").read_text())
 
 
-def states(out, env):
-    p = sweep_cli("status", out, "--json", env=env)
-    assert p.returncode == 0, p.stderr
-    return {s["name"]: s["state"] for s in json.loads(p.stdout)}
+def states(out):
+    """{point name: state} as `status` computes it (in this process: faster than the command)."""
+    sd = SweepDir(out)
+    st = sweep_states(sd)
+    return {p["name"]: st[p["index"]] for p in sd.points}
 
 
 def test_chain_expansion_start_from(tmp_path):
@@ -238,7 +242,7 @@ def test_queue_chain_order_and_two_chains_at_once(tmp_path):
     starts = {e["point"]: e for e in ev if e["event"] == "start"}
     assert starts[A[1]]["start_from"] == f"../{A[0]}/checkpoint.h5" and starts[A[0]]["start_from"] == ""
     assert starts[B[2]]["cwd"] == str(out / B[2])
-    assert set(states(out, env).values()) == {"done"}
+    assert set(states(out).values()) == {"done"}
     assert "from [0] p000_mu0.4_J0.1" in p.stdout
 
 
@@ -252,10 +256,13 @@ def test_queue_failed_point_blocks_its_chain(tmp_path):
     assert f"[1] {A[1]}: blocked: [0] {A[0]} is failed" in p.stdout
     assert f"[2] {A[2]}: blocked: [1] {A[1]} is blocked" in p.stdout
     assert "2 point(s) blocked" in p.stdout
-    st = states(out, env)
+    st = states(out)
     assert [st[n] for n in A] == ["failed", "blocked", "blocked"] and {st[n] for n in B} == {"done"}
     text = sweep_cli("status", out, env=env).stdout
     assert "blocked" in text and "after [1]" in text
+    js = json.loads(sweep_cli("status", out, "--json", env=env).stdout)
+    assert [(s["state"], s["chain"], s["link"], s["previous"]) for s in js[:3]] == [
+        ("failed", 0, 0, None), ("blocked", 0, 1, 0), ("blocked", 0, 2, 1)]
     # run again: still blocked, still exit 1, nothing runs
     n = len(events(tmp_path))
     p = sweep_cli("run", out, env=env)
@@ -275,7 +282,7 @@ def test_queue_failed_point_blocks_its_chain(tmp_path):
     env.pop("FAKE_FAIL")
     p = sweep_cli("run", out, "--retry-failed", env=env)
     assert p.returncode == 0, p.stdout + p.stderr
-    assert set(states(out, env).values()) == {"done"}
+    assert set(states(out).values()) == {"done"}
     assert [e["point"] for e in events(tmp_path)[n:] if e["event"] == "start"] == A
 
 
@@ -291,7 +298,7 @@ def test_only_needs_the_predecessor(tmp_path):
     assert [e["point"] for e in events(tmp_path) if e["event"] == "start"] == A[:2]
     p = sweep_cli("run", out, "--only", "2", env=env)  # predecessor done now
     assert p.returncode == 0, p.stdout + p.stderr
-    assert states(out, env)[A[2]] == "done" and states(out, env)[B[0]] == "pending"
+    assert states(out)[A[2]] == "done" and states(out)[B[0]] == "pending"
 
 
 def test_queue_interrupted_mid_chain_resumes(tmp_path):
@@ -302,13 +309,13 @@ def test_queue_interrupted_mid_chain_resumes(tmp_path):
     rc, o = interrupt([sys.executable, "-m", "shearcell_sweep", "run", f, "-j", "1"],
                       dict(os.environ, PYTHONPATH=RUN, **env), lambda: started(tmp_path, A[1]), "point 1 to start")
     assert rc == 75, o
-    assert [states(out, env)[n] for n in A] == ["done", "checkpointed", "pending"]
+    assert [states(out)[n] for n in A] == ["done", "checkpointed", "pending"]
     env.pop("FAKE_SLOW")
     p = sweep_cli("run", out, env=env)
     assert p.returncode == 0, p.stdout + p.stderr
     ev = [(e["point"], e["event"]) for e in events(tmp_path) if e["event"] in ("start", "restart", "refused")]
     assert ev == [(A[0], "start"), (A[1], "start"), (A[1], "restart"), (A[2], "start")]
-    assert set(states(out, env).values()) == {"done"}
+    assert set(states(out).values()) == {"done"}
 
 
 def test_max_points_follows_chain_positions(tmp_path):
@@ -345,7 +352,7 @@ def test_slurm_chain_script_requeue_mid_chain(tmp_path):
     rc, o = interrupt(["bash", script], env, lambda: started(tmp_path, A[1]), "the chain's second point")
     assert rc == 0, o
     assert (tmp_path / "scontrol.log").read_text().split() == ["requeue", "777_0"]
-    assert [states(out, env0)[n] for n in A] == ["done", "checkpointed", "pending"], o
+    assert [states(out)[n] for n in A] == ["done", "checkpointed", "pending"], o
     r = json.loads((out / A[1] / "run.json").read_text())
     assert r["index"] == 1 and r["exit_status"] == 75 and r["last_attempt"]["signal_forwarded"] == "USR1"
     assert r["last_attempt"]["slurm_array_task_id"] == 0
@@ -355,7 +362,7 @@ def test_slurm_chain_script_requeue_mid_chain(tmp_path):
     assert p.returncode == 0, p.stdout + p.stderr
     ev = [(e["point"], e["event"]) for e in events(tmp_path) if e["event"] in ("start", "restart", "refused")]
     assert ev == [(A[0], "start"), (A[1], "start"), (A[1], "restart"), (A[2], "start")]
-    assert [states(out, env0)[n] for n in A] == ["done"] * 3 and states(out, env0)[B[0]] == "pending"
+    assert [states(out)[n] for n in A] == ["done"] * 3 and states(out)[B[0]] == "pending"
     assert [a["exit_status"] for a in map(json.loads, (out / A[1] / "attempts.jsonl").read_text().splitlines())] \
         == [75, 0]
     assert json.loads((out / A[2] / "run.json").read_text())["index"] == 2
@@ -365,7 +372,7 @@ def test_slurm_chain_script_requeue_mid_chain(tmp_path):
     p = subprocess.run(["bash", script], capture_output=True, text=True, env=env, timeout=60)
     assert p.returncode == 1, p.stdout + p.stderr
     assert "the rest of chain 1 is blocked" in p.stderr
-    assert [states(out, env0)[n] for n in B] == ["done", "failed", "blocked"]
+    assert [states(out)[n] for n in B] == ["done", "failed", "blocked"]
     assert not any(e["point"] == B[2] for e in events(tmp_path))
     # resubmitting the unfinished chains: none left (chain 1 is failed/blocked)
     p = sweep_cli("slurm", out, "--submit", "--unfinished", env=dict(env0, PATH=path))
@@ -466,7 +473,7 @@ def test_real_chain_runs_from_the_previous_state_after_a_move(tmp_path):
         assert a["start_from_strain"] == pytest.approx(h0["strain_abs"][-1], rel=0.05)
     with h5py.File(d0 / "timeseries.h5", "r") as h:
         assert "start_from" not in h.attrs
-    assert [s["state"] for s in json.loads(sweep_cli("status", moved, "--json").stdout)] == ["done", "done"]
+    assert set(states(moved).values()) == {"done"}
 
 
 @pytest.mark.skipif(NO_EQUILIBRATE is not None, reason=str(NO_EQUILIBRATE))
