@@ -314,10 +314,10 @@ def expand(sweep, out=None):
         if os.path.exists(path):
             with open(path) as f:
                 old = f.read()
-            if old != cfg:
+            if old != cfg and not _same_config(old, cfg, sets):
                 raise SweepError(f"{path} exists with another configuration than the sweep file now gives; "
                                  "remove that point directory (or choose another --out) to re-expand")
-            continue
+            continue  # kept as it is: the configuration its run was given
         os.makedirs(d, exist_ok=True)
         _atomic_write(path, cfg)
         _atomic_write(os.path.join(d, "point.json"),
@@ -347,6 +347,15 @@ def expand(sweep, out=None):
     ext = ".toml" if sweep.path.endswith(".toml") else ".ini"
     shutil.copyfile(sweep.path, os.path.join(out, "sweep" + ext))
     return SweepDir(out)
+
+
+def _same_config(old, new, sets):
+    """True when config.ini text `old` differs from `new` only by keys that a newer bin/shearcell
+    prints and the sweep does not set (so they are at their defaults, which keep the old
+    behaviour): a sweep expanded before a key existed still resumes from its sweep file."""
+    a, b = parse_ini_text(old), parse_ini_text(new)
+    given = {s.split("=", 1)[0] for s in sets}
+    return all(b.get(k) == v for k, v in a.items()) and not (set(b) - set(a)) & given
 
 
 def _chain_fields(p, pts):

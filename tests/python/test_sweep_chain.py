@@ -492,3 +492,22 @@ def test_real_equilibrate_cost_range_and_measured(tmp_path):
     r = m["points"][0]
     assert r["equilibration_source"] == "timeseries.h5" and 0.05 <= r["equilibration_strain"] <= 0.5 + 1e-9
     assert r["cpu_s"] > 0 and r["equilibrated"] in (True, False)
+
+
+def test_expand_accepts_keys_added_to_the_binary_since(tmp_path):
+    """A point expanded by an older bin/shearcell lacks the keys added since (here start_from and
+    equilibrate): re-expanding with the newer one keeps its config.ini, unless the sweep sets one."""
+    env = fake_env(tmp_path)
+    f, out = write_chain(tmp_path, chain="J")
+    assert sweep_cli("expand", f, env=env).returncode == 0
+    cfg1, cfg0 = out / A[1] / "config.ini", out / A[0] / "config.ini"
+    old0 = cfg0.read_text().replace("equilibrate = false\n", "")
+    cfg0.write_text(old0)
+    cfg1.write_text(cfg1.read_text().replace("equilibrate = false\n", ""))
+    p = sweep_cli("expand", f, env=env)
+    assert p.returncode == 0, p.stderr
+    assert cfg0.read_text() == old0  # left as its run was given it
+    # a key the sweep sets (start_from, by the chain) missing from the old file: refused
+    cfg1.write_text("".join(x for x in cfg1.read_text().splitlines(True) if not x.startswith("start_from")))
+    p = sweep_cli("expand", f, env=env)
+    assert p.returncode == 2 and f"{A[1]}/config.ini exists with another configuration" in p.stderr
