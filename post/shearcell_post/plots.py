@@ -27,16 +27,7 @@ MARKERS = "osD^v<>ph*"
 
 
 # MODEL.md reference laws (frictional, mu_p = 0.4, steady shear, J < 1e-2)
-def mu_ref(J):
-    return 0.28 + 2.5 * np.sqrt(J)
-
-
-def phi_ref(J):
-    return 0.812 - 0.79 * np.sqrt(J)
-
-
-def Z_ref(J):
-    return 3.18 - 5.2 * np.asarray(J) ** 0.41
+from .published import Z_ref, mu_ref, phi_ref  # noqa: E402,F401 (also used by tests/validation)
 
 
 def _save(fig, outdir, stem, formats):
