@@ -1,4 +1,4 @@
-"""Command line: shearcell-post {summary,table,fit,plot}.
+"""Command line: shearcell-post {summary,table,fit,plot,extract,paper}.
 
 Exit codes: 0 success; 2 bad input (missing/truncated/unknown file, no whole
 period, bad usage); 3 `summary --strict` on a run that is not in steady
@@ -158,10 +158,7 @@ def cmd_plot(args):
     from . import plots
     from .io import read_run, read_table
     from .summary import summarize, table_row
-    formats = [f.strip().lower() for f in args.format.split(",") if f.strip()]
-    bad = [f for f in formats if f not in ("png", "pdf", "svg")]
-    if not formats or bad:
-        raise BadInput(f"--format: unsupported format(s) {bad or args.format!r} (use png,pdf)")
+    formats = _formats(args.format)
     os.makedirs(args.output, exist_ok=True)
     rows, files, stems = [], [], set()
     for item in args.inputs:
@@ -185,6 +182,60 @@ def cmd_plot(args):
     for f in files:
         print(f)
     return 0
+
+
+def cmd_extract(args):
+    from . import extract
+    done, seen = 0, {}
+    for run in args.runs:
+        try:
+            name, rec, ts = extract.build(run, block_strain=args.block_strain, p_tol=args.p_tol,
+                                          from_strain=args.from_strain, name_from=args.name)
+        except BadInput as exc:
+            if args.skip_bad:
+                _err(f"skipped: {exc}")
+                continue
+            raise
+        if name in seen:
+            raise BadInput(f"{run} and {seen[name]} both give the name {name!r}; use --name dir")
+        seen[name] = run
+        if not rec["steady_state"]:
+            _err(f"warning: {rec['run']}: NOT in steady state: {rec['steady_state_reason']}")
+        for f in extract.write(name, rec, ts, args.output, force=args.force):
+            print(f)
+        done += 1
+    if not done:
+        raise BadInput("no usable run")
+    return 0
+
+
+def cmd_paper(args):
+    from . import paper
+    formats = _formats(args.format)
+    targets = _float_list(args.ts_gamma0, "--ts-gamma0")
+    res = paper.make(args.smalldirs, args.output, formats, ts_gamma0=targets, target_J=args.target_J,
+                     J_factor=args.J_factor, log=_err)
+    for f in res["files"]:
+        print(f)
+    return 0
+
+
+def _formats(text):
+    formats = [f.strip().lower() for f in text.split(",") if f.strip()]
+    bad = [f for f in formats if f not in ("png", "pdf", "svg")]
+    if not formats or bad:
+        raise BadInput(f"--format: unsupported format(s) {bad or text!r} (use png,pdf)")
+    return formats
+
+
+def _float_list(text, what):
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise BadInput(f"{what}: {text!r} is not a comma-separated list of numbers") from None
+    if not vals or any(not v > 0 for v in vals):
+        raise BadInput(f"{what}: {text!r}: give one or more positive numbers")
+    return vals
 
 
 def build_parser():
@@ -229,6 +280,29 @@ def build_parser():
     sp.add_argument("-o", "--output", metavar="OUTDIR", default=".", help="output directory (default .)")
     sp.add_argument("--format", default="png,pdf", help="comma-separated formats (default png,pdf)")
     sp.set_defaults(func=cmd_plot)
+
+    sp = sub.add_parser("extract", help="small committed-size records of runs (summary JSON + last periods CSV)")
+    sp.add_argument("runs", metavar="RUN_DIR", nargs="+")
+    sp.add_argument("-o", "--output", metavar="SMALLDIR", required=True, help="directory for the records")
+    sp.add_argument("--name", choices=("params", "dir"), default="params",
+                    help="record name: from mu_p, gamma0 (or steady), J input and N (params, default), "
+                         "or the sweep and point directory name (dir)")
+    sp.add_argument("--force", action="store_true", help="overwrite a record of another run with the same name")
+    sp.add_argument("--skip-bad", action="store_true", help="skip unreadable runs instead of failing")
+    common(sp)
+    sp.set_defaults(func=cmd_extract)
+
+    sp = sub.add_parser("paper", help="every figure and the table of the strain-amplitude study from records")
+    sp.add_argument("smalldirs", metavar="SMALLDIR", nargs="+", help="directories written by extract")
+    sp.add_argument("-o", "--output", metavar="OUTDIR", required=True)
+    sp.add_argument("--format", default="png,pdf", help="comma-separated formats (default png,pdf)")
+    sp.add_argument("--ts-gamma0", default="10,0.33,0.0033", metavar="LIST",
+                    help="gamma0 values of the time-series figure (default 10,0.33,0.0033)")
+    sp.add_argument("--target-J", type=float, default=3e-3, metavar="J",
+                    help="J' of the time-series, Lissajous and fabric figures (default 3e-3)")
+    sp.add_argument("--J-factor", type=float, default=3.0, metavar="F",
+                    help="a point is used there if its J' is within a factor F of --target-J (default 3)")
+    sp.set_defaults(func=cmd_paper)
     return p
 
 

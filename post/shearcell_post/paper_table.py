@@ -1,0 +1,252 @@
+"""`paper`'s table: every point and every fit next to MODEL.md's published
+values (published.py), with the deviation in units of the combined error,
+
+    dev = (value - published) / sqrt(err^2 + err_published^2),
+
+left empty where neither has an error (or there is no published value).
+Published point values (the steady laws at the point's J') apply to mu_p =
+0.4, gamma_0 >= 1 and steady shear, J' < 1e-2 (the range they were fitted
+in); the J' error is not propagated into the law's value.
+
+Files: paper-table.md (readable Markdown, for docs/paper.md),
+paper-table.csv (one row per point), paper-fits.csv (one row per fitted
+parameter).
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import os
+
+from . import published
+from .io import _fmt as csv_fmt
+from .paper import same
+
+OBS = ("J_prime", "eta_abs", "eta_prime", "eta_dprime", "mu_abs", "mu_prime", "mu_dprime",
+       "phi", "Z", "Z_s", "chi_s")
+LAW_OF = {"mu": "mu_abs", "phi": "phi", "Z": "Z"}
+
+
+def deviation(v, e, pub, pub_e=None):
+    if v is None or pub is None:
+        return None
+    comb = math.hypot(e or 0.0, pub_e or 0.0)
+    return (v - pub) / comb if comb > 0 else None
+
+
+def fmt_pm(v, e=None):
+    """value +- error, the error to 2 significant digits."""
+    if v is None:
+        return "—"
+    if not isinstance(e, (int, float)) or not e > 0 or not math.isfinite(e):
+        return f"{v:.4g}"
+    if v != 0 and e < 1e-6 * abs(v):  # an error below the printed digits (e.g. an exact ratio)
+        return f"{v:.6g} ± {e:.1g}"
+    if v != 0 and abs(v) < 1e-2:
+        p = math.floor(math.log10(abs(v)))
+        m, me = v / 10 ** p, e / 10 ** p
+        d = max(0, 1 - math.floor(math.log10(me))) if me > 0 else 3
+        return f"({m:.{d}f} ± {me:.{d}f})e{p}"
+    d = max(0, 1 - math.floor(math.log10(e)))
+    return f"{v:.{d}f} ± {e:.{d}f}"
+
+
+def fmt_dev(d):
+    if d is None:
+        return "—"
+    s = f"{d:+.1f}"
+    return f"**{s}**" if abs(d) > 3 else s
+
+
+def _g0(g0):
+    return "steady" if g0 is None else f"{g0:g}"
+
+
+def point_published(r):
+    """{kind: (published value at the point's J', error)} where it applies."""
+    x = r.x
+    if not same(r.mu_p, published.MU_P) or x is None or not 0 < x < published.J_MAX:
+        return {}
+    if r.g0 is not None and r.g0 < published.COX_MERZ_GAMMA0:
+        return {}
+    return {k: (float(published.steady_law(k, x)), None) for k in LAW_OF}
+
+
+def point_row(r):
+    s = r.rec
+    row = {"name": r.name, "mu_p": r.mu_p, "mode": s["mode"], "gamma0": _g0(r.g0)}
+    for q in OBS:
+        v, e = r.val(q)
+        row[q], row[q + "_err"] = v, e
+    eq = s.get("equilibration") or {}
+    cost = s.get("cost") or {}
+    start = eq.get("start_from") or {}
+    row.update({
+        "steady_state": r.ok, "steady_state_reason": s.get("steady_state_reason"),
+        "strain_used": s.get("strain_used"), "n_periods": s.get("n_periods"),
+        "pre_strain": s.get("pre_strain"), "equilibration_strain": eq.get("strain"),
+        "start_from_strain": start.get("start_from_strain"),
+        "wall_s": cost.get("wall_s"), "cpu_s": cost.get("cpu_s"),
+    })
+    pub = point_published(r)
+    for k, q in LAW_OF.items():
+        p = pub.get(k)
+        row[f"{k}_published"] = p[0] if p else None
+        row[f"{k}_dev"] = deviation(row[q], row[q + "_err"], *p) if p else None
+    return row
+
+
+POINT_COLUMNS = (["name", "mu_p", "mode", "gamma0"] + [c for q in OBS for c in (q, q + "_err")]
+                 + ["steady_state", "steady_state_reason", "strain_used", "n_periods", "pre_strain",
+                    "equilibration_strain", "start_from_strain", "wall_s", "cpu_s"]
+                 + [c for k in LAW_OF for c in (f"{k}_published", f"{k}_dev")])
+FIT_COLUMNS = ("section", "mu_p", "gamma0", "parameter", "value", "error", "n_points", "chi2_red", "ok",
+               "reason", "published", "published_err", "deviation")
+
+
+def fit_rows(study):
+    """Every fitted parameter (jamming fits per gamma_0, steady laws, tanh fits,
+    mu'/mu'' limits) with its published counterpart."""
+    rows = []
+
+    def add(section, mu_p, g0, name, f, pub=None):
+        ok = bool(f and f.get("ok"))
+        v = e = None
+        if ok:
+            v, e = (f["params"][name], f["errors"][name]) if "params" in f else (f[name], f.get(name + "_err"))
+        pv, pe = pub if pub else (None, None)
+        rows.append({"section": section, "mu_p": mu_p, "gamma0": _g0(g0), "parameter": name, "value": v,
+                     "error": e, "n_points": (f or {}).get("n_points"), "chi2_red": (f or {}).get("chi2_red"),
+                     "ok": ok, "reason": None if ok else (f or {}).get("reason", "no steady point with J' < 1e-2"),
+                     "published": pv, "published_err": pe, "deviation": deviation(v, e, pv, pe) if ok else None})
+
+    fric = sorted({r.mu_p for r in study.records}, reverse=True)
+    pub_mu = lambda mu_p: same(mu_p, published.MU_P)  # noqa: E731
+    for mu_p in fric:
+        for g0 in study.groups(mu_p):
+            names = [("phi", "phi_c", published.phi_c), ("mu", "mu_c", published.mu_c), ("Z", "Z_c", published.Z_c)]
+            if g0 is None:  # the whole steady-shear laws
+                for kind in ("phi", "mu", "Z"):
+                    f = study.fit(mu_p, None, kind)
+                    for name in ({"phi": ("phi_c", "a_phi", "n_phi"), "mu": ("mu_c", "a_mu", "n_mu"),
+                                  "Z": ("Z_c", "a_Z", "n_Z")}[kind]):
+                        add("steady law", mu_p, None, name, f,
+                            published.STEADY_PARAMS[name] if pub_mu(mu_p) else None)
+                continue
+            for kind, name, pubf in names:
+                add("jamming fit", mu_p, g0, name, study.fit(mu_p, g0, kind), pubf(g0) if pub_mu(mu_p) else None)
+            for q, short in (("mu_prime", "mu'_c"), ("mu_dprime", "mu''_c")):
+                f = study.component(mu_p, g0, q)
+                row_f = dict(f, params={short: f["c"]}, errors={short: f["c_err"]}) if f and f.get("ok") else f
+                add("J'->0 limit", mu_p, g0, short, row_f)
+        for kind, names in (("mu", ("mu_c_SS", "k_1", "k_2")), ("Z", ("Z_c_SS", "c_1", "c_2"))):
+            t = study.tanh(mu_p, kind)
+            for name in names:
+                pv = published.TANH[name] if pub_mu(mu_p) else None
+                add("tanh across gamma_0", mu_p, None, name, t, pv if pv and pv[0] is not None else None)
+    for row in rows:
+        if row["section"] == "tanh across gamma_0":
+            row["gamma0"] = "all"
+    return rows
+
+
+# ---------------------------------------------------------------- Markdown
+
+def _md_table(head, rows):
+    out = ["| " + " | ".join(head) + " |", "|" + "|".join(" --- " for _ in head) + "|"]
+    out += ["| " + " | ".join(str(c) for c in r) + " |" for r in rows]
+    return out
+
+
+def _sort_key(r):
+    return (-r.mu_p, 0 if r.g0 is None else 1, -(r.g0 or 0), r.x or 0)
+
+
+def markdown(study, prow, frows):
+    L = ["# Strain-amplitude sweep: points and fits", "",
+         "Generated by `shearcell-post paper` from the extract records "
+         "(docs/post.md, \"The study's figures and table\"). Values ± one standard error "
+         "(jackknife over periods or strain blocks; fits: curve_fit standard errors). "
+         "*dev* = (value − published)/(combined error), bold where |dev| > 3; — where there is no "
+         "published value or no error. Steady shear: J, mu, eta in the J', \\|mu*\\|, \\|eta*\\| columns. "
+         "Points not in steady state are listed (steady = **no**) and left out of every fit.", ""]
+    for mu_p in sorted({r.mu_p for r in study.records}, reverse=True):
+        recs = sorted(study.of(mu_p), key=_sort_key)
+        rows = {p["name"]: p for p in prow}
+        L += [f"## mu_p = {mu_p:g}", "", "### Rheology", ""]
+        L += _md_table(["gamma_0", "J'", "\\|eta*\\|/eta_f", "eta'/eta_f", "eta''/eta_f", "\\|mu*\\|", "mu'",
+                        "mu''", "steady"],
+                       [[_g0(r.g0)] + [fmt_pm(rows[r.name][q], rows[r.name][q + "_err"])
+                                       for q in ("J_prime", "eta_abs", "eta_prime", "eta_dprime", "mu_abs",
+                                                 "mu_prime", "mu_dprime")]
+                        + ["yes" if r.ok else "**no**"] for r in recs])
+        L += ["", "### Structure", ""]
+        L += _md_table(["gamma_0", "J'", "phi", "Z", "Z_s", "chi_s"],
+                       [[_g0(r.g0)] + [fmt_pm(rows[r.name][q], rows[r.name][q + "_err"])
+                                       for q in ("J_prime", "phi", "Z", "Z_s", "chi_s")] for r in recs])
+        L += ["", "### Runs: strain, equilibration, cost", "",
+              "strain = absolute strain of the measured window; pre-shear = absolute strain sheared "
+              "before it in this run; equilibration = the run's `equilibration_strain` attribute "
+              "(automatic equilibration), chained = strain of the run it started from; wall and "
+              "core seconds (wall × ranks) from the run's attempts.jsonl or run-record.txt.", ""]
+        tw = tc = 0.0
+        run_rows = []
+        for r in recs:
+            p = rows[r.name]
+            tw += p["wall_s"] or 0.0
+            tc += p["cpu_s"] or 0.0
+            run_rows.append([f"`{r.name}`", _g0(r.g0), fmt_pm(p["J_prime"]), "yes" if r.ok else "**no**",
+                             fmt_pm(p["strain_used"]), fmt_pm(p["pre_strain"]), fmt_pm(p["equilibration_strain"]),
+                             fmt_pm(p["start_from_strain"]), fmt_pm(p["wall_s"]), fmt_pm(p["cpu_s"]),
+                             (p["steady_state_reason"] or "").replace("|", "/")])
+        L += _md_table(["point", "gamma_0", "J'", "steady", "strain", "pre-shear", "equilibration", "chained",
+                        "wall s", "core s", "why not steady"], run_rows)
+        L += ["", f"In all: {len(recs)} point(s), {tw / 3600:.3g} h wall, {tc / 3600:.3g} core-h.", ""]
+        cmp_rows = []
+        for r in recs:
+            p = rows[r.name]
+            if p["mu_published"] is None:
+                continue
+            cmp_rows.append([_g0(r.g0), fmt_pm(p["J_prime"])]
+                            + [c for k, q in LAW_OF.items()
+                               for c in (fmt_pm(p[q], p[q + "_err"]), f"{p[k + '_published']:.4g}",
+                                         fmt_dev(p[k + "_dev"]))])
+        if cmp_rows:
+            L += ["### Against MODEL.md's steady-shear laws (gamma_0 >= 1 and steady, J' < 1e-2)", "",
+                  "mu = 0.28 + 2.5 J^0.5, phi = 0.812 - 0.79 J^0.5, Z = 3.18 - 5.2 J^0.41 at the point's J'.", ""]
+            L += _md_table(["gamma_0", "J'", "\\|mu*\\|", "law", "dev", "phi", "law", "dev", "Z", "law", "dev"],
+                           cmp_rows)
+            L.append("")
+        fr = [f for f in frows if same(f["mu_p"], mu_p)]
+        L += ["### Fits", "",
+              "Jamming fits phi = phi_c - a J'^n, \\|mu*\\| = mu_c + a J'^n, Z = Z_c - a J'^n over the "
+              "steady points with J' < 1e-2 of each gamma_0; mu'_c, mu''_c: J' -> 0 limits of "
+              "c ± a J'^n; tanh fits \\|mu*\\|_c = mu_c^SS [1 - k_1 tanh(k_2/gamma_0)], "
+              "Z_c = Z_c^SS [1 - c_1 tanh(c_2/gamma_0)] (steady shear as gamma_0 = infinity).", ""]
+        L += _md_table(["fit", "gamma_0", "parameter", "value", "n", "published", "dev"],
+                       [[f["section"], f["gamma0"], f["parameter"],
+                         fmt_pm(f["value"], f["error"]) if f["ok"] else f"not made: {f['reason']}",
+                         f["n_points"] if f["n_points"] is not None else "—",
+                         fmt_pm(f["published"], f["published_err"]) if f["published"] is not None else "—",
+                         fmt_dev(f["deviation"])] for f in fr])
+        L.append("")
+    return "\n".join(L) + "\n"
+
+
+def write(study, outdir):
+    prow = [point_row(r) for r in sorted(study.records, key=_sort_key)]
+    frows = fit_rows(study)
+    paths = []
+    for name, cols, rows in (("paper-table.csv", POINT_COLUMNS, prow), ("paper-fits.csv", FIT_COLUMNS, frows)):
+        p = os.path.join(outdir, name)
+        with open(p, "w", newline="") as fh:
+            w = csv.writer(fh, lineterminator="\n")
+            w.writerow(cols)
+            for r in rows:
+                w.writerow([csv_fmt(r.get(c)) for c in cols])
+        paths.append(p)
+    p = os.path.join(outdir, "paper-table.md")
+    with open(p, "w") as fh:
+        fh.write(markdown(study, prow, frows))
+    return [p] + paths
