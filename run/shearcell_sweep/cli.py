@@ -214,25 +214,49 @@ def _true(v):
     return str(v).strip().lower() in ("true", "1", "yes", "on")
 
 
+def window_strain(cfg):
+    """The measured window's strain: run.strain, oscillatory rounded up to whole periods of 4 gamma0."""
+    strain = float(cfg["run.strain"])
+    if cfg["shear.mode"] != "oscillatory":
+        return strain
+    per = 4 * float(cfg["shear.gamma0"])
+    return math.ceil(strain / per - 1e-9) * per
+
+
+def pre_shear_range(cfg):
+    """(least, most) strain of pre-shear before the measured window.
+
+    Without run.equilibrate both are run.pre_strain.  With it the run tests trailing windows
+    (src/equilibrate.c): the first starts at run.pre_strain (oscillatory: rounded up to a whole
+    period), the next ones every max(1, ceil(n/4)) units (n = units in the window; the unit is a
+    period, or steady an error block of about 1 strain), the last one at the first start past
+    run.pre_strain_max, which is then measured anyway."""
+    pre = float(cfg["run.pre_strain"])
+    if not _true(cfg.get("run.equilibrate", "false")):
+        return pre, pre
+    if cfg["shear.mode"] == "oscillatory":
+        unit = 4 * float(cfg["shear.gamma0"])
+        first = math.ceil(pre / unit - 1e-9) * unit
+    else:
+        ds = float(cfg.get("run.sample_strain", "0.01"))
+        unit = max(1, round(1 / ds)) * ds
+        first = pre
+    every = unit * max(1, math.ceil(math.floor(window_strain(cfg) / unit + 1e-9) / 4))
+    cap = max(float(cfg[EQ_CAP]), first)
+    return first, first + math.ceil((cap - first) / every - 1e-9) * every
+
+
 def point_cost(cfg, speed):
     """(steps, seconds) of a point at `speed` particle-steps/s, each a (least, most) pair.
 
     t_0 = 3 pi/((1 - phi0) k_n/P), dt = dt_over_t0 t_0; steady: steps = (pre + strain)/(J dt);
     oscillatory (J = peak): |gdot| averages (2/pi) J, so steps = (pi/2)(pre + strain)/(J dt),
-    the measured strain rounded up to whole periods of 4 gamma0.  With run.equilibrate the
-    run shears until its trailing window of run.strain is steady: pre is then anything from
-    run.pre_strain to the cap run.pre_strain_max."""
+    strain = window_strain, pre from pre_shear_range."""
     t0 = 3 * math.pi / ((1 - float(cfg["fluid.phi0"])) * float(cfg["contact.kn_over_P"]))
     dt = float(cfg["integrator.dt_over_t0"]) * t0
     J = float(cfg["shear.J"])
-    pre, strain = float(cfg["run.pre_strain"]), float(cfg["run.strain"])
-    pre_max = float(cfg[EQ_CAP]) if _true(cfg.get("run.equilibrate", "false")) else pre
-    factor = 1.0
-    if cfg["shear.mode"] == "oscillatory":
-        per = 4 * float(cfg["shear.gamma0"])
-        strain = math.ceil(strain / per - 1e-9) * per
-        factor = math.pi / 2
-    steps = tuple(factor * (x + strain) / (J * dt) for x in (pre, pre_max))
+    factor = math.pi / 2 if cfg["shear.mode"] == "oscillatory" else 1.0
+    steps = tuple(factor * (x + window_strain(cfg)) / (J * dt) for x in pre_shear_range(cfg))
     n = int(cfg["system.n_discs"])
     return steps, tuple(n * x / speed for x in steps)
 
@@ -274,8 +298,8 @@ def cmd_cost(a):
           f"({ranks} rank(s) each: {_range(total[0] * ranks / 3600, total[1] * ranks / 3600, lambda x: f'{x:.3g}')}"
           f" core-h); longest point {_range(*longest, _hms)}")
     if ranged:
-        print("  (a range: run.equilibrate stops pre-shear anywhere between run.pre_strain and "
-              f"{EQ_CAP}; least .. most)")
+        print("  (a range: run.equilibrate stops pre-shear anywhere between run.pre_strain and the first "
+              f"test past {EQ_CAP}; least .. most)")
     return 0
 
 
@@ -331,8 +355,9 @@ def cost_measured(sd, a):
         try:
             _steps, sec = point_cost(p["config"], speed)
             r["predicted_s"] = [round(x, 3) for x in sec]
+            r["predicted_pre_strain"] = list(pre_shear_range(p["config"]))
         except (KeyError, ValueError):
-            r["predicted_s"] = None
+            r["predicted_s"] = r["predicted_pre_strain"] = None
         rows.append(r)
     tot = {"wall_s": sum(r["wall_s"] for r in rows), "cpu_s": sum(r["cpu_s"] for r in rows),
            "predicted_s": [sum(r["predicted_s"][k] for r in rows if r["predicted_s"]) for k in (0, 1)]}

@@ -397,6 +397,21 @@ def test_cost_range_with_equilibrate(tmp_path):
     assert p.returncode == 0 and f"{lo:.3g} steps" in p.stdout and " .. " not in p.stdout, p.stdout
 
 
+def test_pre_shear_range_follows_the_test_schedule():
+    """The range's ends are where src/equilibrate.c can stop: the first test window starts at
+    run.pre_strain (oscillatory: the next whole period), tests follow every ceil(n/4) units of an
+    n-unit window, and the last is the first test start at or past run.pre_strain_max."""
+    from shearcell_sweep.cli import pre_shear_range
+    osc = {"shear.mode": "oscillatory", "shear.gamma0": "0.25", "run.strain": "8", "run.pre_strain": "0.3",
+           "run.equilibrate": "true", "run.pre_strain_max": "6"}
+    assert pre_shear_range(osc) == pytest.approx((1.0, 7.0))  # period 1, window 8 periods: every 2
+    assert pre_shear_range(dict(osc, **{"run.pre_strain_max": "5"})) == pytest.approx((1.0, 5.0))
+    steady = {"shear.mode": "steady", "run.strain": "10", "run.sample_strain": "0.01", "run.pre_strain": "2",
+              "run.equilibrate": "true", "run.pre_strain_max": "10"}
+    assert pre_shear_range(steady) == pytest.approx((2.0, 11.0))  # 10 blocks of 1: every 3
+    assert pre_shear_range(dict(steady, **{"run.equilibrate": "false"})) == (2.0, 2.0)
+
+
 def test_cost_measured(tmp_path):
     """cost --measured: per done point wall and CPU time (wall_s x ranks summed over attempts) and
     the equilibration strain (timeseries.h5 attribute, else run.pre_strain); totals."""
@@ -481,7 +496,10 @@ def test_real_equilibrate_cost_range_and_measured(tmp_path):
     """run.equilibrate with bin/shearcell: cost gives the range from its own configuration
     (run.pre_strain .. the cap), and after the run cost --measured reads the equilibration strain."""
     f, out = write_chain(tmp_path, grid="J = 0.1", extra=REAL + "run.equilibrate = true\nrun.pre_strain_max = 0.5\n")
-    f.write_text(f.read_text().replace("run.pre_strain = 1\nrun.strain = 4", "run.pre_strain = 0.05\nrun.strain = 0.2"))
+    # oscillatory: the shortest window the test takes is 2 periods (0.4 strain at gamma0 = 0.05)
+    f.write_text(f.read_text().replace("shear.mode = steady\nrun.pre_strain = 1\nrun.strain = 4",
+                                       "shear.mode = oscillatory\nshear.gamma0 = 0.05\nrun.pre_strain = 0.05\n"
+                                       "run.strain = 0.4"))
     p = sweep_cli("cost", f, "--speed", "1e6")
     assert p.returncode == 0, p.stdout + p.stderr
     assert " .. " in p.stdout and "least .. most" in p.stdout
@@ -490,7 +508,11 @@ def test_real_equilibrate_cost_range_and_measured(tmp_path):
     assert sweep_cli("run", out).returncode == 0
     m = json.loads(sweep_cli("cost", out, "--measured", "--json").stdout)
     r = m["points"][0]
-    assert r["equilibration_source"] == "timeseries.h5" and 0.05 <= r["equilibration_strain"] <= 0.5 + 1e-9
+    # pre-shear: from 0.05 rounded up to a period (0.2) to the first test past the cap (tests every
+    # period: 0.6); this short run reaches the cap, and cost's range holds what it measured
+    assert r["predicted_pre_strain"] == pytest.approx([0.2, 0.6])
+    assert r["equilibration_source"] == "timeseries.h5"
+    assert 0.2 - 1e-9 <= r["equilibration_strain"] <= 0.6 + 1e-9
     assert r["cpu_s"] > 0 and r["equilibrated"] in (True, False)
 
 
