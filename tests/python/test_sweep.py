@@ -370,5 +370,6 @@ def test_kept_slurm_example_is_current():
     text = open(path).read()
     assert subprocess.run(["bash", "-n", path]).returncode == 0
     for s in ("#SBATCH --array=0-13", "#SBATCH --time=04:00:00", "#SBATCH --signal=B:TERM@120",
-              "#SBATCH --requeue", 'SWEEP_DIR=${SWEEP_DIR:-"$SUBMIT_DIR/sweeps/steady"}'):
+              "#SBATCH --requeue", 'SWEEP_DIR=${SWEEP_DIR:-"$SUBMIT_DIR/sweeps/steady"}',
+              '"$SWEEP_DIR/chains.txt"', "skips its done points"):
         assert s in text, s
