@@ -295,16 +295,11 @@ def expand(sweep, out=None):
 
     def make(p):
         prev = pts[p["previous"]]["name"] if p["previous"] is not None else None
-        sets = sweep.overrides(p["params"], previous=prev)
-        cfg = _print_config(sweep.base, sets)
-        if sweep.measure_strain or sweep.measure_periods:
-            # run.strain from the point's mode and gamma0, written into its [run] section
-            flat = parse_ini_text(cfg)
-            sets = sweep.overrides(p["params"], flat["shear.mode"], flat["shear.gamma0"], previous=prev)
-            strain = dict(s.split("=", 1) for s in sets)["run.strain"]
-            cfg = re.sub(r"(\[run\][^\[]*?^strain = )[^\n]*", lambda m: m.group(1) + strain, cfg, count=1,
-                         flags=re.M | re.S)
-        return sets, cfg
+        mode = gamma0 = None
+        if sweep.measure_strain or sweep.measure_periods:  # run.strain from the point's mode and gamma0
+            mode, gamma0 = _mode_gamma0(sweep, p, prev)
+        sets = sweep.overrides(p["params"], mode, gamma0, previous=prev)
+        return sets, _print_config(sweep.base, sets)
 
     with concurrent.futures.ThreadPoolExecutor(max_workers=max(1, os.cpu_count() or 1)) as ex:
         made = list(ex.map(make, pts))
@@ -349,13 +344,37 @@ def expand(sweep, out=None):
     return SweepDir(out)
 
 
+def _mode_gamma0(sweep, p, prev):
+    """shear.mode and shear.gamma0 of a point: from [set] and [grid] when given there, else from
+    bin/shearcell (base file and defaults) with run.strain left out and run.equilibrate off, so a
+    window that only the derived run.strain makes long enough is not refused before it is derived."""
+    given = dict(sweep.fixed)
+    given.update(p["params"])
+    mode = given.get("shear.mode")
+    if mode is not None and (mode != "oscillatory" or "shear.gamma0" in given):
+        return mode, given.get("shear.gamma0", "0")
+    sets = [s for s in sweep.overrides(p["params"], previous=prev) if not s.startswith("run.strain=")]
+    flat = parse_ini_text(_print_config(sweep.base, sets + ["run.equilibrate=false"]))
+    return flat["shear.mode"], flat["shear.gamma0"]
+
+
+def _same_value(a, b):
+    if a == b:
+        return True
+    try:
+        return float(a) == float(b)
+    except (TypeError, ValueError):
+        return False
+
+
 def _same_config(old, new, sets):
-    """True when config.ini text `old` differs from `new` only by keys that a newer bin/shearcell
-    prints and the sweep does not set (so they are at their defaults, which keep the old
-    behaviour): a sweep expanded before a key existed still resumes from its sweep file."""
+    """True when config.ini text `old` differs from `new` only in how a number is written or by
+    keys that a newer bin/shearcell prints and the sweep does not set (so they are at their
+    defaults, which keep the old behaviour): a sweep expanded before a key existed, or before
+    run.strain was written by the binary instead of the sweep tool, resumes from its sweep file."""
     a, b = parse_ini_text(old), parse_ini_text(new)
     given = {s.split("=", 1)[0] for s in sets}
-    return all(b.get(k) == v for k, v in a.items()) and not (set(b) - set(a)) & given
+    return all(_same_value(b.get(k), v) for k, v in a.items()) and not (set(b) - set(a)) & given
 
 
 def _chain_fields(p, pts):

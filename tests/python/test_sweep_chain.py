@@ -525,11 +525,24 @@ def test_expand_accepts_keys_added_to_the_binary_since(tmp_path):
     cfg1, cfg0 = out / A[1] / "config.ini", out / A[0] / "config.ini"
     old0 = cfg0.read_text().replace("equilibrate = false\n", "")
     cfg0.write_text(old0)
-    cfg1.write_text(cfg1.read_text().replace("equilibrate = false\n", ""))
-    p = sweep_cli("expand", f, env=env)
+    cfg1.write_text(cfg1.read_text().replace("equilibrate = false\n", "").replace("strain = 4\n", "strain = 4.0\n"))
+    p = sweep_cli("expand", f, env=env)  # and the same number written otherwise is the same
     assert p.returncode == 0, p.stderr
     assert cfg0.read_text() == old0  # left as its run was given it
     # a key the sweep sets (start_from, by the chain) missing from the old file: refused
     cfg1.write_text("".join(x for x in cfg1.read_text().splitlines(True) if not x.startswith("start_from")))
     p = sweep_cli("expand", f, env=env)
     assert p.returncode == 2 and f"{A[1]}/config.ini exists with another configuration" in p.stderr
+
+
+@pytest.mark.skipif(NO_EQUILIBRATE is not None, reason=str(NO_EQUILIBRATE))
+def test_real_measure_periods_with_equilibrate(tmp_path):
+    """run.strain derived from measure_periods (8 at gamma0 = 1) is what bin/shearcell validates:
+    the default run.strain (or measure_strain alone) would be too short a window to test."""
+    f = tmp_path / "mp.ini"
+    f.write_text(f"[sweep]\nname = mp\nout = {tmp_path / 'mp'}\nmeasure_strain = 0.5\nmeasure_periods = 2\n"
+                 "[grid]\ngamma0 = 1, 0.05\n[set]\nshear.mode = oscillatory\nrun.equilibrate = true\n")
+    p = sweep_cli("expand", f)
+    assert p.returncode == 0, p.stderr
+    pts = manifest(tmp_path / "mp")["points"]
+    assert [float(q["config"]["run.strain"]) for q in pts] == [8.0, 0.5]
