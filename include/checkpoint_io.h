@@ -31,6 +31,10 @@ typedef struct {
     double wall_y[2], wall_X[2], wall_vx[2], wall_vy[2];
     double *wall_diam[2];
     snapshot_catalog cat;
+    /* run.equilibrate's state (/equilibrate, only in such runs) */
+    int eq_present, eq_decided, eq_equilibrated, eq_n_tests;
+    int64_t eq_window, eq_n_seen, eq_window_start, eq_n_rows;
+    double *eq_rows[EQUIL_N_Q];
 } checkpoint_data;
 
 /* Reads and checks the whole file (every rank, read-only, no messages), in

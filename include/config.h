@@ -43,6 +43,8 @@ typedef struct {
     /* [run] */
     double pre_strain;
     double strain;
+    int equilibrate;       /* pre-shear until the trailing window is steady (equilibrate.h) */
+    double pre_strain_max; /* run.equilibrate: cap of the pre-shear */
     int64_t samples_per_period;
     double sample_strain;
     int pre_shear_compaction; /* fluid y-velocity follows the walls during pre-shear */

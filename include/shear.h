@@ -21,6 +21,9 @@ typedef struct {
 } shear_schedule;
 
 void shear_schedule_init(shear_schedule *s, const sc_config *c);
+/* The fewest samples whose absolute strain reaches `strain` (the pre-shear
+ * of run.pre_strain; needs s's period or c's sample_strain set). */
+int64_t shear_samples_to(const shear_schedule *s, const sc_config *c, double strain);
 double shear_rate(const shear_schedule *s, double t);
 double shear_strain(const shear_schedule *s, double t);
 /* Integral of |gdot| from 0 to t. */

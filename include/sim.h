@@ -12,6 +12,7 @@
 #include "config.h"
 #include "contact.h"
 #include "discs.h"
+#include "equilibrate.h"
 #include "halo.h"
 #include "integrate.h"
 #include "lubrication.h"
@@ -43,6 +44,7 @@ typedef struct {
     double p_ext;           /* imposed pressure on the walls this step (1, or pressure.step_factor after the step) */
     double prep_phi;        /* packing fraction the preparation's compression reached */
     int prep_jammed;        /* 1: compression stopped early, the packing jammed (sim_create) */
+    equilibrator *eq;       /* run.equilibrate's test and decision (NULL: off) */
     timers tm;
     lub_workspace lub;      /* scheme 2 scratch */
     lub_result lub_last;    /* scheme 2: the last step's solve (iterations, smallest gap) */

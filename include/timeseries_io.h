@@ -39,6 +39,14 @@ timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, cons
  * start_from_strain).  0 or -1. */
 int timeseries_set_source(timeseries_writer *w, const char *path, const char *revision, const char *config_ini,
                           long long step, double strain);
+/* run.equilibrate's decision: flushes, sets `measuring` = 1 on rows
+ * [first, end) (the earlier rows stay 0), pre_shear_end_time and
+ * measure_end_time to the window's first and last sample times, and the
+ * attributes equilibrated (0/1), equilibration_strain (absolute strain
+ * before the window), equilibration_tests and equilibration_reason (what
+ * failed at the cap; "" when steady).  0 or -1. */
+int timeseries_mark_window(timeseries_writer *w, int64_t first, int64_t end, double t_first, double t_last,
+                           int equilibrated, double strain, int n_tests, const char *reason);
 /* The `config` attribute of an existing time series (malloc'd), or NULL. */
 char *timeseries_read_config(const char *path);
 /* Optional float64 columns (diagnostics, docs/hdf5-schema.md), registered

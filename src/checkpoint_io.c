@@ -146,6 +146,32 @@ static int write_history(hid_t g, const simulation *s, int64_t N, int64_t nh_tot
     return rc;
 }
 
+static const char *const EQ_NAMES[EQUIL_N_Q] = {"H", "phi", "P"};
+
+/* run.equilibrate: the counters and the samples the next tests need (rank 0 writes the rows). */
+static int write_equilibrate(hid_t f, const equilibrator *e, int root)
+{
+    static const char *units[EQUIL_N_Q] = {"d", "1", "P_ext"};
+    hid_t g = h5par_group(f, "equilibrate");
+    h5_attr_int(g, "window", (long long)e->window);
+    h5_attr_int(g, "n_seen", (long long)e->n_seen);
+    h5_attr_int(g, "decided", e->decided);
+    h5_attr_int(g, "equilibrated", e->equilibrated);
+    h5_attr_int(g, "n_tests", e->n_tests);
+    h5_attr_int(g, "window_start", (long long)e->window_start);
+    const int64_t m = equil_saved_rows(e);
+    double *v = sc_malloc((size_t)(m + 1) * sizeof *v);
+    int rc = 0;
+    for (int q = 0; q < EQUIL_N_Q; q++) {
+        equil_copy_rows(e, q, v);
+        rc |= h5par_write(g, EQ_NAMES[q], H5T_IEEE_F64LE, H5T_NATIVE_DOUBLE, m, 0, 0, root ? m : 0, v, units[q],
+                          "run.equilibrate: the samples of the last window (at most), oldest first");
+    }
+    free(v);
+    H5Gclose(g);
+    return rc;
+}
+
 int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snapshot_catalog *cat,
                      double *bytes)
 {
@@ -217,6 +243,7 @@ int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snaps
         rc |= h5par_write(g, "n_contacts", H5T_STD_I64LE, H5T_NATIVE_INT64, cat->n, 0, 0, rn, cat->n_contacts,
                           "1", "their contact counts (-1: no contacts written)");
         H5Gclose(g);
+        if (s->eq) rc |= write_equilibrate(f, s->eq, root);
         rc |= h5par_close_commit(f, tmp, path, 1);
     }
     free(first);
@@ -545,6 +572,30 @@ int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg
         cd->cat.n = cd->cat.cap = (int)dim;
         cd->cat.n_total = nt;
     }
+    if (!r.failed && H5Lexists(f, "/equilibrate", H5P_DEFAULT) > 0) {
+        hid_t g = H5Gopen2(f, "/equilibrate", H5P_DEFAULT);
+        long long a[6] = {0, 0, 0, 0, 0, 0};
+        static const char *an[6] = {"window", "n_seen", "decided", "equilibrated", "n_tests", "window_start"};
+        for (int k = 0; k < 6; k++) read_attr_int(&r, g, an[k], &a[k]);
+        H5Gclose(g);
+        cd->eq_present = 1;
+        cd->eq_window = a[0];
+        cd->eq_n_seen = a[1];
+        cd->eq_decided = (int)a[2];
+        cd->eq_equilibrated = (int)a[3];
+        cd->eq_n_tests = (int)a[4];
+        cd->eq_window_start = a[5];
+        cd->eq_n_rows = dataset_length_1d(f, "/equilibrate/H");
+        if (!r.failed && (cd->eq_n_rows < 1 || cd->eq_window < 1 || cd->eq_n_seen != cd->n_rows))
+            fail(&r, "/equilibrate is inconsistent (%lld rows, window %lld, %lld samples seen; the time series "
+                     "has %lld)", (long long)cd->eq_n_rows, (long long)cd->eq_window, (long long)cd->eq_n_seen,
+                 (long long)cd->n_rows);
+        char name[40];
+        for (int q = 0; q < EQUIL_N_Q; q++) {
+            snprintf(name, sizeof name, "/equilibrate/%s", EQ_NAMES[q]);
+            cd->eq_rows[q] = read_1d(&r, f, name, 1, cd->eq_n_rows);
+        }
+    }
     /* kept open for checkpoint_restore: it reads what was checked, even if
      * the path is replaced meanwhile */
     if (r.failed) H5Fclose(f);
@@ -563,6 +614,9 @@ int checkpoint_check_config(const checkpoint_data *cd, const sc_config *c, char 
     else if ((cd->step - 1) % sps != 0 || (cd->step - 1) / sps + 1 != cd->n_rows)
         snprintf(msg, msg_len, "step %lld and %lld samples do not fit the schedule (%lld steps per sample)",
                  (long long)cd->step, (long long)cd->n_rows, (long long)sps);
+    else if (!c->equilibrate != !cd->eq_present)
+        snprintf(msg, msg_len, "run.equilibrate = %s, but the checkpoint %s run.equilibrate's state (/equilibrate)",
+                 c->equilibrate ? "true" : "false", cd->eq_present ? "holds" : "lacks");
     else return 0;
     return 1;
 }
@@ -614,6 +668,7 @@ void checkpoint_data_free(checkpoint_data *cd)
     if (cd->file > 0) H5Fclose(cd->file);
     free(cd->config_ini);
     free(cd->code_revision);
+    for (int q = 0; q < EQUIL_N_Q; q++) free(cd->eq_rows[q]);
     free(cd->wall_diam[0]); free(cd->wall_diam[1]);
     snapshot_catalog_free(&cd->cat);
     memset(cd, 0, sizeof *cd);

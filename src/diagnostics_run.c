@@ -211,7 +211,8 @@ diag_run *diag_run_create(simulation *s, timeseries_writer *tw, const char *out_
     dg->harmonics = hm;
     dg->osc = osc;
     dg->spp = osc ? (int)s->cfg.samples_per_period : 0;
-    dg->n_pre = s->sched.n_pre_samples;
+    /* run.equilibrate: the window is known only at the end; count from run.pre_strain */
+    dg->n_pre = s->eq ? s->eq->n_min_pre : s->sched.n_pre_samples;
     dg->sps = s->sched.steps_per_sample;
     dg->lx = s->length_x;
     dg->rc_gather = hx ? c->hexatic_cutoff : 0;

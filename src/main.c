@@ -287,7 +287,10 @@ int main(int argc, char **argv)
         config_parse(&cfg, ckpt.config_ini, restart_path, overrides, n_overrides, &errs);
     else
         config_parse(&cfg, text, config_path ? config_path : "built-in default", overrides, n_overrides, &errs);
-    if (errs.count == 0) config_validate(&cfg, par_size(), &errs);
+    if (errs.count == 0) {
+        config_validate(&cfg, par_size(), &errs);
+        equil_validate(&cfg, &errs);
+    }
     if (errs.count) {
         if (root) {
             for (int k = 0; k < errs.count; k++) fprintf(stderr, "shearcell: configuration error: %s\n", errs.lines[k]);
@@ -347,6 +350,14 @@ int main(int argc, char **argv)
         status = checkpoint_check_config(&ckpt, &cfg, msg, sizeof msg) ? EXIT_USAGE : 0;
         shear_schedule sched;
         shear_schedule_init(&sched, &cfg);
+        equilibrator *eq = NULL; /* run.equilibrate: its state sets the schedule */
+        if (!status && cfg.equilibrate) {
+            eq = equil_create(&cfg, &sched);
+            if (equil_restore(eq, ckpt.eq_window, ckpt.eq_n_seen, ckpt.eq_decided, ckpt.eq_equilibrated,
+                              ckpt.eq_n_tests, ckpt.eq_window_start, ckpt.eq_rows, ckpt.eq_n_rows, msg, sizeof msg))
+                status = EXIT_USAGE;
+            else equil_schedule(eq, &sched);
+        }
         const int64_t total_steps = (sched.n_samples - 1) * sched.steps_per_sample + 1;
         const double ck_strain = shear_abs_strain(&sched, (double)ckpt.step * sched.dt);
         if (!status && ckpt.step > total_steps) {
@@ -382,6 +393,8 @@ int main(int argc, char **argv)
         par_bcast_int(&status);
         if (status) finish(status);
         checkpoint_restore(&sim, &cfg, &ckpt);
+        sim.eq = eq;
+        if (eq) equil_schedule(eq, &sim.sched);
         cat = ckpt.cat;
         memset(&ckpt.cat, 0, sizeof ckpt.cat);
         checkpoint_data_free(&ckpt);
@@ -433,6 +446,23 @@ int main(int argc, char **argv)
                     (long long)sim.sched.steps_per_sample, (long long)sim.sched.n_samples);
     }
 
+    if (cfg.equilibrate) {
+        sim.eq = equil_create(&cfg, &sim.sched);
+        equil_schedule(sim.eq, &sim.sched);
+        const equilibrator *e = sim.eq;
+        const shear_schedule *sc = &sim.sched;
+        const double t_sample = sc->dt * (double)sc->steps_per_sample;
+        if (root)
+            fprintf(stderr, "shearcell: run.equilibrate: a window of %lld samples (%.4g strain); tests from strain "
+                            "%.4g every %.4g strain; at the cap (run.pre_strain_max = %g) the window from strain "
+                            "%.4g is measured anyway\n", (long long)e->window,
+                    shear_abs_strain(sc, t_sample * (double)(e->first_start + e->window)) -
+                        shear_abs_strain(sc, t_sample * (double)e->first_start),
+                    shear_abs_strain(sc, t_sample * (double)(e->first_start + e->window - 1)),
+                    shear_abs_strain(sc, t_sample * (double)(e->first_start + e->every)) -
+                        shear_abs_strain(sc, t_sample * (double)e->first_start),
+                    cfg.pre_strain_max, shear_abs_strain(sc, t_sample * (double)e->last_start));
+    }
     if (root) {
         if (force) {
             remove(ts_path);

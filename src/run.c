@@ -126,6 +126,57 @@ static double run_p_ext(const simulation *s, double t)
     return shear_abs_strain(&s->sched, t) >= c->pressure_step_strain - 1e-12 ? c->pressure_step_factor : 1.0;
 }
 
+/* The absolute strain of sample k. */
+static double sample_strain_abs(const shear_schedule *sc, int64_t k)
+{
+    return shear_abs_strain(sc, (double)(k * sc->steps_per_sample) * sc->dt);
+}
+
+/* run.equilibrate, after sample k is written: feeds it (every rank the same
+ * reduced values, so every rank decides alike); a test is reported on
+ * stderr, and the decision ends the run with this sample: rank 0 flags the
+ * window's rows, *total_steps becomes this step + 1. */
+static int equil_sample(simulation *s, timeseries_writer *tw, int64_t k, double H, const sample_values *sv,
+                        int64_t *total_steps)
+{
+    equilibrator *e = s->eq;
+    const int decided = equil_add(e, H, sv->phi, sv->P);
+    if (!equil_tested_now(e)) return 0;
+    shear_schedule *sc = &s->sched;
+    const int64_t start = k + 1 - e->window;
+    char why[1024];
+    const int root = par_rank() == 0;
+    if (!decided) {
+        equil_summary(e, why, sizeof why);
+        if (root)
+            fprintf(stderr, "shearcell: run.equilibrate: test %d (window from strain %.4g to %.4g) not steady: %s; "
+                            "next test at strain %.4g\n", e->n_tests, sample_strain_abs(sc, start),
+                    sample_strain_abs(sc, k), why, sample_strain_abs(sc, equil_next_start(e) + e->window - 1));
+        return 0;
+    }
+    equil_failures(e, why, sizeof why);
+    equil_schedule(e, sc);
+    *total_steps = (sc->n_samples - 1) * sc->steps_per_sample + 1;
+    const double eq_strain = sample_strain_abs(sc, start);
+    int rc = 0;
+    if (root) {
+        if (e->equilibrated)
+            fprintf(stderr, "shearcell: run.equilibrate: steady after %.4g strain of pre-shear (test %d): measured "
+                            "window from strain %.4g to %.4g; the run ends here\n", eq_strain, e->n_tests, eq_strain,
+                    sample_strain_abs(sc, k));
+        else
+            fprintf(stderr, "shearcell: run.equilibrate: not steady after %.4g strain (cap run.pre_strain_max = %g): "
+                            "%s; the window is flagged; raise the cap or start closer (system.start_from)\n",
+                    eq_strain, s->cfg.pre_strain_max, why);
+        const double t_sample = sc->dt * (double)sc->steps_per_sample;
+        if (tw && timeseries_mark_window(tw, start, k + 1, t_sample * (double)start, t_sample * (double)k,
+                                         e->equilibrated, eq_strain, e->n_tests, why))
+            rc = EXIT_RUNTIME;
+    }
+    par_bcast_int(&rc);
+    return rc;
+}
+
 int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapshot_catalog *cat,
               run_stats *stats)
 {
@@ -133,9 +184,11 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
     parse_nan_hook(&nan_step, &nan_gid);
     const shear_schedule *sc = &s->sched;
     const int64_t sps = sc->steps_per_sample;
-    const int64_t total_steps = (sc->n_samples - 1) * sps + 1;
+    int64_t total_steps = (sc->n_samples - 1) * sps + 1; /* run.equilibrate: shortened at its decision */
     const int nb = s->sample.n_bins;
     const double strain_total = shear_abs_strain(sc, (double)(total_steps - 1) * sc->dt);
+    /* run.equilibrate: compaction only during run.pre_strain, before any window may start */
+    const int64_t n_compaction = s->eq ? s->eq->n_min_pre : sc->n_pre_samples;
     double *fabric = sc_malloc(3 * (size_t)nb * sizeof(double));
     sample_values sv = {.fabric_count = fabric, .fabric_fn = fabric + nb, .fabric_ft = fabric + 2 * nb};
     memset(&s->tm, 0, sizeof s->tm); /* time the shear loop only */
@@ -151,7 +204,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
         const double t = (double)n * sc->dt;
         const int is_sample = n % sps == 0;
         step_controls ctl = {.gdot = shear_rate(sc, t), .walls_follow_pressure = 1,
-                             .compaction = s->cfg.pre_shear_compaction && n / sps < sc->n_pre_samples,
+                             .compaction = s->cfg.pre_shear_compaction && n / sps < n_compaction,
                              .friction = 1, .sample = is_sample};
         const double H = walls_height(&s->wl);
         if (n == nan_step)
@@ -186,6 +239,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
                 timers_stop(&s->tm, TIMER_OUTPUT);
             }
             par_bcast_int(&rc); /* an output failure on rank 0 stops everyone */
+            if (!rc && s->eq) rc = equil_sample(s, tw, n / sps, H, &sv, &total_steps);
             const int n_snap = stats->n_snapshots;
             if (!rc) rc = sample_boundary_output(s, tw, out_dir, n, cat, stats, &last_checkpoint);
             if (dg && stats->n_snapshots != n_snap && (!rc || rc == EXIT_CHECKPOINTED)) {
@@ -199,11 +253,12 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
             if (now - last_progress >= s->cfg.progress_seconds) {
                 double done = shear_abs_strain(sc, t), frac = done / (strain_total > 0 ? strain_total : 1);
                 double rate = (double)(n - n_first) / (now - t0);
-                char eta[32];
+                char eta[32], equil[160] = "";
                 format_hms((double)(total_steps - n) / (rate > 0 ? rate : 1), eta, sizeof eta);
-                fprintf(stderr, "shearcell: strain %.3f/%.3f (%4.1f%%)  %.3g steps/s  %.3g particle-steps/s  ETA %s  H %.3f%s\n",
-                        done, strain_total, 100 * frac, rate, rate * (double)s->cfg.n_discs, eta, H,
-                        diag_run_progress(dg));
+                if (s->eq) equil_progress(s->eq, sc, equil, sizeof equil);
+                fprintf(stderr, "shearcell: strain %.3f/%.3f%s (%4.1f%%)  %.3g steps/s  %.3g particle-steps/s  ETA %s  H %.3f%s%s\n",
+                        done, strain_total, s->eq && !s->eq->decided ? " at most" : "", 100 * frac, rate,
+                        rate * (double)s->cfg.n_discs, eta, H, diag_run_progress(dg), equil);
                 last_progress = now;
             }
         }

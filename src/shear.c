@@ -18,11 +18,8 @@ void shear_schedule_init(shear_schedule *s, const sc_config *c)
         double strain_per_period = 4.0 * s->gamma0;
         int64_t periods = (int64_t)ceil(c->strain / strain_per_period - 1e-9);
         if (periods < 1) periods = 1;
-        /* pre-shear: the fewest samples whose absolute strain reaches pre_strain */
-        int64_t pre = 0;
-        while (shear_abs_strain(s, (double)pre * t_sample) < c->pre_strain - 1e-12) pre++;
-        s->n_pre_samples = pre;
-        s->n_samples = pre + periods * c->samples_per_period;
+        s->n_pre_samples = shear_samples_to(s, c, c->pre_strain);
+        s->n_samples = s->n_pre_samples + periods * c->samples_per_period;
     } else {
         s->gamma0 = 0;
         s->omega = 0;
@@ -30,11 +27,23 @@ void shear_schedule_init(shear_schedule *s, const sc_config *c)
         double t_sample = c->sample_strain / s->gdot0;
         s->steps_per_sample = (int64_t)ceil(t_sample / dt_max);
         s->dt = t_sample / (double)s->steps_per_sample;
-        s->n_pre_samples = (int64_t)ceil(c->pre_strain / c->sample_strain - 1e-9);
+        s->n_pre_samples = shear_samples_to(s, c, c->pre_strain);
         int64_t meas = (int64_t)ceil(c->strain / c->sample_strain - 1e-9);
         if (meas < 2) meas = 2;
         s->n_samples = s->n_pre_samples + meas;
     }
+}
+
+int64_t shear_samples_to(const shear_schedule *s, const sc_config *c, double strain)
+{
+    if (s->mode != SHEAR_OSCILLATORY) return (int64_t)ceil(strain / c->sample_strain - 1e-9);
+    const double t_sample = s->period / (double)c->samples_per_period;
+    /* the search starts a whole period below the answer (4 gamma0 per period), so
+     * that a large strain (run.pre_strain_max) costs no more than a small one */
+    const double periods = floor(strain / (4.0 * s->gamma0)) - 1.0;
+    int64_t k = periods > 0 ? (int64_t)periods * c->samples_per_period : 0;
+    while (shear_abs_strain(s, (double)k * t_sample) < strain - 1e-12) k++;
+    return k;
 }
 
 double shear_rate(const shear_schedule *s, double t)

@@ -97,6 +97,8 @@ void sim_free(simulation *s)
     halo_free(&s->halo);
     sample_free(&s->sample);
     lub_workspace_free(&s->lub);
+    equil_free(s->eq);
+    s->eq = NULL;
 }
 
 /* Bytes held now by the engine's arrays. */

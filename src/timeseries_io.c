@@ -120,6 +120,7 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
     h5_attr_double(file, "bulk_margin", c->bulk_margin);
     h5_attr_double(file, "pressure_step_factor", c->pressure_step_factor);
     h5_attr_double(file, "pressure_step_strain", c->pressure_step_strain);
+    if (c->equilibrate) h5_attr_int(file, "equilibrate", 1);
 
     for (int k = 0; k < N_COLUMNS; k++)
         w->columns[k] = create_growing(file, COLUMNS[k].name, H5T_IEEE_F64LE, 0, COLUMNS[k].units,
@@ -174,6 +175,38 @@ static void replace_attr_double(hid_t obj, const char *name, double v)
 {
     H5Adelete(obj, name);
     h5_attr_double(obj, name, v);
+}
+
+int timeseries_mark_window(timeseries_writer *w, int64_t first, int64_t end, double t_first, double t_last,
+                           int equilibrated, double strain, int n_tests, const char *reason)
+{
+    if (timeseries_flush(w)) return -1;
+    const hsize_t start = (hsize_t)first, count = (hsize_t)(end - first);
+    signed char *ones = sc_malloc((size_t)count + 1);
+    memset(ones, 1, (size_t)count + 1);
+    hid_t fs = H5Dget_space(w->measuring);
+    H5Sselect_hyperslab(fs, H5S_SELECT_SET, &start, NULL, &count, NULL);
+    hid_t ms = H5Screate_simple(1, &count, NULL);
+    int rc = H5Dwrite(w->measuring, H5T_NATIVE_SCHAR, ms, fs, H5P_DEFAULT, ones) < 0 ? -1 : 0;
+    H5Sclose(ms);
+    H5Sclose(fs);
+    free(ones);
+    /* a run that died after this and restarted from the checkpoint before it writes them again */
+    replace_attr_double(w->file, "pre_shear_end_time", t_first);
+    replace_attr_double(w->file, "measure_end_time", t_last);
+    H5Adelete(w->file, "equilibrated");
+    h5_attr_int(w->file, "equilibrated", equilibrated);
+    replace_attr_double(w->file, "equilibration_strain", strain);
+    H5Adelete(w->file, "equilibration_tests");
+    h5_attr_int(w->file, "equilibration_tests", n_tests);
+    H5Adelete(w->file, "equilibration_reason");
+    h5_attr_string(w->file, "equilibration_reason", reason);
+    if (!rc && H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0) rc = -1;
+    if (rc) {
+        w->write_failed = 1;
+        fprintf(stderr, "shearcell: flagging the measured window in the time series failed (disk full?)\n");
+    }
+    return rc;
 }
 
 char *timeseries_read_config(const char *path)
