@@ -1,8 +1,10 @@
 """The measured window and MODEL.md's averages, with block (jackknife) errors.
 
 Oscillatory runs: whole periods only, integrals over whole periods are sums
-over evenly spaced samples, error blocks are periods. Steady runs: all
-measured samples, error blocks are consecutive strain windows.
+over evenly spaced samples, error blocks are whole periods, grouped so that
+each block covers at least block_strain absolute strain (default 1: one
+period for gamma0 >= 0.25). Steady runs: all measured samples, error blocks
+are consecutive windows of block_strain.
 
 Error bars: delete-one-block jackknife. Every observable is a function of
 per-block sums; the jackknife error of an estimator theta is
@@ -124,9 +126,17 @@ def select_window(run: Run, block_strain: float = 1.0, from_strain: float = 0.0)
                          f"({trimmed / spp:.3g} period) not used; {k} whole period(s) used")
         period = 2.0 * math.pi / omega
         _check_spacing(run.data["time"][rows], period / spp, "time", run, notes)
-        blocks = [(i * spp, (i + 1) * spp) for i in range(k)]
-        if spp % 2 == 0:
-            h = spp // 2
+        # Error blocks: whole periods, as many per block as it takes to cover
+        # block_strain absolute strain (one period for gamma0 >= block_strain/4).
+        # At small amplitude successive periods hardly differ (the structure
+        # wanders over strains, not periods), so one-period blocks are strongly
+        # correlated and their errors, and the drift test's, far too small.
+        per_block = max(1, int(math.ceil(block_strain / (4.0 * gamma0) - 1e-9)))
+        nb = max(1, k // per_block)
+        edges = (np.linspace(0, k, nb + 1).round().astype(int) * spp).tolist()
+        blocks = [(edges[i], edges[i + 1]) for i in range(nb)]
+        if per_block == 1 and spp % 2 == 0:
+            h = spp // 2  # half periods: H, phi, P are T/2-periodic (x -> -x symmetry)
             drift_blocks = [(i * h, (i + 1) * h) for i in range(2 * k)]
         else:
             drift_blocks = list(blocks)

@@ -3,7 +3,9 @@
 Over K whole periods of spp evenly spaced samples, the complex amplitude of
 harmonic n is c_n = (2/(K spp)) * FFT(sigma)[n K]; the same number is the mean
 over periods of the per-period amplitude (2/spp) FFT_period[n], which gives
-the jackknife error blocks. I_n = |c_n|; reported: I_n/I_1 for odd n <= 9.
+the jackknife error blocks (the window's error blocks: whole periods grouped
+to cover the block strain, averages.select_window). I_n = |c_n|; reported:
+I_n/I_1 for odd n <= 9.
 
 Chebyshev (Ewoldt, Hosoi & McKinley 2008): with theta = w t taken from the
 imposed signals (theta = atan2(gamma/gamma0, gdot/gdot0)) and
@@ -26,15 +28,18 @@ from .averages import _safe_ratio, block_sums, jackknife
 ODD = (3, 5, 7, 9)
 
 
-def ft_rheology(sig, spp, k):
-    """-> dict I1, I3_I1 .. I9_I1 with errors (NaN above the Nyquist limit)."""
+def ft_rheology(sig, spp, k, blocks):
+    """-> dict I1, I3_I1 .. I9_I1 with errors (NaN above the Nyquist limit).
+    blocks: the error blocks (sample ranges on period boundaries)."""
     per = sig.reshape(k, spp)
     amps = np.fft.rfft(per, axis=1) * (2.0 / spp)      # (k, spp//2+1)
-    sums = {"np": np.ones(k)}
+    per_period = {"np": np.ones(k)}
     for n in (1,) + ODD:
         # harmonic at the Nyquist index of a real signal is not resolved
         if n < spp / 2.0:
-            sums[f"c{n}"] = amps[:, n]
+            per_period[f"c{n}"] = amps[:, n]
+    starts = np.array([b[0] // spp for b in blocks])
+    sums = {key: np.add.reduceat(v, starts) for key, v in per_period.items()}
 
     def est(t):
         out = {"I1": np.abs(t["c1"]) / t["np"]}
@@ -51,10 +56,9 @@ def ft_rheology(sig, spp, k):
     return res
 
 
-def chebyshev(y, gamma, gdot, gamma0, omega, spp, k, suffix=""):
+def chebyshev(y, gamma, gdot, gamma0, omega, blocks, suffix=""):
     gdot0 = gamma0 * omega
     theta = np.arctan2(gamma / gamma0, gdot / gdot0)
-    blocks = [(i * spp, (i + 1) * spp) for i in range(k)]
     integ = {"one": np.ones_like(y)}
     for n in (1, 3):
         integ[f"s{n}"] = y * np.sin(n * theta)
@@ -85,12 +89,12 @@ def harmonics(run, win, notes):
     spp, k = a["samples_per_period"], win.n_periods
     sig = run.data["sigma_xy"][r]
     P = run.data["P"][r]
-    out = ft_rheology(sig, spp, k)
+    out = ft_rheology(sig, spp, k, win.blocks)
     if spp < 20:
         notes.append(f"samples_per_period = {spp} < 20: harmonics n >= {spp // 2} are not resolved (null)")
     gam, gd = run.data["gamma"][r], run.data["gdot"][r]
     if spp >= 8:
-        out.update(chebyshev(sig, gam, gd, a["gamma0"], a["omega"], spp, k))
+        out.update(chebyshev(sig, gam, gd, a["gamma0"], a["omega"], win.blocks))
         out.update(chebyshev(_safe_ratio(sig, P, [], "sigma/P"), gam, gd, a["gamma0"], a["omega"],
-                             spp, k, suffix="_mu"))
+                             win.blocks, suffix="_mu"))
     return out

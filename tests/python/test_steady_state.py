@@ -83,3 +83,40 @@ def test_too_few_blocks_is_not_steady(tmp_path):
     assert r["steady_state"] is False
     assert "drift blocks" in r["steady_state_reason"]
     assert r["eta_prime_err"] is None  # one period: no block error
+
+
+def _wandering(spp, periods_per_state, amp=0.02):
+    """H, phi, P that stay constant for `periods_per_state` periods at a time
+    and then jump to a new random level: the structure at small amplitude
+    wanders over strains, not periods."""
+    def fields(s):
+        rng, n = s["rng"], s["n"]
+        states = rng.standard_normal(n // (spp * periods_per_state) + 2)
+        level = states[np.arange(n) // (spp * periods_per_state)]
+        return {
+            "H": 30.0 * (1.0 + amp * 1e-2 * level) + 1e-4 * rng.standard_normal(n),
+            "phi": 0.83 + amp * 1e-2 * level + 1e-6 * rng.standard_normal(n),
+            "P": 1.0 + amp * level + 1e-4 * rng.standard_normal(n),
+            "sigma_xy": 0.3 + 0.01 * rng.standard_normal(n),
+        }
+    return fields
+
+
+def test_small_amplitude_error_blocks_cover_the_block_strain(tmp_path):
+    # gamma0 = 0.01: a period is 0.04 absolute strain, so a 1-strain error
+    # block holds 25 periods; 200 periods = 8 blocks, used for the drift test too
+    write_run(tmp_path, gamma0=0.01, periods=200, samples_per_period=20,
+              fields=_wandering(20, 25), seed=3)
+    r = summarize(tmp_path)
+    assert r["n_error_blocks"] == 8
+    assert r["steady_checks"]["H"]["n_blocks"] == 8
+    # levels that change every 25 periods are independent between blocks:
+    # no drift is found and the error of <P> is that of 8 independent levels
+    assert r["steady_state"] is True, r["steady_state_reason"]
+    assert 0.02 / np.sqrt(8) / 3 < r["P_err"] < 0.02 / np.sqrt(8) * 3
+    # one-period blocks would see 400 half-period blocks of only 8 levels and
+    # call the wandering a drift (the error that made small amplitudes
+    # unpassable); block_strain = 0.04 restores them
+    r1 = summarize(tmp_path, block_strain=0.04)
+    assert r1["steady_checks"]["H"]["n_blocks"] == 400
+    assert r1["P_err"] < r["P_err"] / 2
