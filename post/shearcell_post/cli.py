@@ -222,7 +222,7 @@ def cmd_paper(args):
 
 def _formats(text):
     formats = [f.strip().lower() for f in text.split(",") if f.strip()]
-    bad = [f for f in formats if f not in ("png", "pdf", "svg")]
+    bad = [f for f in formats if f not in ("png", "pdf", "svg")]  # paper_figures.FORMATS
     if not formats or bad:
         raise BadInput(f"--format: unsupported format(s) {bad or text!r} (use png,pdf)")
     return formats

@@ -249,6 +249,11 @@ def make(dirs, outdir, formats, ts_gamma0=(10.0, 0.33, 0.0033), target_J=3e-3, J
                 figures.append({"name": stem, "mu_p": mu_p, "figure": fname, "made": False,
                                 "status": "not made: no data"})
                 log(f"note: {stem}: not made: no data")
+                for fmt in paper_figures.FORMATS:  # an earlier call's figure would contradict paper.json
+                    stale = os.path.join(outdir, f"{stem}.{fmt}")
+                    if os.path.isfile(stale):
+                        os.remove(stale)
+                        log(f"note: removed {stale} (left by an earlier call; no data now)")
                 continue
             fig, notes, used = res
             if notes:

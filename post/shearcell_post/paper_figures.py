@@ -25,6 +25,7 @@ from .paper import FABRIC_GAMMA0, LISSAJOUS_GAMMA0, STUDY_GAMMA0, g0_label, same
 from .plots import MARKERS, RC, WIDTH  # noqa: E402
 
 JP_LABEL = r"$J'$ (steady: $J$)"
+FORMATS = ("png", "pdf", "svg")
 
 
 @dataclass
@@ -259,7 +260,8 @@ def fig_lissajous(study, mu_p, opts):
                 if j == 0:
                     ax.set_ylabel(r"$\sigma/(|\eta^*|\dot\gamma_0)$")
             axs[0, j].set_title(_pick_label(r), fontsize=6, color="k" if r.ok else "C3")
-        axs[0, next(j for j, (_, r) in enumerate(picks) if r)].legend(fontsize=5, loc="upper left")
+        axs[0, next(j for j, (_, r) in enumerate(picks) if r)].legend(fontsize=5, loc="upper left", frameon=True,
+                                                                       framealpha=0.85, edgecolor="none")
         fig.suptitle(rf"Lissajous curves, $\mu_p={mu_p:g}$", fontsize=7)
         fig.tight_layout(pad=0.3)
     return fig, notes, [r.name for _, r in picks if r]
@@ -293,7 +295,7 @@ def fig_fabric(study, mu_p, opts):
             ax.set_title(t, pad=6, fontsize=7)
             ax.set_thetagrids(range(0, 360, 45), fontsize=5)
             ax.tick_params(axis="y", labelsize=5)
-        axs[0].legend(loc="upper center", bbox_to_anchor=(1.15, -0.1), fontsize=5.5, ncol=2)
+        axs[0].legend(loc="upper center", bbox_to_anchor=(1.15, -0.2), fontsize=5.5, ncol=2)
         fig.suptitle(rf"contact fabric at $J'\approx{opts.target_J:g}$, $\mu_p={mu_p:g}$", fontsize=7)
         fig.tight_layout(pad=0.3)
     return fig, notes, [r.name for _, r in picks if r]
@@ -308,7 +310,7 @@ def _all_points(ax, study, mu_p, xq, yq, leg, groups=None, **kw):
     return n
 
 
-def _c_panel(ax, study, mu_p, get, leg, ylabel):
+def _c_panel(ax, study, mu_p, get, ylabel):
     """A J' -> 0 limit against gamma_0 (steady shear: a band at the right)."""
     n = 0
     for g0 in study.groups(mu_p):
@@ -429,7 +431,7 @@ def _jamming_figure(study, mu_p, kind, yq, ylab, clab, c_published, zoom=False, 
             ax.set_ylabel(ylab + r" ($J'<10^{-2}$: fits)")
         ax = axs[-1]
         get = _fit_param(study, mu_p, kind, NAMES[kind][0])
-        _c_panel(ax, study, mu_p, get, leg, clab)
+        _c_panel(ax, study, mu_p, get, clab)
         if tanh_kind:
             _campaign_tanh(ax, study, mu_p, tanh_kind)
         if same(mu_p, published.MU_P):
@@ -485,7 +487,7 @@ def fig_mu_components(study, mu_p, opts):
             def get(g0, q=q):
                 f = study.component(mu_p, g0, q) if g0 is not None else None
                 return (f["c"], f["c_err"]) if f and f["ok"] else None
-            _c_panel(axs[1, j], study, mu_p, get, Legend(), lab + r"$_c$ ($J'\to0$)")
+            _c_panel(axs[1, j], study, mu_p, get, lab + r"$_c$ ($J'\to0$)")
         if n == 0:
             plt.close(fig)
             return None

@@ -88,7 +88,8 @@ def make_records(tmp, unsteady=True):
         osc_run(runs / "bad", 0.33, 1.5e-3, drift=True, phi_override=0.95)
     steady_run(runs / "f0", 3e-3, mu_p=0.0)
     for d in sorted(runs.iterdir()):
-        name, rec, ts = extract.build(str(d))
+        # error blocks of single periods (as at gamma_0 >= 0.25): 4 synthetic periods suffice
+        name, rec, ts = extract.build(str(d), block_strain=1e-3 if d.name[0] in "ob" else 1.0)
         extract.write(name, rec, ts, str(small))
     return small
 
@@ -98,6 +99,8 @@ def campaign(tmp_path_factory):
     tmp = tmp_path_factory.mktemp("paper")
     small = make_records(tmp)
     out = tmp / "out"
+    out.mkdir()
+    (out / "mu0_timeseries.png").write_bytes(b"left by an earlier call")   # no data now: removed
     p = cli("paper", small, "-o", out, "--format", "png,pdf")
     assert p.returncode == 0, p.stderr
     return {"small": small, "out": out, "proc": p, "json": json.loads((out / "paper.json").read_text())}
@@ -127,6 +130,7 @@ def test_missing_figures_and_gaps_are_said(campaign):
         assert figs[f"mu0_{f}"]["made"] is False and figs[f"mu0_{f}"]["status"] == "not made: no data"
         assert f"mu0_{f}" in campaign["json"]["figures_not_made"]
         assert not (campaign["out"] / f"mu0_{f}.png").exists()
+    assert "removed" in campaign["proc"].stderr and "mu0_timeseries.png" in campaign["proc"].stderr
     assert figs["mu0_phi_J"]["made"] and figs["mu0_fabric"]["made"]
     # gamma_0 = 3.3, 1 and 0.1 are not in the synthetic campaign: said on the figures that need them
     notes = " ".join(figs["mu0.4_phi_J"]["notes"])
