@@ -92,6 +92,16 @@ bench: all
 clean:
 	rm -rf $(BUILD) bin
 
+# A few frictional points of the strain-amplitude sweep (issue 17, docs/post.md "The study's
+# figures and table"): run/campaigns/paper-quick.ini through the sweep queue, then extract and
+# paper into $(PAPER_QUICK_OUT)/paper.  About 10 minutes on 2 cores; run it again to resume.
+PAPER_QUICK_OUT ?= paper-quick-out
+.PHONY: paper-quick
+paper-quick: all
+	bin/shearcell-sweep run run/campaigns/paper-quick.ini --out $(PAPER_QUICK_OUT)/sweep
+	bin/shearcell-post extract $(PAPER_QUICK_OUT)/sweep/p*/ -o $(PAPER_QUICK_OUT)/small
+	bin/shearcell-post paper $(PAPER_QUICK_OUT)/small -o $(PAPER_QUICK_OUT)/paper --ts-gamma0 10,0.33,0.033
+
 # ---- reliability (docs/reliability.md): fuzzing, sanitizers, valgrind, kill loops.
 # None of these is part of `make test`; each builds what it needs.
 FUZZ_SECONDS ?= 60
