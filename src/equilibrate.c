@@ -77,32 +77,70 @@ int equil_pressure_ok(double mean, double err, double p_ext, double *limit)
     return fabs(mean - p_ext) <= *limit;
 }
 
+/* Edges of nb blocks over n units, numpy.linspace(0, n, nb + 1).round()
+ * (half to even, as rint; the last edge exactly n), times `unit` samples. */
+static void linspace_edges(int64_t n, int nb, int64_t unit, int64_t *edges)
+{
+    const double step = (double)n / nb;
+    for (int b = 0; b <= nb; b++) edges[b] = (b == nb ? n : (int64_t)rint(b * step)) * unit;
+}
+
 /* The drift blocks of a window of W samples, as shearcell-post forms them
- * (averages.py select_window): oscillatory, half periods when
- * samples_per_period is even, else periods; steady, error blocks of about
- * one strain, numpy.linspace(0, W, nb + 1).round() (half to even, as rint).
- * Returns nb and, when edges is not NULL, the nb + 1 edges (malloc'd). */
-static int window_blocks(const sc_config *c, int64_t W, int64_t **edges, int64_t *per_block)
+ * (averages.py select_window, block_strain 1): oscillatory, error blocks of
+ * whole periods, as many as cover 1 absolute strain (one period for
+ * gamma0 >= 0.25), drift blocks the half periods when that is one period
+ * and samples_per_period is even, else the error blocks; steady, error
+ * blocks of about 1 strain.  Returns nb and, when edges is not NULL, the
+ * nb + 1 edges (malloc'd); *unit gets the samples of one period
+ * (oscillatory) or one error block (steady). */
+static int window_blocks(const sc_config *c, int64_t W, int64_t **edges, int64_t *unit)
 {
     int nb;
-    int64_t width = 0;
+    int64_t n, per; /* n units of `per` samples ... */
     if (c->mode == SHEAR_OSCILLATORY) {
-        width = c->samples_per_period % 2 == 0 ? c->samples_per_period / 2 : c->samples_per_period;
-        nb = (int)(W / width);
+        const int64_t spp = c->samples_per_period, k = W / spp;
+        int64_t periods = (int64_t)ceil(1.0 / (4.0 * c->gamma0) - 1e-9);
+        if (periods < 1) periods = 1;
+        if (unit) *unit = spp;
+        if (periods == 1 && spp % 2 == 0) { /* half periods */
+            nb = (int)(2 * k);
+            if (edges) {
+                *edges = sc_malloc(((size_t)nb + 1) * sizeof **edges);
+                for (int b = 0; b <= nb; b++) (*edges)[b] = b * (spp / 2);
+            }
+            return nb;
+        }
+        n = k;
+        per = spp;
+        nb = (int)(k / periods);
     } else {
-        width = (int64_t)rint(1.0 / c->sample_strain);
+        int64_t width = (int64_t)rint(1.0 / c->sample_strain);
         if (width < 1) width = 1;
+        if (unit) *unit = width;
+        n = W;
+        per = 1;
         nb = (int)(W / width);
-        if (nb < 1) nb = 1;
     }
-    if (per_block) *per_block = width;
+    if (nb < 1) nb = 1;
     if (edges) {
         *edges = sc_malloc(((size_t)nb + 1) * sizeof **edges);
-        const double step = (double)W / nb;
-        for (int b = 0; b <= nb; b++)
-            (*edges)[b] = c->mode == SHEAR_OSCILLATORY ? b * width : (b == nb ? W : (int64_t)rint(b * step));
+        linspace_edges(n, nb, per, *edges);
     }
     return nb;
+}
+
+/* The shortest run.strain whose window has EQUIL_MIN_BLOCKS drift blocks. */
+static double min_window_strain(const sc_config *c)
+{
+    if (c->mode != SHEAR_OSCILLATORY) {
+        int64_t width = (int64_t)rint(1.0 / c->sample_strain);
+        return EQUIL_MIN_BLOCKS * (double)(width < 1 ? 1 : width) * c->sample_strain;
+    }
+    int64_t periods = (int64_t)ceil(1.0 / (4.0 * c->gamma0) - 1e-9);
+    if (periods < 1) periods = 1;
+    const int64_t need = periods == 1 && c->samples_per_period % 2 == 0 ? EQUIL_MIN_BLOCKS / 2
+                                                                          : EQUIL_MIN_BLOCKS * periods;
+    return (double)need * 4.0 * c->gamma0;
 }
 
 void equil_validate(const sc_config *c, config_errors *errs)
@@ -121,10 +159,10 @@ void equil_validate(const sc_config *c, config_errors *errs)
     int nb = window_blocks(c, sc.n_samples - sc.n_pre_samples, NULL, NULL);
     if (nb < EQUIL_MIN_BLOCKS)
         config_errors_add(errs, "run.equilibrate = true: run.strain = %g gives a window of %d drift block(s); the "
-                                "steady-state test needs %d (allowed: oscillatory, run.strain of at least 2 "
-                                "periods, 8 gamma0 = %g, with an even run.samples_per_period, 4 periods with an "
-                                "odd one; steady, run.strain >= %d)", c->strain, nb, EQUIL_MIN_BLOCKS,
-                          8 * c->gamma0, EQUIL_MIN_BLOCKS);
+                                "steady-state test needs %d (allowed: run.strain >= %.6g here: blocks of whole "
+                                "periods covering 1 strain, half periods when one period does and "
+                                "samples_per_period is even; steady, blocks of 1 strain)", c->strain, nb,
+                          EQUIL_MIN_BLOCKS, min_window_strain(c));
 }
 
 equilibrator *equil_create(const sc_config *c, const shear_schedule *sc)
@@ -135,12 +173,11 @@ equilibrator *equil_create(const sc_config *c, const shear_schedule *sc)
     e->n_min_pre = sc->n_pre_samples;
     e->steps_per_sample = sc->steps_per_sample;
     e->dt = sc->dt;
-    int64_t per_block;
-    e->nb = window_blocks(c, e->window, &e->edges, &per_block);
+    int64_t unit;
+    e->nb = window_blocks(c, e->window, &e->edges, &unit);
     /* tests at whole periods (oscillatory) or error blocks (steady), and at
      * least a quarter window apart: few looks, so the first pass is not
      * mostly a chance pass of a drifting window (docs/model.md) */
-    int64_t unit = e->oscillatory ? c->samples_per_period : per_block;
     int64_t units = e->window / unit;
     e->every = unit * ((units + 3) / 4 > 1 ? (units + 3) / 4 : 1);
     e->first_start = e->oscillatory ? (e->n_min_pre + unit - 1) / unit * unit : e->n_min_pre;

@@ -3,7 +3,8 @@
 # shearcell-post's own (post/shearcell_post/steady.py, averages.py) on the
 # same numbers: the drift test of many series (linear drifts, relaxations,
 # noise, uneven steady blocks, a constant), the bulk-pressure test, and the
-# drift blocks of oscillatory (even and odd samples_per_period) and steady
+# drift blocks of oscillatory (half periods, whole periods with an odd
+# samples_per_period, blocks of several periods at small gamma0) and steady
 # windows.  Every value within 1e-9 (relative), every verdict equal.
 source "$(dirname "$0")/common.sh"
 DRIVER="${SHEARCELL_BUILD:-$ROOT/build}/tests/mpi_equil_stats"
@@ -58,8 +59,10 @@ def window_of(mode, spp, ss, gamma0, n):
              "omega": omega, "gamma0": gamma0 if mode else 0.0, "sample_strain": 0.0 if mode else ss}
     return select_window(Run("synthetic", attrs, data)).drift_blocks
 
-for mode, spp, ss, gamma0, strain in ((1, 60, 0.01, 0.5, 4), (1, 61, 0.01, 0.5, 8), (1, 24, 0.01, 0.01, 10),
-                                      (0, 60, 0.01, 0.5, 4.5), (0, 60, 0.005, 0.5, 10), (0, 60, 0.03, 0.5, 7.1)):
+for mode, spp, ss, gamma0, strain in ((1, 60, 0.01, 0.5, 4), (1, 61, 0.01, 0.5, 8), (1, 60, 0.01, 0.25, 3),
+                                      (1, 24, 0.01, 0.01, 10), (1, 60, 0.01, 0.05, 8), (1, 60, 0.01, 0.0033, 10),
+                                      (1, 61, 0.01, 0.1, 5), (0, 60, 0.01, 0.5, 4.5), (0, 60, 0.005, 0.5, 10),
+                                      (0, 60, 0.03, 0.5, 7.1)):
     requests.append(f"blocks {mode} {spp} {ss!r} {gamma0!r} {strain!r}")
     expected.append(("blocks", (mode, spp, ss, gamma0)))
 

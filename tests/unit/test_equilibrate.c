@@ -237,6 +237,19 @@ static void test_steady_blocks(void **state)
     assert_non_null(strstr(errs.lines[0], "run.pre_strain_max = 1 is below run.pre_strain = 2"));
     assert_non_null(strstr(errs.lines[1], "pressure.step_strain"));
     config_errors_free(&errs);
+    /* oscillatory at gamma0 = 0.05: error blocks of 5 periods (1 strain), so
+     * 2 strain is 2 blocks; 4 strain is the least */
+    c = ts_default_config();
+    c.equilibrate = 1;
+    c.gamma0 = 0.05;
+    c.strain = 2;
+    equil_validate(&c, &errs);
+    assert_int_equal(errs.count, 1);
+    assert_non_null(strstr(errs.lines[0], "run.strain >= 4 here"));
+    config_errors_free(&errs);
+    c.strain = 4;
+    equil_validate(&c, &errs);
+    assert_int_equal(errs.count, 0);
 }
 
 /* shear_samples_to (the pre-shear and the cap in samples) starts its search
