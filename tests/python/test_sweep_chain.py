@@ -495,24 +495,22 @@ def test_real_chain_runs_from_the_previous_state_after_a_move(tmp_path):
 def test_real_equilibrate_cost_range_and_measured(tmp_path):
     """run.equilibrate with bin/shearcell: cost gives the range from its own configuration
     (run.pre_strain .. the cap), and after the run cost --measured reads the equilibration strain."""
-    f, out = write_chain(tmp_path, grid="J = 0.1", extra=REAL + "run.equilibrate = true\nrun.pre_strain_max = 0.5\n")
-    # oscillatory: the shortest window the test takes is 2 periods (0.4 strain at gamma0 = 0.05)
-    f.write_text(f.read_text().replace("shear.mode = steady\nrun.pre_strain = 1\nrun.strain = 4",
-                                       "shear.mode = oscillatory\nshear.gamma0 = 0.05\nrun.pre_strain = 0.05\n"
-                                       "run.strain = 0.4"))
+    f, out = write_chain(tmp_path, grid="J = 0.3", extra=REAL + "run.equilibrate = true\nrun.pre_strain_max = 1\n")
+    # steady: the shortest window the test takes is 4 blocks of 1 strain
+    f.write_text(f.read_text().replace("run.pre_strain = 1\n", "run.pre_strain = 0.05\n"))
     p = sweep_cli("cost", f, "--speed", "1e6")
     assert p.returncode == 0, p.stdout + p.stderr
     assert " .. " in p.stdout and "least .. most" in p.stdout
     cfg = manifest(out)["points"][0]["config"]
-    assert cfg["run.equilibrate"] == "true" and float(cfg["run.pre_strain_max"]) == 0.5
+    assert cfg["run.equilibrate"] == "true" and float(cfg["run.pre_strain_max"]) == 1
     assert sweep_cli("run", out).returncode == 0
     m = json.loads(sweep_cli("cost", out, "--measured", "--json").stdout)
     r = m["points"][0]
-    # pre-shear: from 0.05 rounded up to a period (0.2) to the first test past the cap (tests every
-    # period: 0.6); this short run reaches the cap, and cost's range holds what it measured
-    assert r["predicted_pre_strain"] == pytest.approx([0.2, 0.6])
+    # pre-shear: from 0.05 to the first test past the cap (tests every block of 1 strain: 1.05);
+    # cost's range holds what the run measured
+    assert r["predicted_pre_strain"] == pytest.approx([0.05, 1.05])
     assert r["equilibration_source"] == "timeseries.h5"
-    assert 0.2 - 1e-9 <= r["equilibration_strain"] <= 0.6 + 1e-9
+    assert 0.05 - 1e-9 <= r["equilibration_strain"] <= 1.05 + 1e-9
     assert r["cpu_s"] > 0 and r["equilibrated"] in (True, False)
 
 
@@ -538,11 +536,11 @@ def test_expand_accepts_keys_added_to_the_binary_since(tmp_path):
 @pytest.mark.skipif(NO_EQUILIBRATE is not None, reason=str(NO_EQUILIBRATE))
 def test_real_measure_periods_with_equilibrate(tmp_path):
     """run.strain derived from measure_periods (8 at gamma0 = 1) is what bin/shearcell validates:
-    the default run.strain (or measure_strain alone) would be too short a window to test."""
+    measure_strain alone (4, one period) would be too short a window to test."""
     f = tmp_path / "mp.ini"
-    f.write_text(f"[sweep]\nname = mp\nout = {tmp_path / 'mp'}\nmeasure_strain = 0.5\nmeasure_periods = 2\n"
+    f.write_text(f"[sweep]\nname = mp\nout = {tmp_path / 'mp'}\nmeasure_strain = 4\nmeasure_periods = 2\n"
                  "[grid]\ngamma0 = 1, 0.05\n[set]\nshear.mode = oscillatory\nrun.equilibrate = true\n")
     p = sweep_cli("expand", f)
     assert p.returncode == 0, p.stderr
     pts = manifest(tmp_path / "mp")["points"]
-    assert [float(q["config"]["run.strain"]) for q in pts] == [8.0, 0.5]
+    assert [float(q["config"]["run.strain"]) for q in pts] == [8.0, 4.0]
