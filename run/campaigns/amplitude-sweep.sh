@@ -6,6 +6,14 @@
 #   run/campaigns/amplitude-sweep.sh status | cost | gather
 #   run/campaigns/amplitude-sweep.sh paper    # small results -> run/campaigns/results/,
 #                                             # figures + table -> docs/paper/
+#   run/campaigns/amplitude-sweep.sh links    # save each chain's last done state -> run/campaigns/links/
+#
+# A chain continues from its last done point's checkpoint.h5, which lives
+# in sweeps/ (not in git). `links` copies that point's checkpoint and
+# records (not its time series: its small results are in results/) into
+# run/campaigns/links/, which is committed; `run` puts them back into a
+# fresh sweeps/ first, so a new checkout resumes every chain where it
+# stopped instead of from its first point.
 #
 # `run` goes through the sweep files in PARTS order (steady first: the
 # baseline; then the large and the small amplitudes), each with
@@ -22,9 +30,26 @@ cmd=${1:-status}
 shift || true
 sweeps=()
 for p in $PARTS; do sweeps+=("run/campaigns/amplitude-$p.ini"); done
+LINKS=${LINKS:-run/campaigns/links}
+LINK_FILES="checkpoint.h5 run.json attempts.jsonl run-record.txt run.ini config.ini point.json"
+done_points() {  # sweep name -> "point" lines of its done points
+    [ -f "sweeps/$1/sweep.json" ] || return 0
+    bin/shearcell-sweep status "sweeps/$1" --json | .venv/bin/python -c '
+import json, sys
+for p in json.load(sys.stdin):
+    if p["state"] == "done": print(p["name"])'
+}
 case "$cmd" in
 run)
     for s in "${sweeps[@]}"; do
+        name=$(basename "$s" .ini)
+        for d in "$LINKS/$name"/*/; do  # restore saved chain states that sweeps/ lacks
+            [ -d "$d" ] || continue
+            point=$(basename "$d")
+            [ -e "sweeps/$name/$point/run.json" ] && continue
+            mkdir -p "sweeps/$name/$point" && cp "$d"/* "sweeps/$name/$point/"
+            echo "restored $name/$point from $LINKS"
+        done
         echo "== $s"
         nice -n "${NICE:-10}" bin/shearcell-sweep run "$s" -j "${JOBS:-2}" "$@"
     done ;;
@@ -37,13 +62,33 @@ paper)
     for s in "${sweeps[@]}"; do
         name=$(basename "$s" .ini)
         dirs=()
-        while read -r state point; do [ "$state" = done ] && dirs+=("sweeps/$name/$point"); done < <(
-            bin/shearcell-sweep status "sweeps/$name" --json | .venv/bin/python -c '
-import json, sys
-for p in json.load(sys.stdin): print(p["state"], p["name"])')
+        while read -r point; do  # restored links have no time series: their records are kept
+            [ -f "sweeps/$name/$point/timeseries.h5" ] && dirs+=("sweeps/$name/$point")
+        done < <(done_points "$name")
         [ ${#dirs[@]} -gt 0 ] && bin/shearcell-post extract "${dirs[@]}" -o "$RESULTS/$name"
     done
     bin/shearcell-post paper "$RESULTS"/* -o "$FIGURES" --format png,pdf ;;
+links)
+    for s in "${sweeps[@]}"; do
+        name=$(basename "$s" .ini)
+        [ -f "sweeps/$name/chains.txt" ] || continue
+        done_list=$(done_points "$name")
+        while read -r -a chain; do  # the last done point of each chain
+            last=
+            for d in "${chain[@]}"; do
+                p=$(basename "$d")
+                grep -qx "$p" <<< "$done_list" && last=$p
+            done
+            [ -n "$last" ] || continue
+            for d in "${chain[@]}"; do  # the chain's older links
+                p=$(basename "$d")
+                [ "$p" = "$last" ] || rm -rf "${LINKS:?}/$name/$p"
+            done
+            mkdir -p "$LINKS/$name/$last"
+            for f in $LINK_FILES; do cp "sweeps/$name/$last/$f" "$LINKS/$name/$last/"; done
+            echo "saved $name/$last"
+        done < "sweeps/$name/chains.txt"
+    done ;;
 *)
-    echo "usage: $0 run|status|cost|gather|paper" >&2; exit 2 ;;
+    echo "usage: $0 run|status|cost|gather|paper|links" >&2; exit 2 ;;
 esac
