@@ -9,11 +9,11 @@
 #   run/campaigns/amplitude-sweep.sh links    # save each chain's last done state -> run/campaigns/links/
 #
 # A chain continues from its last done point's checkpoint.h5, which lives
-# in sweeps/ (not in git). `links` copies that point's checkpoint and
-# records (not its time series: its small results are in results/) into
-# run/campaigns/links/, which is committed; `run` puts them back into a
-# fresh sweeps/ first, so a new checkout resumes every chain where it
-# stopped instead of from its first point.
+# in sweeps/ (not in git). `links` copies every done point's records (so a
+# new checkout's queue skips it) and the last one's checkpoint, not the time
+# series (the small results are in results/), into run/campaigns/links/,
+# which is committed; `run` puts them back into a fresh sweeps/ first, so a
+# new checkout resumes every chain where it stopped.
 #
 # `run` goes through the sweep files in PARTS order (steady first: the
 # baseline; then the large and the small amplitudes), each with
@@ -73,20 +73,22 @@ links)
         name=$(basename "$s" .ini)
         [ -f "sweeps/$name/chains.txt" ] || continue
         done_list=$(done_points "$name")
-        while read -r -a chain; do  # the last done point of each chain
+        while read -r -a chain; do
             last=
             for d in "${chain[@]}"; do
                 p=$(basename "$d")
                 grep -qx "$p" <<< "$done_list" && last=$p
             done
-            [ -n "$last" ] || continue
-            for d in "${chain[@]}"; do  # the chain's older links
+            for d in "${chain[@]}"; do  # every done point's records; the checkpoint of the last only
                 p=$(basename "$d")
-                [ "$p" = "$last" ] || rm -rf "${LINKS:?}/$name/$p"
+                grep -qx "$p" <<< "$done_list" || continue
+                rm -rf "${LINKS:?}/$name/$p" && mkdir -p "$LINKS/$name/$p"
+                for f in $LINK_FILES; do
+                    [ "$f" = checkpoint.h5 ] && [ "$p" != "$last" ] && continue
+                    cp "sweeps/$name/$p/$f" "$LINKS/$name/$p/"
+                done
             done
-            mkdir -p "$LINKS/$name/$last"
-            for f in $LINK_FILES; do cp "sweeps/$name/$last/$f" "$LINKS/$name/$last/"; done
-            echo "saved $name/$last"
+            [ -n "$last" ] && echo "saved $name: chain up to $last"
         done < "sweeps/$name/chains.txt"
     done ;;
 *)
