@@ -32,7 +32,7 @@ FAKE_SHEARCELL = r'''#!/bin/bash
 #   --print-config           an INI configuration from a few defaults and the --set arguments
 #   CONFIG [--force] --set output.dir=D   a run; --restart D/checkpoint.h5 --set output.dir=D continues one
 # A run appends JSON events to $FAKE_ORDER (start/restart/end/... with the point, its start_from,
-# working directory and the time), writes run.ini and timeseries.h5 (placeholders) at once, sleeps
+# working directory and the time), writes stand-in run.ini and timeseries.h5 files at once, sleeps
 # $FAKE_SLEEP s ($FAKE_SLOW_S for the points named in $FAKE_SLOW=NAME,...), then writes
 # checkpoint.h5 holding 'final' and exits 0.  SIGTERM or SIGUSR1 meanwhile: checkpoint.h5 holding
 # 'partial', exit 75.  $FAKE_FAIL=NAME,...: those points exit 1.  A point with system.start_from
