@@ -65,6 +65,18 @@ MAX_ATTEMPTS=@MAX_ATTEMPTS@
 RANKS=${SLURM_NTASKS:-@RANKS@}
 task=${SLURM_ARRAY_TASK_ID:?not an array task}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+child=
+got_signal=false
+forward() { # SIGTERM from SLURM -> SIGUSR1 to srun/mpirun, which pass it to every rank
+    got_signal=true
+    [[ -n $child ]] || return 0
+    echo "shearcell-sweep: $1 received, asking $point to checkpoint" >&2
+    signalled='"USR1"'
+    kill -USR1 "$child" 2>/dev/null
+}
+# trapped first thing: slurmctld may send the warning signal as soon as a requeued task starts
+trap 'forward TERM' TERM
+trap 'forward USR1' USR1
 
 # task c runs chain c: line c+1 of chains.txt, its points in chain order (one point when unchained)
 read -r -a chain <<< "$(sed -n "$((task + 1))p" "$SWEEP_DIR/chains.txt")"
@@ -107,17 +119,6 @@ requeue() { # this array task goes back to the queue; on start it continues wher
     echo "shearcell-sweep: scontrol requeue failed; resubmit with: sbatch --array=$task @SCRIPT@" >&2
     exit 75
 }
-child=
-got_signal=false
-forward() { # SIGTERM from SLURM -> SIGUSR1 to srun/mpirun, which pass it to every rank
-    got_signal=true
-    [[ -n $child ]] || return 0
-    echo "shearcell-sweep: $1 received, asking $point to checkpoint" >&2
-    signalled='"USR1"'
-    kill -USR1 "$child" 2>/dev/null
-}
-trap 'forward TERM' TERM
-trap 'forward USR1' USR1
 
 prev=
 for point in "${chain[@]}"; do
