@@ -21,9 +21,10 @@ UNIT_BIN := $(UNIT_SRC:tests/unit/%.c=$(BUILD)/tests/%)
 MPI_SRC  := $(wildcard tests/mpi/*.c)
 MPI_BIN  := $(MPI_SRC:tests/mpi/%.c=$(BUILD)/tests/%)
 TEST_BIN := $(UNIT_BIN) $(MPI_BIN)
+LAUNCHERS := bin/shearcell-post bin/shearcell-sweep
 
 .PHONY: all deps run test test-unit test-mpi test-python bench clean
-all: bin/shearcell bin/shearcell-post bin/shearcell-sweep
+all: bin/shearcell $(LAUNCHERS)
 
 deps:
 	@bash run/install-deps.sh
@@ -44,13 +45,10 @@ $(BUILD)/libshearcell.a: $(LIB_OBJ)
 bin/shearcell: $(BUILD)/obj/main.o $(BUILD)/libshearcell.a | bin
 	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)
 
-bin/shearcell-sweep: | bin
-	@printf '#!/bin/sh\n# launcher for the sweep tool in run/shearcell_sweep (docs/workflow.md)\nhere=$$(cd "$$(dirname "$$0")/.." && pwd)\nPYTHONPATH="$$here/run$${PYTHONPATH:+:$$PYTHONPATH}" exec "$$here/.venv/bin/python" -m shearcell_sweep "$$@"\n' > $@
-	@chmod +x $@
-
-bin/shearcell-post: | bin
-	@printf '#!/bin/sh\n# launcher for the post-processing package in post/\nhere=$$(cd "$$(dirname "$$0")/.." && pwd)\nPYTHONPATH="$$here/post$${PYTHONPATH:+:$$PYTHONPATH}" exec "$$here/.venv/bin/python" -m shearcell_post "$$@"\n' > $@
-	@chmod +x $@
+# bin/shearcell-post, bin/shearcell-sweep: the Python tools of post/ run from this checkout in
+# .venv (post/launcher.sh.in with the tool's name filled in; rewritten when the template changes)
+$(LAUNCHERS): bin/shearcell-%: post/launcher.sh.in | bin
+	@sed 's/@TOOL@/$*/g' $< > $@.tmp && chmod +x $@.tmp && mv -f $@.tmp $@
 
 $(BUILD)/tests/%: tests/unit/%.c tests/unit/test_support.h $(BUILD)/libshearcell.a | $(BUILD)/tests
 	$(CC) $(CFLAGS) $(PKG_CFLAGS) -Itests/unit -o $@ $< $(BUILD)/libshearcell.a $(PKG_LIBS) -lcmocka

@@ -15,7 +15,7 @@ import time
 import h5py
 import pytest
 
-from helpers import REPO
+from helpers import POST, REPO
 
 SWEEP_BIN = os.path.join(REPO, "bin", "shearcell-sweep")
 SHEARCELL = os.path.join(REPO, "bin", "shearcell")
@@ -49,7 +49,7 @@ signal_lead = 150
 
 
 def sweep_cli(*args, env=None, **kw):
-    e = dict(os.environ, PYTHONPATH=RUN, MPLBACKEND="Agg", OMPI_ALLOW_RUN_AS_ROOT="1",
+    e = dict(os.environ, PYTHONPATH=POST, MPLBACKEND="Agg", OMPI_ALLOW_RUN_AS_ROOT="1",
              OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     e.update(env or {})
     return subprocess.run([sys.executable, "-m", "shearcell_sweep", *map(str, args)], capture_output=True,
@@ -164,7 +164,7 @@ seed = [1, 2]
 
 def test_local_queue_interrupt_resume_gather(tmp_path):
     f, out = write_sweep(tmp_path, strain=0.3)
-    env = dict(os.environ, PYTHONPATH=RUN, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
+    env = dict(os.environ, PYTHONPATH=POST, OMPI_ALLOW_RUN_AS_ROOT="1", OMPI_ALLOW_RUN_AS_ROOT_CONFIRM="1")
     log = open(tmp_path / "queue1.log", "w")
     q = subprocess.Popen([SWEEP_BIN, "run", f, "--jobs", "1"], stdout=log, stderr=subprocess.STDOUT, env=env)
     p0, p1 = out / "p000_mu0.4_J0.1", out / "p001_mu0.4_J0.05"
@@ -234,7 +234,7 @@ def test_queue_signal_before_checkpoint_is_not_a_failure(tmp_path):
     fake = tmp_path / "fake-shearcell"
     fake.write_text('#!/bin/sh\ncase "$1" in --version) echo "shearcell fake"; exit 0;; esac\nexec sleep 30\n')
     fake.chmod(0o755)
-    env = dict(os.environ, PYTHONPATH=RUN, SHEARCELL_BIN=str(fake))
+    env = dict(os.environ, PYTHONPATH=POST, SHEARCELL_BIN=str(fake))
     d = out / "p002_mu0_J0.1"
     rc, o = interrupt([sys.executable, "-m", "shearcell_sweep", "run", out, "--only", "2", "-j", "1"], env,
                       lambda: (d / "run.json").exists(), "the point to start")
@@ -349,8 +349,7 @@ def test_slurm_task_sigterm_requeue_restart(tmp_path):
 
 
 def test_example_sweeps(tmp_path):
-    sys.path.insert(0, RUN)
-    from shearcell_sweep.spec import Sweep
+    from shearcell_sweep.spec import Sweep  # post/ is on sys.path (conftest.py)
     sizes = {}
     for f in sorted(os.listdir(os.path.join(RUN, "sweeps"))):
         if f.endswith((".ini", ".toml")):

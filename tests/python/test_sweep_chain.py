@@ -16,14 +16,12 @@ import sys
 import h5py
 import pytest
 
-from helpers import REPO
+from helpers import POST, REPO
+from shearcell_sweep.local import sweep_states  # post/ is on sys.path (conftest.py)
+from shearcell_sweep.spec import SweepDir
 from test_sweep import FAKE_SBATCH, FAKE_SCONTROL, FAKE_SRUN, _fake_bin, interrupt, sweep_cli
 
-RUN = os.path.join(REPO, "run")
 SHEARCELL = os.path.join(REPO, "bin", "shearcell")
-sys.path.insert(0, RUN)
-from shearcell_sweep.local import sweep_states  # noqa: E402
-from shearcell_sweep.spec import SweepDir  # noqa: E402
 
 FAKE_SHEARCELL = r'''#!/bin/bash
 # Stand-in for bin/shearcell in the sweep-chain tests (SHEARCELL_BIN): fast, and it checks what a
@@ -307,7 +305,7 @@ def test_queue_interrupted_mid_chain_resumes(tmp_path):
     env = fake_env(tmp_path, FAKE_SLOW=A[1], FAKE_SLOW_S=30)
     f, out = write_chain(tmp_path, grid="mu_p = 0.4\nJ = 0.1, 0.05, 0.02")
     rc, o = interrupt([sys.executable, "-m", "shearcell_sweep", "run", f, "-j", "1"],
-                      dict(os.environ, PYTHONPATH=RUN, **env), lambda: started(tmp_path, A[1]), "point 1 to start")
+                      dict(os.environ, PYTHONPATH=POST, **env), lambda: started(tmp_path, A[1]), "point 1 to start")
     assert rc == 75, o
     assert [states(out)[n] for n in A] == ["done", "checkpointed", "pending"]
     env.pop("FAKE_SLOW")

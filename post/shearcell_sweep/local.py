@@ -125,12 +125,14 @@ def source_revision():
     """git describe of the checkout holding the sweep tool (the binary's own revision may be 'unknown')."""
     if "src" not in _version_cache:
         from .spec import repo_root
+        root, _version_cache["src"] = repo_root(), None
         try:
-            p = subprocess.run(["git", "-C", repo_root(), "describe", "--always", "--dirty"],
-                               capture_output=True, text=True, timeout=30)
-            _version_cache["src"] = p.stdout.strip() or None
+            if root:  # a pip-installed copy has no checkout
+                p = subprocess.run(["git", "-C", root, "describe", "--always", "--dirty"],
+                                   capture_output=True, text=True, timeout=30)
+                _version_cache["src"] = p.stdout.strip() or None
         except OSError:
-            _version_cache["src"] = None
+            pass
     return _version_cache["src"]
 
 

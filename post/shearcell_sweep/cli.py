@@ -19,7 +19,7 @@ import sys
 
 from . import EXIT_RUNTIME, EXIT_USAGE, __version__
 from .local import ATTEMPTS, RUN_JSON, read_json, run_queue, sweep_states
-from .spec import EQ_CAP, SweepError, post_bin, resolve
+from .spec import EQ_CAP, SweepError, post_command, resolve
 
 # measured on the development machine (docs/workflow.md): 1 rank, N = 300..500
 DEFAULT_SPEED = 6.0e6
@@ -147,7 +147,7 @@ def cmd_gather(a):
     rc_all = 0
 
     def start(name, args, stdout=None, ok=(0,)):
-        cmd = [post_bin(), *map(str, args)]
+        cmd = [*post_command(), *map(str, args)]
         proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
                                 env=dict(os.environ, MPLBACKEND="Agg"))
         return name, cmd, proc, stdout, ok
@@ -326,7 +326,7 @@ def _measured_row(p):
     eq, source, equilibrated = None, None, None
     ts = os.path.join(p["path"], "timeseries.h5")
     try:
-        import h5py  # in .venv (the launcher's Python); only this report needs it
+        import h5py  # a dependency of the tools (.venv from a checkout); only this report needs it
         with h5py.File(ts, "r") as f:
             if "equilibration_strain" in f.attrs:
                 eq, source = float(f.attrs["equilibration_strain"]), "timeseries.h5"

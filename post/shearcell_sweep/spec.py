@@ -42,6 +42,7 @@ import os
 import re
 import shutil
 import subprocess
+import sys
 
 try:  # Python >= 3.11
     import tomllib
@@ -74,15 +75,26 @@ class SweepError(Exception):
 
 
 def repo_root():
-    return os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    """The checkout this package runs from (it is its post/shearcell_sweep/), or None for a
+    pip-installed copy (`pip install ./post`, docs/workflow.md)."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+    return root if os.path.isfile(os.path.join(root, "post", "pyproject.toml")) else None
 
 
 def shearcell_bin():
-    return os.environ.get("SHEARCELL_BIN") or os.path.join(repo_root(), "bin", "shearcell")
+    """$SHEARCELL_BIN, else the checkout's bin/shearcell, else `shearcell` on the PATH."""
+    root = repo_root()
+    return (os.environ.get("SHEARCELL_BIN") or (root and os.path.join(root, "bin", "shearcell"))
+            or shutil.which("shearcell") or "shearcell")
 
 
-def post_bin():
-    return os.environ.get("SHEARCELL_POST") or os.path.join(repo_root(), "bin", "shearcell-post")
+def post_command():
+    """How gather runs shearcell-post: $SHEARCELL_POST, else the checkout's bin/shearcell-post,
+    else the shearcell_post package installed beside this one, in this Python."""
+    root = repo_root()
+    if os.environ.get("SHEARCELL_POST"):
+        return [os.environ["SHEARCELL_POST"]]
+    return [os.path.join(root, "bin", "shearcell-post")] if root else [sys.executable, "-m", "shearcell_post"]
 
 
 def _value_str(v):
@@ -270,7 +282,11 @@ def _print_config(base, sets):
     for s in sets:
         cmd += ["--set", s]
     cmd.append("--print-config")
-    p = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    try:
+        p = subprocess.run(cmd, capture_output=True, text=True, timeout=120)
+    except OSError as e:
+        raise SweepError(f"cannot run the simulator {cmd[0]} ({e.strerror}): build it with `make` in the "
+                         "checkout, or name it with SHEARCELL_BIN=PATH or put it on the PATH") from None
     if p.returncode != 0:
         raise SweepError(f"bin/shearcell refused the configuration {' '.join(sets)}:\n{p.stderr.strip()}")
     return p.stdout
