@@ -74,7 +74,7 @@ forward() { # SIGTERM from SLURM -> SIGUSR1 to srun/mpirun, which pass it to eve
     signalled='"USR1"'
     kill -USR1 "$child" 2>/dev/null
 }
-# trapped first thing: slurmctld may send the warning signal as soon as a requeued task starts
+# trapped first thing: slurmctld signals once at most signal_lead + 30 s are left, at once on a short limit
 trap 'forward TERM' TERM
 trap 'forward USR1' USR1
 

@@ -372,3 +372,5 @@ def test_kept_slurm_example_is_current():
               "#SBATCH --requeue", 'SWEEP_DIR=${SWEEP_DIR:-"$SUBMIT_DIR/sweeps/steady"}',
               '"$SWEEP_DIR/chains.txt"', "skips its done points"):
         assert s in text, s
+    # a warning signal that comes before the first point (short limits, requeued tasks) is trapped
+    assert text.index("trap 'forward TERM' TERM") < text.index("version=$(")
