@@ -148,6 +148,15 @@ check-valgrind: all
 check-reliability: all
 	@set -e; for t in tests/mpi/test_faults.sh tests/mpi/test_reliability*.sh; do echo "== $$t"; bash $$t; done
 
+# ---- ParaView opens the snapshots (docs/hdf5-schema.md "Opening the snapshots in ParaView"):
+# a short 2-rank run, its snapshots.xdmf read and a frame rendered by pvpython under xvfb-run,
+# both checked against the run's HDF5 files.  Installs Debian's paraview, python3-paraview, xvfb
+# and xauth when pvpython or xvfb-run is missing.  PARAVIEW_FRAME=docs/figures/paraview-frame.png
+# refreshes the docs' picture; PARAVIEW_OUT=DIR keeps the run, the frame and the log in DIR.
+.PHONY: check-paraview
+check-paraview: deps all
+	@PARAVIEW_OUT='$(PARAVIEW_OUT)' PARAVIEW_FRAME='$(PARAVIEW_FRAME)' bash tests/paraview/check_paraview.sh
+
 # ---- validation against MODEL.md's reference laws (docs/validation.md); not part of make test.
 # validate-quick: minutes on 2 cores, pass/fail tolerances; validate: the full tier (about 1.5
 # hours on one core, resumable: run it again to continue); validate-mutants: every patch in

@@ -408,9 +408,9 @@ int snapshot_write_xdmf(const char *dir, const snapshot_catalog *cat)
     }
     const long long n = (long long)cat->n_total;
     fprintf(f, "<?xml version=\"1.0\" ?>\n<!DOCTYPE Xdmf SYSTEM \"Xdmf.dtd\" []>\n"
-               "<!-- shearcell snapshots (docs/hdf5-schema.md). In ParaView: open this file (Xdmf Reader),\n"
-               "     representation Point Gaussian, Scale By Array = diameter (Gaussian radius 0.5),\n"
-               "     colour by any attribute. -->\n"
+               "<!-- shearcell snapshots (docs/hdf5-schema.md). In ParaView: open this file (Xdmf3 Reader),\n"
+               "     representation Point Gaussian, Shader Preset Plain circle, Scale By Array = diameter,\n"
+               "     Gaussian Radius 0.5, Use Scale Function off (advanced); colour by any attribute. -->\n"
                "<Xdmf Version=\"2.0\">\n  <Domain>\n"
                "    <Grid Name=\"discs\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
     static const struct {
@@ -428,7 +428,11 @@ int snapshot_write_xdmf(const char *dir, const snapshot_catalog *cat)
         snprintf(file, sizeof file, "snapshot_%06lld.h5", (long long)cat->index[s]);
         fprintf(f, "      <Grid Name=\"%s\" GridType=\"Uniform\">\n", file);
         fprintf(f, "        <Time Value=\"%.17g\"/>\n", cat->time[s]);
-        fprintf(f, "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%lld\" NodesPerElement=\"1\"/>\n", n);
+        /* explicit connectivity (gid equals the row): without it ParaView's Xdmf3 readers (the one
+         * OpenDataFile picks) make the points but no vertex cells, and only Point Gaussian draws them */
+        fprintf(f, "        <Topology TopologyType=\"Polyvertex\" NumberOfElements=\"%lld\" NodesPerElement=\"1\">\n", n);
+        xdmf_item(f, file, "/discs/gid", n, 0, "Int", 8);
+        fprintf(f, "        </Topology>\n");
         fprintf(f, "        <Geometry GeometryType=\"XY\">\n");
         xdmf_item(f, file, "/discs/position", n, 2, "Float", 8);
         fprintf(f, "        </Geometry>\n");

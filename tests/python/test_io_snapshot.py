@@ -122,6 +122,9 @@ def test_xdmf_points_at_existing_datasets(run_dir):
     for g in grids:
         topo = g.find("Topology")
         assert topo.get("TopologyType") == "Polyvertex"
+        # explicit connectivity (vertex i = row i): without it ParaView's Xdmf3 reader makes no cells
+        conn = topo.find("DataItem")
+        assert conn is not None and conn.text.strip().endswith(":/discs/gid"), ET.tostring(topo)
         assert g.find("Geometry").get("GeometryType") == "XY"
         names = {a.get("Name") for a in g.findall("Attribute")}
         assert {"diameter", "velocity", "angular_velocity", "gid", "wall"} <= names
