@@ -146,6 +146,15 @@ check-valgrind: all
 check-reliability: all
 	@set -e; for t in tests/mpi/test_faults.sh tests/mpi/test_reliability*.sh; do echo "== $$t"; bash $$t; done
 
+# ---- the job array through a real SLURM (docs/workflow.md "Testing against a real SLURM"):
+# Debian's slurm-wlm and munge (installed when missing) as a one-node cluster in a temporary
+# directory; tests/slurm/check-sweep.ini submitted with a 1-minute limit, so every task goes
+# through signal, checkpoint and requeue; every point done and bitwise equal to a local run.
+# Needs root (slurmd starts the jobs); leaves nothing running.  KEEP=1 keeps the directory.
+.PHONY: check-slurm
+check-slurm: deps all
+	@bash tests/slurm/check_slurm.sh
+
 # ---- ParaView opens the snapshots (docs/hdf5-schema.md "Opening the snapshots in ParaView"):
 # a short 2-rank run, its snapshots.xdmf read and a frame rendered by pvpython under xvfb-run,
 # both checked against the run's HDF5 files.  Installs Debian's paraview, python3-paraview, xvfb

@@ -45,11 +45,14 @@ cleanup() {
     sleep 1
     pkill -f "slurmstepd.*$T" 2>/dev/null
     [[ -f $T/munge/munged.pid ]] && munged -s -S "$T/munge/munge.sock" >/dev/null 2>&1
+    for _ in $(seq 20); do pgrep -f "$T" >/dev/null || break; sleep 0.5; done
+    if pgrep -af "$T" >&2; then echo "check-slurm: FAIL: still running after the cleanup (above)" >&2; status=1; fi
     if ((status != 0)); then
         for f in "$T"/log/*.log; do echo "---- $f (last 30 lines)"; tail -n 30 "$f"; done >&2
         for f in "$T"/sweep/slurm-logs/*.out; do [[ -f $f ]] && { echo "---- $f"; cat "$f"; }; done >&2
     fi
     if [[ ${KEEP:-0} == 1 ]]; then say "kept $T"; else rm -rf "$T"; fi
+    ((status == 0)) || exit 1
 }
 trap cleanup EXIT
 
@@ -58,6 +61,21 @@ dd if=/dev/urandom of="$T/munge/munge.key" bs=1024 count=1 status=none
 chmod 400 "$T/munge/munge.key"; chmod 711 "$T/munge"
 munged --force -S "$T/munge/munge.sock" --key-file="$T/munge/munge.key" --log-file="$T/log/munged.log" \
     --pid-file="$T/munge/munged.pid" --seed-file="$T/munge/munged.seed"
+
+# Sized to this machine: each task must outlast the ~25 s before its first signal, and not by
+# much (every further attempt costs a 30-s slurmctld cycle).  One strain at the slow point
+# (J = 0.01) gives the speed; run.strain is set so that a chain (J = 0.02 then 0.01: 1.5 times
+# the slow point's time per strain) takes about 45 s on one core.
+bin/shearcell-sweep expand "$SWEEP" --out "$T/calibration" > /dev/null
+cal_start=$(date +%s.%N)
+bin/shearcell "$T/calibration/p000_mu0.4_J0.02/config.ini" --set shear.J=0.01 --set run.strain=1 \
+    --set output.dir="$T/calibration/run" > "$T/log/calibration.log" 2>&1 \
+    || { cat "$T/log/calibration.log"; fail "the calibration run failed"; }
+cal_s=$(awk -v a="$cal_start" -v b="$(date +%s.%N)" 'BEGIN { printf "%.2f", b - a }')
+strain=$(awk -v t="$cal_s" 'BEGIN { s = 45 / (1.5 * t); s = int(2 * s + 0.5) / 2; print (s < 1 ? 1 : s) }')
+sed "s/^run.strain = .*/run.strain = $strain/" "$SWEEP" > "$T/check-sweep.ini"
+SWEEP=$T/check-sweep.ini
+say "one strain at J = 0.01 took $cal_s s: run.strain = $strain"
 
 # the reference: the same sweep, uninterrupted, on the local queue (before the tasks, which then
 # have a core each: on two cores the requeue cycle is what the check waits for)
