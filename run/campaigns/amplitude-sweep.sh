@@ -88,7 +88,7 @@ links)
                     cp "sweeps/$name/$p/$f" "$LINKS/$name/$p/"
                 done
             done
-            [ -n "$last" ] && echo "saved $name: chain up to $last"
+            if [ -n "$last" ]; then echo "saved $name: chain up to $last"; fi
         done < "sweeps/$name/chains.txt"
     done ;;
 *)
