@@ -7,6 +7,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 
 #include "error.h"
 #include "geometry.h"
@@ -490,6 +491,12 @@ int checkpoint_read(const char *path, checkpoint_data *cd, char *msg, size_t msg
 {
     memset(cd, 0, sizeof *cd);
     reader r = {.path = path, .msg = msg, .len = msg_len};
+    /* only a regular file: HDF5 would open a FIFO and wait on it forever */
+    struct stat st;
+    if (stat(path, &st) == 0 && !S_ISREG(st.st_mode)) {
+        fail(&r, "%s, not a checkpoint file", S_ISDIR(st.st_mode) ? "a directory" : "not a regular file");
+        return 1;
+    }
     H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
     hid_t f = H5Fopen(path, H5F_ACC_RDONLY, H5P_DEFAULT);
     if (f < 0) {

@@ -92,8 +92,16 @@ static _Noreturn void finish(int code)
     exit(code);
 }
 
+/* A configuration is a regular file: a directory would read as empty (the default scene) and
+ * a FIFO or device could block or never end; errno explains the refusal. */
 static char *read_file(const char *path)
 {
+    struct stat st;
+    if (stat(path, &st) != 0) return NULL;
+    if (!S_ISREG(st.st_mode)) {
+        errno = S_ISDIR(st.st_mode) ? EISDIR : EINVAL;
+        return NULL;
+    }
     FILE *f = fopen(path, "rb");
     if (!f) return NULL;
     size_t cap = 4096, n = 0;
@@ -249,7 +257,8 @@ int main(int argc, char **argv)
     if (root && config_path) {
         text = read_file(config_path);
         if (!text) {
-            fprintf(stderr, "shearcell: cannot read configuration file '%s': %s\n", config_path, strerror(errno));
+            fprintf(stderr, "shearcell: cannot read configuration file '%s': %s (a readable regular INI file is allowed)\n",
+                    config_path, errno == EINVAL ? "not a regular file" : strerror(errno));
             unreadable = 1;
         }
     }

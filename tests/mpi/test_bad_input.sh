@@ -34,6 +34,34 @@ grep -q "narrower than the interaction range plus skin" "$TMP/e3" || { cat "$TMP
 
 expect_rc 2 "$TMP/e4" "${MPIRUN[@]}" -np 2 "$BIN" "$TMP/does-not-exist.ini"
 grep -q "cannot read configuration file" "$TMP/e4" || fail "missing file not reported"
+# bad paths, not only bad contents: a directory, a FIFO (would block), an unreadable file (as an
+# unprivileged user: root reads anything); as a configuration and as a checkpoint
+mkdir -p "$TMP/a-directory"
+mkfifo "$TMP/a-fifo"
+for path in "$TMP/a-directory" "$TMP/a-fifo"; do
+    expect_rc 2 "$TMP/e6" timeout -s KILL 60 "${MPIRUN[@]}" -np 2 "$BIN" "$path" --set output.dir="$out"
+    grep -qE "cannot read configuration file '$path': (Is a directory|not a regular file)" "$TMP/e6" \
+        || { cat "$TMP/e6"; fail "configuration path $path not refused"; }
+    expect_rc 2 "$TMP/e7" timeout -s KILL 60 "${MPIRUN[@]}" -np 2 "$BIN" --restart "$path"
+    grep -qE "checkpoint '$path' refused: (a directory|not a regular file), not a checkpoint file" "$TMP/e7" \
+        || { cat "$TMP/e7"; fail "checkpoint path $path not refused"; }
+    expect_rc 2 "$TMP/e8" timeout -s KILL 60 "$BIN" --set system.start_from="$path" --set output.dir="$out"
+    grep -qF "system.start_from: checkpoint '$path' refused" "$TMP/e8" || { cat "$TMP/e8"; fail "start_from $path not refused"; }
+done
+[[ ! -e "$out" ]] || fail "a refused path created $out"
+if [[ $(id -u) -eq 0 ]] && command -v setpriv >/dev/null; then
+    printf '[run]\nstrain = 1\n' > "$TMP/unreadable.ini"; chmod 000 "$TMP/unreadable.ini"; chmod o+rx "$TMP"
+    expect_rc 2 "$TMP/e9" setpriv --reuid=65534 --regid=65534 --clear-groups "$BIN" "$TMP/unreadable.ini" \
+        --set output.dir="$out"
+    grep -qF "cannot read configuration file '$TMP/unreadable.ini': Permission denied" "$TMP/e9" \
+        || { cat "$TMP/e9"; fail "unreadable configuration not refused"; }
+elif [[ $(id -u) -ne 0 ]]; then
+    printf '[run]\nstrain = 1\n' > "$TMP/unreadable.ini"; chmod 000 "$TMP/unreadable.ini"
+    expect_rc 2 "$TMP/e9" "$BIN" "$TMP/unreadable.ini" --set output.dir="$out"
+    grep -qF "Permission denied" "$TMP/e9" || { cat "$TMP/e9"; fail "unreadable configuration not refused"; }
+else
+    echo "bad input: SKIPPED the unreadable-file case (root without setpriv)"
+fi
 expect_rc 2 "$TMP/e5" "$BIN" --frobnicate
 grep -q "unknown option '--frobnicate'" "$TMP/e5" || fail "unknown option not reported"
 
