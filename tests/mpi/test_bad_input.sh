@@ -60,7 +60,7 @@ elif [[ $(id -u) -ne 0 ]]; then
     expect_rc 2 "$TMP/e9" "$BIN" "$TMP/unreadable.ini" --set output.dir="$out"
     grep -qF "Permission denied" "$TMP/e9" || { cat "$TMP/e9"; fail "unreadable configuration not refused"; }
 else
-    echo "bad input: SKIPPED the unreadable-file case (root without setpriv)"
+    echo "SKIP unreadable configuration file: running as root without setpriv (root reads any file)"
 fi
 expect_rc 2 "$TMP/e5" "$BIN" --frobnicate
 grep -q "unknown option '--frobnicate'" "$TMP/e5" || fail "unknown option not reported"
