@@ -1,19 +1,22 @@
 #!/usr/bin/env bash
-# kill -9 at random moments of a run that checkpoints at every sample
-# boundary (output.checkpoint_minutes tiny), each followed by a restart from
-# whatever checkpoint.h5 is on disk: KILLS times (default 20), then the run is
-# completed.  Every restart must resume from the last good checkpoint (step
-# never goes back), and the final state must equal an uninterrupted run's,
-# bit for bit: timeseries.h5 (h5_equal.py) and the final checkpoint's disc,
-# history and wall datasets.  RELIABILITY_KILLS / RELIABILITY_SEED override.
+# kill -9 at points read from the run's own progress, in a run that checkpoints at every sample
+# boundary (output.checkpoint_minutes tiny), each followed by a restart from whatever
+# checkpoint.h5 is on disk: KILLS times (default 20), then the run is completed.  Each leg is
+# killed at a kill point drawn from: while it restores ("restarting from" in its log, before its
+# first new checkpoint), or just after its 1st, 2nd or 3rd new checkpoint (a new inode of
+# checkpoint.h5: the file is replaced atomically) plus 0-20 ms (stepping, or writing the next).
+# Kill points are progress, not times: a faster or slower machine sees the same kills, and the
+# run cannot finish before the loop (at most 3 samples per leg of 120).  Every restart must
+# resume from the last good checkpoint (step never goes back), and the final state must equal
+# an uninterrupted run's, bit for bit: timeseries.h5 (h5_equal.py) and the final checkpoint's
+# disc, history and wall datasets.  RELIABILITY_KILLS / RELIABILITY_SEED override.
 source "$(dirname "$0")/common.sh"
 KILLS=${RELIABILITY_KILLS:-20}
 RANDOM=${RELIABILITY_SEED:-12345}
 CASE=("${SMALL[@]}" --set shear.mode=steady --set shear.J=0.05 --set contact.mu_p=0.4
       --set run.pre_strain=0.02 --set run.sample_strain=0.005 --set output.snapshot_strain=0.05
-      --set run.strain=8)
-# 8 strain: long enough that KILLS random kills find it running (with 2.5 the
-# faster kernel of session 4 finished it after 12 kills on the 2-core machine)
+      --set run.strain=0.6)
+LEG_TIMEOUT_S=${LEG_TIMEOUT_S:-300}  # a leg that reaches no kill point in this long has hung
 rank_pids() { pgrep -f -- "$1( |/|$)" | while read -r p; do
     [[ $(cat /proc/"$p"/comm 2>/dev/null) == shearcell ]] && echo "$p"; done; }
 ck_step() { "$PY" -c 'import h5py,sys; print(int(h5py.File(sys.argv[1],"r").attrs["step"]))' "$1"; }
@@ -25,27 +28,42 @@ ck_step() { "$PY" -c 'import h5py,sys; print(int(h5py.File(sys.argv[1],"r").attr
     || { cat "$TMP/k0.log"; fail "first leg"; }
 last=$(ck_step "$TMP/k/checkpoint.h5")
 resumed=0 killed=0
+inode() { stat -c %i "$TMP/k/checkpoint.h5" 2>/dev/null; }
 for i in $(seq 1 "$KILLS"); do
     np=$((1 + RANDOM % 2))
-    "${MPIRUN[@]}" -np $np "$BIN" --restart "$TMP/k/checkpoint.h5" --set run.strain=8 \
+    point=$((RANDOM % 4))  # 0: while restoring; m > 0: after the m-th new checkpoint
+    "${MPIRUN[@]}" -np $np "$BIN" --restart "$TMP/k/checkpoint.h5" --set run.strain=0.6 \
         --set output.checkpoint_minutes=1e-9 > "$TMP/k$i.log" 2>&1 &
     job=$!
-    # a random moment between 0.2 and 1.1 s after the start (reading, restoring, stepping, writing)
-    sleep "$(awk -v r=$RANDOM 'BEGIN{printf "%.3f", 0.2 + 0.9 * r / 32768}')"
+    seen=$(inode) new=0 t_end=$((SECONDS + LEG_TIMEOUT_S)) where=
+    while [[ -z $where ]]; do
+        kill -0 $job 2>/dev/null || { cat "$TMP/k$i.log"; fail "kill $i: the run ended before its kill point $point"; }
+        ((SECONDS < t_end)) || fail "kill $i: no kill point reached in $LEG_TIMEOUT_S s"
+        if ((point == 0)); then
+            grep -q "restarting from" "$TMP/k$i.log" && where="restoring"
+        else
+            now_inode=$(inode)
+            [[ -n $now_inode && $now_inode != "$seen" ]] && { seen=$now_inode; new=$((new + 1)); }
+            ((new >= point)) && where="after new checkpoint $point"
+        fi
+        [[ -n $where ]] || sleep 0.01
+    done
+    ((point > 0)) && sleep "$(awk -v r=$RANDOM 'BEGIN{printf "%.3f", 0.02 * r / 32768}')"
     pids=$(rank_pids "$TMP/k/checkpoint.h5" || true)
-    if [[ -n "$pids" ]]; then kill -9 $pids 2>/dev/null || true; killed=$((killed + 1)); fi
+    [[ -n "$pids" ]] || { cat "$TMP/k$i.log"; fail "kill $i: no rank to kill at its kill point ($where)"; }
+    kill -9 $pids 2>/dev/null || true
+    killed=$((killed + 1))
     wait $job 2>/dev/null || true
     for _ in $(seq 50); do [[ -z "$(rank_pids "$TMP/k/checkpoint.h5")" ]] && break; sleep 0.1; done
     grep -q "restarting from" "$TMP/k$i.log" && resumed=$((resumed + 1))
     if grep -q "refused" "$TMP/k$i.log"; then cat "$TMP/k$i.log"; fail "kill $i: the checkpoint on disk was refused"; fi
+    grep -q "^wrote " "$TMP/k$i.log" && fail "kill $i: the run completed: the loop cannot outrun it"
     now=$(ck_step "$TMP/k/checkpoint.h5") || fail "kill $i: checkpoint.h5 unreadable after kill -9"
     [[ $now -ge $last ]] || fail "kill $i: checkpoint went back from step $last to $now"
-    echo "kill $i ($np rank(s)): checkpoint at step $now"
+    echo "kill $i ($np rank(s), $where): checkpoint at step $now"
     last=$now
-    # the run may have finished before the kill: then the loop has nothing left to kill
-    grep -q "^wrote " "$TMP/k$i.log" && { echo "run completed before kill $i"; break; }
 done
-"${MPIRUN[@]}" -np 2 "$BIN" --restart "$TMP/k/checkpoint.h5" --set run.strain=8 > "$TMP/kend.log" 2>&1 \
+"${MPIRUN[@]}" -np 2 "$BIN" --restart "$TMP/k/checkpoint.h5" --set run.strain=0.6 > "$TMP/kend.log" 2>&1 \
     || { cat "$TMP/kend.log"; fail "final restart"; }
 "$PY" "$ROOT/tests/mpi/h5_equal.py" "$TMP/full/timeseries.h5" "$TMP/k/timeseries.h5" --min-rows 100 \
     || fail "time series after $killed kills differs from the uninterrupted run"
@@ -59,6 +77,6 @@ with h5py.File(sys.argv[1], "r") as a, h5py.File(sys.argv[2], "r") as b:
             assert np.array_equal(a[g][k][()], b[g][k][()]), (g, k)
     print("final checkpoints identical at step", int(a.attrs["step"]))
 PYEOF
-[[ $killed -ge $((KILLS * 3 / 4)) ]] || fail "only $killed of $KILLS kills hit a running job"
+[[ $killed -eq $KILLS ]] || fail "only $killed of $KILLS kills"
 ls "$TMP/k" | grep -q '\.tmp$' && echo "(stale temporaries after the kills, as expected: $(ls "$TMP/k" | grep -c '\.tmp$'))"
-echo "kill loop: $killed kill -9 at random moments, $resumed restarts resumed, final state bitwise identical"
+echo "kill loop: $killed kill -9 at progress points, $resumed restarts resumed, final state bitwise identical"
