@@ -109,7 +109,7 @@ SAN_FLAGS    := -O1 -g -Wno-format-truncation -fno-omit-frame-pointer -fsanitize
 SAN_ENV      := ASAN_OPTIONS=detect_leaks=0:abort_on_error=0:halt_on_error=1 \
                 LSAN_OPTIONS=suppressions=$(CURDIR)/tests/sanitize/lsan.supp:print_suppressions=0 \
                 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
-.PHONY: fuzz check-sanitize sanitize-build check-valgrind check-reliability
+.PHONY: fuzz check-sanitize check-sanitize-quick sanitize-build check-valgrind check-reliability
 
 # libFuzzer on config_parse + config_validate (tests/fuzz/); installs clang if missing.
 fuzz:
@@ -137,6 +137,15 @@ check-sanitize: deps
 	@$(MAKE) --no-print-directory bin/shearcell-post
 	@env $(SAN_ENV) SHEARCELL_BIN=$(CURDIR)/$(SAN_BIN)/shearcell SHEARCELL_BUILD=$(CURDIR)/$(SAN_BUILD) \
 	  bash tests/sanitize/run_sanitized.sh $(SAN_BUILD)
+
+# What CI runs on every change: the unit tests and a frictional 2-rank run through the stepping
+# kernel, halo exchange, checkpoint and restart on other rank counts (test_restart_equivalence),
+# plus the bad-input refusals, all under ASan + UBSan.
+check-sanitize-quick: deps
+	@$(MAKE) --no-print-directory BUILD=$(SAN_BUILD) OPTFLAGS="$(SAN_FLAGS)" sanitize-build
+	@$(MAKE) --no-print-directory bin/shearcell-post
+	@env $(SAN_ENV) SHEARCELL_BIN=$(CURDIR)/$(SAN_BIN)/shearcell SHEARCELL_BUILD=$(CURDIR)/$(SAN_BUILD) \
+	  SAN_MPI_TESTS="test_restart_equivalence test_bad_input" bash tests/sanitize/run_sanitized.sh $(SAN_BUILD)
 
 # valgrind memcheck on a short 2-rank run (Open MPI's noise suppressed).
 check-valgrind: all

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# make check-sanitize: the C unit tests and every MPI script against the
+# make check-sanitize: the C unit tests and every MPI script (or SAN_MPI_TESTS) against the
 # ASan + UBSan build (SHEARCELL_BIN, SHEARCELL_BUILD set by the Makefile).
 # Any sanitizer report fails the test that printed it.  Ends "N passed, N failed".
 set -uo pipefail
@@ -22,9 +22,11 @@ one() { # name command...
 echo "sanitized C unit tests ($SAN_BUILD/tests)"
 for t in "$SAN_BUILD"/tests/test_*; do [[ -x $t ]] && one "unit/$(basename "$t")" "$t"; done
 echo "sanitized MPI scripts ($SHEARCELL_BIN)"
+# SAN_MPI_TESTS="test_a test_b" narrows the MPI scripts (make check-sanitize-quick, CI)
 for t in tests/mpi/test_*.sh; do
-    case $(basename "$t") in test_reliability_kill_loop.sh) continue ;; esac # timing loop; run by check-reliability
-    one "mpi/$(basename "$t" .sh)" bash "$t"
+    name=$(basename "$t" .sh)
+    [[ -n ${SAN_MPI_TESTS-} && " $SAN_MPI_TESTS " != *" $name "* ]] && continue
+    one "mpi/$name" bash "$t"
 done
 echo "$passed passed, $failed failed"
 [[ $failed -eq 0 ]]
