@@ -32,7 +32,7 @@ if ! command -v slurmctld >/dev/null || ! command -v slurmd >/dev/null || ! comm
 fi
 [[ -x bin/shearcell && -x $PY ]] || fail "bin/shearcell or .venv missing: run make first"
 
-T=$(mktemp -d /tmp/shearcell-slurm.XXXXXX)
+T=$(mktemp -d)
 chmod 755 "$T"  # munged wants the socket's directory reachable by all
 export SLURM_CONF=$T/slurm.conf
 status=1
