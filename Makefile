@@ -131,21 +131,18 @@ sanitize-build: $(BUILD)/obj/main.o $(BUILD)/libshearcell.a $(TEST_BIN)
 	@mkdir -p $(SAN_BIN)
 	$(CC) $(CFLAGS) -o $(SAN_BIN)/shearcell $(BUILD)/obj/main.o $(BUILD)/libshearcell.a $(PKG_LIBS)
 
-# The C unit tests and the MPI scripts against the sanitized build.
+# The C unit tests and the MPI scripts (all, or SAN_MPI_TESTS) against the sanitized build.
 check-sanitize: deps
 	@$(MAKE) --no-print-directory BUILD=$(SAN_BUILD) OPTFLAGS="$(SAN_FLAGS)" sanitize-build
 	@$(MAKE) --no-print-directory bin/shearcell-post
 	@env $(SAN_ENV) SHEARCELL_BIN=$(CURDIR)/$(SAN_BIN)/shearcell SHEARCELL_BUILD=$(CURDIR)/$(SAN_BUILD) \
-	  bash tests/sanitize/run_sanitized.sh $(SAN_BUILD)
+	  SAN_MPI_TESTS="$(SAN_MPI_TESTS)" bash tests/sanitize/run_sanitized.sh $(SAN_BUILD)
 
 # What CI runs on every change: the unit tests and a frictional 2-rank run through the stepping
 # kernel, halo exchange, checkpoint and restart on other rank counts (test_restart_equivalence),
 # plus the bad-input refusals, all under ASan + UBSan.
-check-sanitize-quick: deps
-	@$(MAKE) --no-print-directory BUILD=$(SAN_BUILD) OPTFLAGS="$(SAN_FLAGS)" sanitize-build
-	@$(MAKE) --no-print-directory bin/shearcell-post
-	@env $(SAN_ENV) SHEARCELL_BIN=$(CURDIR)/$(SAN_BIN)/shearcell SHEARCELL_BUILD=$(CURDIR)/$(SAN_BUILD) \
-	  SAN_MPI_TESTS="test_restart_equivalence test_bad_input" bash tests/sanitize/run_sanitized.sh $(SAN_BUILD)
+check-sanitize-quick:
+	@$(MAKE) --no-print-directory check-sanitize SAN_MPI_TESTS="test_restart_equivalence test_bad_input"
 
 # valgrind memcheck on a short 2-rank run (Open MPI's noise suppressed).
 check-valgrind: all
