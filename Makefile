@@ -23,8 +23,11 @@ MPI_BIN  := $(MPI_SRC:tests/mpi/%.c=$(BUILD)/tests/%)
 TEST_BIN := $(UNIT_BIN) $(MPI_BIN)
 LAUNCHERS := bin/shearcell-post bin/shearcell-sweep
 
-.PHONY: all deps run test test-unit test-mpi test-python bench clean
+.PHONY: all deps run test test-bin test-unit test-mpi test-python bench clean
 all: bin/shearcell $(LAUNCHERS)
+
+# everything make test runs: the binary, the launchers, the C unit tests and MPI drivers
+test-bin: all $(TEST_BIN)
 
 deps:
 	@bash run/install-deps.sh
@@ -70,7 +73,7 @@ run: deps all
 	bin/shearcell-post plot $(RUN_DIR) -o $(RUN_DIR)/figures
 
 test: deps
-	@$(MAKE) --no-print-directory all $(TEST_BIN)
+	@$(MAKE) --no-print-directory test-bin
 	@bash tests/run_all.sh
 
 test-unit: all $(TEST_BIN)
@@ -152,6 +155,13 @@ check-valgrind: all
 check-reliability: all
 	@set -e; for t in tests/mpi/test_faults.sh tests/mpi/test_reliability*.sh; do echo "== $$t"; bash $$t; done
 
+# ---- mutation testing (CI): each tests/mutants/*.patch, a deliberate physics error, must
+# apply to the sources and make the tests of make test named in its Killed-by: line fail
+# (tests/mutants/check_mutants.sh; a copy of the checkout, rebuilt per mutant).
+.PHONY: check-mutants
+check-mutants: deps
+	@bash tests/mutants/check_mutants.sh
+
 # ---- the job array through a real SLURM (docs/workflow.md "Testing against a real SLURM"):
 # Debian's slurm-wlm and munge (installed when missing) as a one-node cluster in a temporary
 # directory; tests/slurm/check-sweep.ini submitted with a 1-minute limit, so every task goes
@@ -173,7 +183,7 @@ check-paraview: deps all
 # ---- validation against MODEL.md's reference laws (docs/validation.md); not part of make test.
 # validate-quick: minutes on 2 cores, pass/fail tolerances; validate: the full tier (about 1.5
 # hours on one core, resumable: run it again to continue); validate-mutants: every patch in
-# tests/validation/mutants/ must make the quick tier fail. VALIDATE_ARGS e.g. --deadline 20:40.
+# tests/mutants/ must make the quick tier fail. VALIDATE_ARGS e.g. --deadline 20:40.
 VALIDATE_OUT ?= validation-out
 .PHONY: validate validate-quick validate-mutants
 validate-quick: all

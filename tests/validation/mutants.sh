@@ -1,5 +1,5 @@
 #!/bin/bash
-# make validate-mutants: each tests/validation/mutants/*.patch (a deliberate
+# make validate-mutants: each tests/mutants/*.patch (a deliberate
 # physics error) is applied to HEAD's sources in a temporary `git worktree`,
 # built, and the quick validation tier is run against that binary (the driver,
 # post-processing and tolerances come from this checkout). Every mutant must
@@ -19,7 +19,7 @@ summary="$out/summary.txt"
 rc_all=0
 list=""
 [ "${CONTROL:-1}" = 1 ] && list="control"
-for patch in tests/validation/mutants/*.patch; do
+for patch in tests/mutants/*.patch; do
     list="$list $patch"
 done
 for patch in $list; do
