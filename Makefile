@@ -162,6 +162,13 @@ check-reliability: all
 check-mutants: deps
 	@bash tests/mutants/check_mutants.sh
 
+# ---- which measured claims of docs/ are stale (docs/evidence.md; CI runs it): a claim whose
+# sources changed after the commit it was measured at.  Fails on a malformed table only;
+# EVIDENCE_ARGS=--strict also on a stale claim.
+.PHONY: check-evidence
+check-evidence:
+	@python3 tests/evidence/stale_claims.py $(EVIDENCE_ARGS)
+
 # ---- the job array through a real SLURM (docs/workflow.md "Testing against a real SLURM"):
 # Debian's slurm-wlm and munge (installed when missing) as a one-node cluster in a temporary
 # directory; tests/slurm/check-sweep.ini submitted with a 1-minute limit, so every task goes
