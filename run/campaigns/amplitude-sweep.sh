@@ -41,6 +41,10 @@ for p in json.load(sys.stdin):
 }
 case "$cmd" in
 run)
+    # nice alone does not yield the cores under the kernel's autogroup scheduling
+    # (every session gets an equal share, whatever its processes' nice): lower
+    # this session's group as well, so that foreground work keeps the machine
+    if [ -w /proc/self/autogroup ]; then echo "${NICE:-10}" > /proc/self/autogroup 2>/dev/null || true; fi
     for s in "${sweeps[@]}"; do
         name=$(basename "$s" .ini)
         for d in "$LINKS/$name"/*/; do  # restore saved chain states that sweeps/ lacks

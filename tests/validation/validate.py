@@ -59,8 +59,15 @@ TIERS = {
         "base": {"system.n_discs": 250, "system.length_x": 16, "contact.mu_p": 0.4,
                  "system.seed": 1},
         # cheapest first, so that --fail-fast (make validate-mutants) stops early
-        "steady": [(1e-1, 2.0, 4.0, 0.0, 0), (3e-2, 2.0, 4.0, 0.0, 0), (1e-2, 2.0, 3.0, 0.0, 0)],
-        "osc": [(3.0, 1e-1, 1.0, 1)],
+        # >= 10 measured strain at every point (MODEL.md); a point whose drift test fails is
+        # continued once and measured on the continuation; every point must end steady
+        # (quick_checks). No J = 0.1: at N = 250 it still dilated after 72 strain (H +8 %,
+        # drift 8 err), the relaxation of hundreds of strain MODEL.md describes there
+        "steady": [(3e-2, 2.0, 10.0, 10.0, 1), (1e-2, 2.0, 10.0, 5.0, 1)],
+        # gamma_0 = 3 at peak J = 3e-2 (J' ~ 0.02): one period of pre-shear, four measured
+        # (48 absolute strain: the drift test needs >= 4 blocks of one period); at peak
+        # J = 0.1 the packing cannot follow the rate (the full tier's counter-example)
+        "osc": [(3.0, 3e-2, 12.0, 4, 0, 0)],
     },
     "full": {
         # k_n/P = 1e4, dt/t_0 = 0.25: docs/accuracy.md ("Recommendations"; steady J = 1e-2:
@@ -93,18 +100,19 @@ TIERS = {
         "osc": [],
     },
 }
-# Quick-tier tolerances (justified in docs/validation.md "Quick tier").
-TOL = {"mu_rel": 0.15, "phi_abs": 0.02, "Z_abs": 0.4, "P_abs": 0.1, "cm_rel": 0.10, "inst_rel": 0.20,
-       "visc": 0.10}
-# ((observable, J), low, high): regression bands at J above the laws' range (quick tier,
-# N = 250, seed 1), centred on this code's values at commit 7fc1912 (J = 0.1: mu 0.738 +- 0.012,
-# phi 0.5908 +- 0.0008, Z 1.516 +- 0.019, chi_s 0.444 +- 0.017; J = 0.03: mu 0.675 +- 0.015,
-# phi 0.6628 +- 0.0016, chi_s 0.394 +- 0.006), half-widths max(4 err, 0.05 mu / 0.012 phi /
-# 0.08 Z / 0.06 chi_s): docs/validation.md "Quick tier". chi_s (sliding fraction) is the
-# sharpest probe of the torque terms (a wrong torque sign makes nearly every contact slide).
-HIGHJ_BANDS = ((("mu", 1e-1), 0.69, 0.79), (("phi", 1e-1), 0.579, 0.603), (("Z", 1e-1), 1.43, 1.60),
-               (("chi_s", 1e-1), 0.38, 0.51),
-               (("mu", 3e-2), 0.615, 0.735), (("phi", 3e-2), 0.651, 0.675), (("chi_s", 3e-2), 0.334, 0.454))
+# Quick-tier tolerances (justified in docs/validation.md "Quick tier").  A law check at
+# J = 1e-2 passes when |value - law| <= N_SIGMA err + SYS: err the value's block error over
+# its window, SYS the offset of the small systems from the laws (fitted at N ~ 1000)
+# measured at N = 250 and 500 (mu +5 %, +6 %; phi +0.0003, -0.005; Z +0.17, +0.12).
+N_SIGMA = 3.0
+SYS = {"mu_rel": 0.06, "phi_abs": 0.005, "Z_abs": 0.17, "P_abs": 0.0}
+TOL = {"cm_rel": 0.10, "inst_rel": 0.20, "visc": 0.10}
+# ((observable, J), low, high): regression bands at J = 0.03, above the laws' range (quick
+# tier, N = 250, seed 1), centred on this code's values at commit faf20f6 after 2 + 10 strain
+# (mu 0.670 +- 0.011, phi 0.6580 +- 0.0018, Z 2.007 +- 0.022, chi_s 0.395 +- 0.006), half-widths
+# max(4 err, 0.05 mu / 0.012 phi / 0.08 Z / 0.06 chi_s): docs/validation.md "Quick tier".
+HIGHJ_BANDS = ((("mu", 3e-2), 0.620, 0.720), (("phi", 3e-2), 0.646, 0.670), (("Z", 3e-2), 1.92, 2.09),
+               (("chi_s", 3e-2), 0.335, 0.455))
 SPEED_GUESS = 6.0e6  # particle-steps/s, replaced by the measured speed after the first point
 
 
@@ -568,28 +576,35 @@ def quick_checks(steady_pts, cms, osc_pts=()):
     for J, st in list(steady_pts) + [(k, st) for k, st in osc_pts]:
         if st["state"] == "failed":
             chk(f"run {st['name']}", False, st.get("reason", "failed"))
-    s1, s3, s10 = by.get(1e-2), by.get(3e-2), by.get(1e-1)
+    for J, st in list(steady_pts) + [(k, st) for k, st in osc_pts]:
+        sm = st.get("summary")  # a point flagged not steady is refused, never averaged silently
+        if sm is not None:
+            chk(f"{st['name']} steady", sm["steady_state"],
+                "passes the steady-state test over its window" if sm["steady_state"]
+                else f"NOT steady: {sm.get('steady_state_reason')}")
+    s1, s3 = by.get(1e-2), by.get(3e-2)
     if s1 is not None:
         J = s1["J"]
-        dmu = s1["mu"] / mu_ref(J) - 1
-        chk("mu(J=1e-2) vs law", abs(dmu) <= TOL["mu_rel"],
-            f"mu = {fmt(s1['mu'], s1['mu_err'])} at J = {J:.4g}; law {mu_ref(J):.4f}; {100 * dmu:+.1f}% "
-            f"(tol {100 * TOL['mu_rel']:g}%)")
-        dphi = s1["phi"] - phi_ref(J)
-        chk("phi(J=1e-2) vs law", abs(dphi) <= TOL["phi_abs"],
-            f"phi = {fmt(s1['phi'], s1['phi_err'])} at J = {J:.4g}; law {phi_ref(J):.4f}; {dphi:+.4f} "
-            f"(tol {TOL['phi_abs']:g})")
-        dZ = s1["Z"] - Z_ref(J)
-        chk("Z(J=1e-2) vs law", abs(dZ) <= TOL["Z_abs"],
-            f"Z = {fmt(s1['Z'], s1['Z_err'])} at J = {J:.4g}; law {Z_ref(J):.3f}; {dZ:+.3f} (tol {TOL['Z_abs']:g})")
-        chk("P(J=1e-2) = P_ext", abs(s1["P"] - 1) <= TOL["P_abs"],
-            f"bulk P = {fmt(s1['P'], s1['P_err'])} (tol {TOL['P_abs']:g})")
-    if s1 is not None and s3 is not None and s10 is not None:
-        mus = [s1["mu"], s3["mu"], s10["mu"]]
-        phis = [s1["phi"], s3["phi"], s10["phi"]]
-        chk("mu rises with J", mus[0] < mus[1] < mus[2], "mu(1e-2, 3e-2, 1e-1) = " + ", ".join(f"{m:.3f}" for m in mus))
-        chk("phi falls with J", phis[0] > phis[1] > phis[2],
-            "phi(1e-2, 3e-2, 1e-1) = " + ", ".join(f"{p:.4f}" for p in phis))
+
+        def law(name, value, err, ref, sys_abs):
+            dev = value - ref
+            err = err if err else math.nan  # no error estimate: the check cannot pass
+            tol = N_SIGMA * err + sys_abs
+            chk(f"{name}(J=1e-2) vs law" if name != "P" else "P(J=1e-2) = P_ext", abs(dev) <= tol,
+                f"{name} = {fmt(value, err)} at J = {J:.4g}; {'law' if name != 'P' else 'P_ext'} {ref:.4g}; "
+                f"{dev:+.4g} = {dev / err:+.1f} err "
+                f"(tol {N_SIGMA:g} err + {sys_abs:.3g} = {tol:.3g})")
+
+        law("mu", s1["mu"], s1["mu_err"], mu_ref(J), SYS["mu_rel"] * mu_ref(J))
+        law("phi", s1["phi"], s1["phi_err"], phi_ref(J), SYS["phi_abs"])
+        law("Z", s1["Z"], s1["Z_err"], Z_ref(J), SYS["Z_abs"])
+        law("P", s1["P"], s1["P_err"], 1.0, SYS["P_abs"])
+    if s1 is not None and s3 is not None:
+        for q, word, sign in (("mu", "rises", 1), ("phi", "falls", -1)):
+            d, e = s3[q] - s1[q], math.hypot(s3[q + "_err"] or 0, s1[q + "_err"] or 0)
+            chk(f"{q} {word} with J", sign * d > N_SIGMA * e,
+                f"{q}(1e-2, 3e-2) = {s1[q]:.4g}, {s3[q]:.4g}: difference {d:+.4g} = {d / e if e else math.inf:+.1f} err "
+                f"(must be beyond {N_SIGMA:g} err)")
     for key, lo, hi in HIGHJ_BANDS:
         sJ = by.get(key[1])
         if sJ is not None:
