@@ -10,7 +10,9 @@
 
 #include <stdint.h>
 
+#include "config.h"
 #include "discs.h"
+#include "fault.h"
 #include "integrate.h"
 #include "measure.h"
 #include "neighbor.h"
@@ -23,6 +25,11 @@ typedef struct {
     double max_overlap;    /* overlap beyond this is numerical trouble */
 } contact_params;
 
+/* The parameters of a configuration's force law at time step dt: k_n = kn_over_P P_ext,
+ * k_t = kt_over_kn k_n, friction when mu_p > 0; no walls yet (first ids at the end of
+ * the id range: sim_setup_walls sets them).  Used by the engine and the tests alike. */
+contact_params contact_params_from_config(const sc_config *c, double dt);
+
 #define CONTACT_MAX_FAULTS 8
 
 typedef struct {
@@ -30,7 +37,7 @@ typedef struct {
     int64_t n_faults;
     int64_t fault_gid[CONTACT_MAX_FAULTS];
     double fault_value[CONTACT_MAX_FAULTS];
-    int fault_kind[CONTACT_MAX_FAULTS]; /* 1: overlap, 2: non-finite force */
+    fault_type fault_kind[CONTACT_MAX_FAULTS]; /* FAULT_OVERLAP or FAULT_NONFINITE_FORCE */
     int overflow;
     double max_overlap;    /* largest overlap seen on this rank */
     int64_t n_contacts;    /* contacts counted from owned discs (each pair of owned discs twice) */
@@ -47,6 +54,17 @@ typedef struct {
 int contact_pair(const contact_params *p, double dx, double dy, double ai, double aj,
                  double vxi, double vyi, double wi, double vxj, double vyj, double wj,
                  double *xi, pair_force *out);
+
+/* A contact as stored between steps (overlap delta, spring xi, or NULL when the
+ * pair has no spring): its normal force, the tangential force on i along t, and
+ * whether it slides (the spring at the Coulomb limit).  Snapshots report
+ * contacts through this, at the positions after the step that set the spring. */
+typedef struct {
+    double fn, ft;
+    int sliding;
+} contact_state;
+
+contact_state contact_stored_state(const contact_params *p, double delta, const double *xi);
 
 /* Forces and torques on all owned discs (d->fx, fy, tq); wall forces and
  * faults into res; bulk sums into sample when it is not NULL. */

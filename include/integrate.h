@@ -9,6 +9,7 @@
 #include <math.h>
 
 #include "discs.h"
+#include "fault.h"
 
 typedef struct {
     double dt;
@@ -24,7 +25,7 @@ typedef struct {
 typedef struct {
     int n_faults;
     long long fault_gid;
-    int fault_kind;          /* 3: escaped the channel, 4: runaway step, 8: non-finite x */
+    fault_type fault_kind;   /* of the first fault: FAULT_LEFT_CHANNEL, _RUNAWAY_STEP, _NONFINITE_POSITION */
 } integrate_result;
 
 void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_result *res);
@@ -39,17 +40,17 @@ int integrate_overdamped_range(disc_arrays *d, const overdamped_params *p, int i
 void integrate_name_faults(const disc_arrays *d, const overdamped_params *p, integrate_result *res);
 
 /* Fault of one disc's move by (sx, sy) to (x, y), 0 if none; shared by both schemes. */
-static inline int integrate_move_fault(double max_step, double y_min, double y_max, double sx,
-                                       double sy, double x, double y)
+static inline fault_type integrate_move_fault(double max_step, double y_min, double y_max, double sx,
+                                              double sy, double x, double y)
 {
-    if (!(sx * sx + sy * sy <= max_step * max_step)) return 4;
-    if (!(y > y_min && y < y_max)) return 3;
-    if (!isfinite(x)) return 8;
-    return 0;
+    if (!(sx * sx + sy * sy <= max_step * max_step)) return FAULT_RUNAWAY_STEP;
+    if (!(y > y_min && y < y_max)) return FAULT_LEFT_CHANNEL;
+    if (!isfinite(x)) return FAULT_NONFINITE_POSITION;
+    return FAULT_NONE;
 }
 
 /* Counts a fault, keeping the first one's disc and kind. */
-static inline void integrate_record_fault(integrate_result *res, long long gid, int kind)
+static inline void integrate_record_fault(integrate_result *res, long long gid, fault_type kind)
 {
     if (!res->n_faults) {
         res->fault_gid = gid;

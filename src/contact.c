@@ -50,7 +50,37 @@ int contact_pair(const contact_params *p, double dx, double dy, double ai, doubl
     return 1;
 }
 
-static void record_fault(contact_result *res, int kind, int64_t gid, double value)
+contact_params contact_params_from_config(const sc_config *c, double dt)
+{
+    const double kn = config_kn(c);
+    return (contact_params){
+        .kn = kn,
+        .kt = c->kt_over_kn * kn,
+        .mu_p = c->mu_p,
+        .dt = dt,
+        .length_x = c->length_x,
+        .friction = c->mu_p > 0,
+        .first_wall_gid = INT64_MAX,
+        .first_top_gid = INT64_MAX,
+        .max_overlap = c->max_overlap,
+    };
+}
+
+contact_state contact_stored_state(const contact_params *p, double delta, const double *xi)
+{
+    const double fn = p->kn * delta;
+    if (!xi || !(p->mu_p > 0)) return (contact_state){fn, 0.0, 0};
+    /* The spring was capped at the positions before the step's move; here fn is
+     * the one after it, so a sliding spring sits at the limit only to within
+     * rounding of the overlap's change: relative 1e-9 counts as at the limit. */
+    double s = *xi;
+    const double cap = p->mu_p * fn / p->kt;
+    const int sliding = fabs(s) >= cap * (1.0 - 1e-9);
+    if (fabs(s) > cap) s = copysign(cap, s);
+    return (contact_state){fn, -p->kt * s, sliding};
+}
+
+static void record_fault(contact_result *res, fault_type kind, int64_t gid, double value)
 {
     if (res->n_faults < CONTACT_MAX_FAULTS) {
         res->fault_gid[res->n_faults] = gid;
@@ -87,7 +117,7 @@ static inline void entries_scalar(disc_arrays *d, neighbor_list *nl, const conta
         tq += pf.torque_i;
         n_contacts++;
         if (pf.delta > res->max_overlap) res->max_overlap = pf.delta;
-        if (pf.delta > p->max_overlap) record_fault(res, 1, gi, pf.delta);
+        if (pf.delta > p->max_overlap) record_fault(res, FAULT_OVERLAP, gi, pf.delta);
         int64_t gj = d->gid[j];
         int is_wall = gj >= p->first_wall_gid;
         if (is_wall) {
@@ -117,7 +147,7 @@ static inline void store_sums(const disc_arrays *d, contact_result *res, int i, 
                               double *const out[3], int q)
 {
     /* x - x is 0 for finite x and NaN otherwise: one test for all three */
-    if (!((f[0] - f[0]) + (f[1] - f[1]) + (f[2] - f[2]) == 0)) record_fault(res, 2, d->gid[i], f[0]);
+    if (!((f[0] - f[0]) + (f[1] - f[1]) + (f[2] - f[2]) == 0)) record_fault(res, FAULT_NONFINITE_FORCE, d->gid[i], f[0]);
     out[0][q] = f[0];
     out[1][q] = f[1];
     out[2][q] = f[2];
@@ -364,7 +394,7 @@ static inline __attribute__((always_inline)) void disc_sums_width(disc_arrays *d
         if (naming) /* the contacts beyond the limit (rare: the run stops) */
             for (int k = k0; k < kw; k++) {
                 const double delta = nl->pair_delta[ep[k] >> 1];
-                if (delta > p->max_overlap) record_fault(res, 1, d->gid[i], delta);
+                if (delta > p->max_overlap) record_fault(res, FAULT_OVERLAP, d->gid[i], delta);
             }
         if (kw < k1) entries_scalar(d, nl, p, NULL, res, i, kw, k1, f); /* the wall partners */
         store_sums(d, res, i, f, out, i - i0);

@@ -1,4 +1,5 @@
-/* discs.c: growth and copying of the structure-of-arrays disc storage. */
+/* discs.c: growth, copying and packing of the structure-of-arrays disc
+ * storage, all generated from the field list DISC_FIELDS (discs.h). */
 #include "discs.h"
 
 #include <stdlib.h>
@@ -8,32 +9,67 @@
 
 void discs_init(disc_arrays *d) { memset(d, 0, sizeof *d); }
 
-#define GROW(field, n) d->field = sc_realloc(d->field, (size_t)(n) * sizeof *d->field)
-
 void discs_reserve(disc_arrays *d, int n)
 {
     if (n <= d->capacity) return;
     int cap = n + n / 8 + 64; /* ghosts and migrants come and go: a little headroom */
-    GROW(x, cap); GROW(y, cap); GROW(vx, cap); GROW(vy, cap); GROW(w, cap); GROW(rad, cap);
-    GROW(gid, cap); GROW(shift, cap); GROW(wall_index, cap);
-    GROW(fx, cap); GROW(fy, cap); GROW(tq, cap); GROW(x_build, cap); GROW(y_build, cap);
+#define GROW(name, type, what, flags) d->name = sc_realloc(d->name, (size_t)cap * sizeof *d->name);
+    DISC_FIELDS(GROW)
+#undef GROW
     d->capacity = cap;
 }
 
 void discs_copy(disc_arrays *d, int dst, int src)
 {
-    d->x[dst] = d->x[src]; d->y[dst] = d->y[src];
-    d->vx[dst] = d->vx[src]; d->vy[dst] = d->vy[src]; d->w[dst] = d->w[src];
-    d->rad[dst] = d->rad[src]; d->gid[dst] = d->gid[src]; d->shift[dst] = d->shift[src];
-    d->wall_index[dst] = d->wall_index[src];
-    d->fx[dst] = d->fx[src]; d->fy[dst] = d->fy[src]; d->tq[dst] = d->tq[src];
-    d->x_build[dst] = d->x_build[src]; d->y_build[dst] = d->y_build[src];
+#define COPY(name, type, what, flags) d->name[dst] = d->name[src];
+    DISC_FIELDS(COPY)
+#undef COPY
+}
+
+void discs_clear_entry(disc_arrays *d, int k)
+{
+#define CLEAR(name, type, what, flags) d->name[k] = 0;
+    DISC_FIELDS(CLEAR)
+#undef CLEAR
+    d->wall_index[k] = -1;
+}
+
+void discs_pack(par_buffer *b, const disc_arrays *d, int i, int flag)
+{
+    par_buffer_reserve(b, b->size + discs_packed_bytes(flag));
+#define PACK(name, type, what, flags)                                         \
+    if ((flags) & flag) {                                                     \
+        memcpy(b->data + b->size, &d->name[i], sizeof(type));                 \
+        b->size += sizeof(type);                                              \
+    }
+    DISC_FIELDS(PACK)
+#undef PACK
+}
+
+void discs_unpack(const char **p, disc_arrays *d, int i, int flag)
+{
+#define UNPACK(name, type, what, flags)                                       \
+    if ((flags) & flag) {                                                     \
+        memcpy(&d->name[i], *p, sizeof(type));                                \
+        *p += sizeof(type);                                                   \
+    }
+    DISC_FIELDS(UNPACK)
+#undef UNPACK
+}
+
+size_t discs_packed_bytes(int flag)
+{
+    size_t n = 0;
+#define BYTES(name, type, what, flags) n += ((flags) & flag) ? sizeof(type) : 0;
+    DISC_FIELDS(BYTES)
+#undef BYTES
+    return n;
 }
 
 void discs_free(disc_arrays *d)
 {
-    free(d->x); free(d->y); free(d->vx); free(d->vy); free(d->w); free(d->rad);
-    free(d->gid); free(d->shift); free(d->wall_index);
-    free(d->fx); free(d->fy); free(d->tq); free(d->x_build); free(d->y_build);
+#define FREE(name, type, what, flags) free(d->name);
+    DISC_FIELDS(FREE)
+#undef FREE
     memset(d, 0, sizeof *d);
 }

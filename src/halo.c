@@ -58,9 +58,7 @@ static int64_t get_i64(const char **p)
 
 static void pack_migrant(par_buffer *b, const disc_arrays *d, int i, const contact_history *hist)
 {
-    put_i64(b, d->gid[i]);
-    put_f64(b, d->x[i]); put_f64(b, d->y[i]);
-    put_f64(b, d->vx[i]); put_f64(b, d->vy[i]); put_f64(b, d->w[i]); put_f64(b, d->rad[i]);
+    discs_pack(b, d, i, DISC_MIGRATES);
     int64_t nh = hist->start[i + 1] - hist->start[i];
     put_i64(b, nh);
     for (int k = hist->start[i]; k < hist->start[i + 1]; k++) {
@@ -77,12 +75,8 @@ static void unpack_migrants(const par_buffer *b, disc_arrays *d, contact_history
     while (p < end) {
         discs_reserve(d, *n + 1);
         int i = (*n)++;
-        d->gid[i] = get_i64(&p);
-        d->x[i] = get_f64(&p); d->y[i] = get_f64(&p);
-        d->vx[i] = get_f64(&p); d->vy[i] = get_f64(&p); d->w[i] = get_f64(&p);
-        d->rad[i] = get_f64(&p);
-        d->shift[i] = 0;
-        d->wall_index[i] = -1;
+        discs_clear_entry(d, i);
+        discs_unpack(&p, d, i, DISC_MIGRATES);
         int64_t nh = get_i64(&p);
         history_reserve(out, i + 1, *m + (int)nh);
         out->start[i] = *m;
@@ -172,16 +166,12 @@ void halo_build_ghosts(halo_state *h, disc_arrays *d)
         int count = side ? h->n_send_right : h->n_send_left;
         int8_t s = side ? shift_right : shift_left;
         for (int q = 0; q < count; q++) {
-            int i = list[q];
-            put_i64(b, d->gid[i]);
-            put_f64(b, d->x[i]); put_f64(b, d->y[i]);
-            put_f64(b, d->vx[i]); put_f64(b, d->vy[i]); put_f64(b, d->w[i]);
-            put_f64(b, d->rad[i]);
+            discs_pack(b, d, list[q], DISC_GHOSTED);
             put_i64(b, s);
         }
     }
     par_exchange(&h->out_left, &h->out_right, &h->in_left, &h->in_right);
-    const size_t rec = 8 * sizeof(double);
+    const size_t rec = discs_packed_bytes(DISC_GHOSTED) + sizeof(int64_t); /* fields, shift */
     h->n_recv_left = (int)(h->in_left.size / rec);
     h->n_recv_right = (int)(h->in_right.size / rec);
     d->n_ghost = h->n_recv_left + h->n_recv_right;
@@ -192,20 +182,24 @@ void halo_build_ghosts(halo_state *h, disc_arrays *d)
         const par_buffer *b = side ? &h->in_right : &h->in_left;
         const char *p = b->data, *end = b->data + b->size;
         while (p < end) {
-            d->gid[g] = get_i64(&p);
-            d->x[g] = get_f64(&p); d->y[g] = get_f64(&p);
-            d->vx[g] = get_f64(&p); d->vy[g] = get_f64(&p); d->w[g] = get_f64(&p);
-            d->rad[g] = get_f64(&p);
+            discs_clear_entry(d, g);
+            discs_unpack(&p, d, g, DISC_GHOSTED);
             d->shift[g] = (int8_t)get_i64(&p);
-            d->wall_index[g] = -1;
             g++;
         }
     }
 }
 
+/* halo_update sends the refreshed fields as doubles */
+#define REFRESHED_IS_DOUBLE(name, type, what, flags) \
+    _Static_assert(!((flags) & DISC_REFRESHED) || _Generic((type)0, double: 1, default: 0), \
+                   #name " is DISC_REFRESHED but not a double");
+DISC_FIELDS(REFRESHED_IS_DOUBLE)
+#undef REFRESHED_IS_DOUBLE
+
 void halo_update(halo_state *h, disc_arrays *d)
 {
-    const size_t rec = 5 * sizeof(double);
+    const size_t rec = DISC_N_REFRESHED * sizeof(double);
     par_buffer_reserve(&h->out_left, (size_t)h->n_send_left * rec);
     par_buffer_reserve(&h->out_right, (size_t)h->n_send_right * rec);
     par_buffer_reserve(&h->in_left, (size_t)h->n_recv_left * rec);
@@ -216,12 +210,11 @@ void halo_update(halo_state *h, disc_arrays *d)
         int count = side ? h->n_send_right : h->n_send_left;
         double *out = (double *)(void *)b->data;
         for (int q = 0; q < count; q++) {
-            int i = list[q];
-            out[5 * q + 0] = d->x[i];
-            out[5 * q + 1] = d->y[i];
-            out[5 * q + 2] = d->vx[i];
-            out[5 * q + 3] = d->vy[i];
-            out[5 * q + 4] = d->w[i];
+            const int i = list[q];
+            double *o = out + DISC_N_REFRESHED * q;
+#define REFRESH_OUT(name, type, what, flags) if ((flags) & DISC_REFRESHED) *o++ = d->name[i];
+            DISC_FIELDS(REFRESH_OUT)
+#undef REFRESH_OUT
         }
         b->size = (size_t)count * rec;
     }
@@ -234,11 +227,10 @@ void halo_update(halo_state *h, disc_arrays *d)
         int count = side ? h->n_recv_right : h->n_recv_left;
         const double *in = (const double *)(const void *)b->data;
         for (int q = 0; q < count; q++, g++) {
-            d->x[g] = in[5 * q + 0];
-            d->y[g] = in[5 * q + 1];
-            d->vx[g] = in[5 * q + 2];
-            d->vy[g] = in[5 * q + 3];
-            d->w[g] = in[5 * q + 4];
+            const double *v = in + DISC_N_REFRESHED * q;
+#define REFRESH_IN(name, type, what, flags) if ((flags) & DISC_REFRESHED) d->name[g] = *v++;
+            DISC_FIELDS(REFRESH_IN)
+#undef REFRESH_IN
         }
     }
 }

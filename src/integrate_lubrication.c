@@ -364,12 +364,12 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
         double sx = d->vx[i] * dt, sy = d->vy[i] * dt;
         d->x[i] += sx;
         d->y[i] += sy;
-        int kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, sx, sy, d->x[i], d->y[i]);
-        if (!kind && !ok) kind = 7;
+        fault_type kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, sx, sy, d->x[i], d->y[i]);
+        if (!kind && !ok) kind = FAULT_LUB_NOT_CONVERGED;
         if (kind) integrate_record_fault(ir, d->gid[i], kind);
     }
     if (overflow) {
-        if (!ir->n_faults) ir->fault_kind = 6;
+        if (!ir->n_faults) ir->fault_kind = FAULT_FIXED_OVERFLOW;
         ir->n_faults++;
     }
 }

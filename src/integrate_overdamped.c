@@ -53,8 +53,8 @@ void integrate_overdamped(disc_arrays *d, const overdamped_params *p, integrate_
 void integrate_name_faults(const disc_arrays *d, const overdamped_params *p, integrate_result *res)
 {
     for (int i = 0; i < d->n_owned; i++) {
-        int kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, d->vx[i] * p->dt,
-                                        d->vy[i] * p->dt, d->x[i], d->y[i]);
+        fault_type kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, d->vx[i] * p->dt,
+                                               d->vy[i] * p->dt, d->x[i], d->y[i]);
         if (kind) integrate_record_fault(res, d->gid[i], kind);
     }
 }

@@ -41,13 +41,7 @@ static void sim_common_init(simulation *s, const sc_config *c)
     history_init(&s->hist);
     halo_init(&s->halo, c->length_x, s->halo_width);
     sample_init(&s->sample, (int)c->fabric_bins);
-    s->cp.kn = config_kn(c);
-    s->cp.kt = c->kt_over_kn * s->cp.kn;
-    s->cp.mu_p = c->mu_p;
-    s->cp.dt = s->sched.dt;
-    s->cp.length_x = c->length_x;
-    s->cp.friction = c->mu_p > 0;
-    s->cp.max_overlap = c->max_overlap;
+    s->cp = contact_params_from_config(c, s->sched.dt);
     s->need_rebuild = 1;
     s->p_ext = 1.0;
 }
@@ -69,13 +63,11 @@ int sim_add_disc(simulation *s, int64_t gid, double x, double y, double rad)
     disc_arrays *d = &s->d;
     discs_reserve(d, d->n_owned + 1);
     int k = d->n_owned++;
+    discs_clear_entry(d, k);
     d->x[k] = xw;
     d->y[k] = y;
-    d->vx[k] = d->vy[k] = d->w[k] = 0;
     d->rad[k] = rad;
     d->gid[k] = gid;
-    d->shift[k] = 0;
-    d->wall_index[k] = -1;
     return k;
 }
 
@@ -106,8 +98,7 @@ static double engine_bytes(const simulation *s)
 {
     const disc_arrays *d = &s->d;
     const neighbor_list *nl = &s->nl;
-    double per_disc = 11 * sizeof(double) + sizeof(int64_t) + sizeof(int8_t) + sizeof(int);
-    double b = (double)d->capacity * per_disc;
+    double b = (double)d->capacity * DISC_ENTRY_BYTES;
     b += (double)nl->cap_start * sizeof(int) + (double)nl->cap_entries * (sizeof(int) + (nl->with_history ? sizeof(double) : 0));
     b += (double)nl->cap_pairs * 4 * sizeof(int); /* the half list */
     if (nl->entry_pair) {
@@ -239,27 +230,12 @@ static double runaway_step(const sc_config *c)
     return fmax(0.5 * c->skin, RUNAWAY_STEP_MIN);
 }
 
-static const char *fault_name(int kind)
-{
-    switch (kind) {
-    case 1: return "overlap beyond safety.max_overlap";
-    case 2: return "non-finite force";
-    case 3: return "disc left the channel";
-    case 4: return "runaway displacement in one step (more than half the skin, or 0.075 d)";
-    case 5: return "disc jumped further than one strip";
-    case 6: return "sum too large for the fixed-point accumulators";
-    case 7: return "lubrication solve did not converge";
-    case 8: return "non-finite position";
-    default: return "unknown";
-    }
-}
-
 int sim_step(simulation *s, const step_controls *ctl)
 {
     disc_arrays *d = &s->d;
     walls *wl = &s->wl;
     int escaped = 0;
-    s->cp.friction = ctl->friction && s->cfg.mu_p > 0;
+    s->cp.friction = ctl->friction && s->cp.mu_p > 0;
     if (s->need_rebuild) rebuild(s, &escaped);
     else walls_update_images(wl, d);
 
@@ -344,7 +320,7 @@ int sim_step(simulation *s, const step_controls *ctl)
 
     if (sums[4] > 0) {
         /* each rank names its own offending discs; all ranks stop together */
-        int kind = 0;
+        fault_type kind = FAULT_NONE;
         long long gid = -1;
         double value = 0;
         if (cres.n_faults) {
@@ -355,9 +331,9 @@ int sim_step(simulation *s, const step_controls *ctl)
             kind = ires.fault_kind;
             gid = ires.fault_gid;
         } else if (escaped) {
-            kind = 5;
+            kind = FAULT_STRIP_JUMP;
         } else if (overflow) {
-            kind = 6;
+            kind = FAULT_FIXED_OVERFLOW;
         }
         if (kind)
             fprintf(stderr, "shearcell: numerical trouble on rank %d: %s (disc %lld, value %.6g); "

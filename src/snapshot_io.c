@@ -53,8 +53,6 @@ static int disc_contacts(const simulation *s, int i, contact_record *out)
 {
     const disc_arrays *d = &s->d;
     const neighbor_list *nl = &s->nl;
-    const contact_params *p = &s->cp;
-    const int friction = s->cfg.mu_p > 0 && nl->xi;
     int n = 0;
     for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
         int j = nl->idx[k];
@@ -62,11 +60,8 @@ static int disc_contacts(const simulation *s, int i, contact_record *out)
         double dx = periodic_dx(d->x[j] - d->x[i], s->length_x), dy = d->y[j] - d->y[i];
         double rs = d->rad[i] + d->rad[j], r2 = dx * dx + dy * dy;
         if (r2 >= rs * rs) continue;
-        double fn = p->kn * (rs - sqrt(r2)), xi = friction ? nl->xi[k] : 0.0;
-        double cap_xi = friction ? p->mu_p * fn / p->kt : 0.0;
-        int sliding = friction && fabs(xi) >= cap_xi * (1.0 - 1e-9);
-        if (fabs(xi) > cap_xi) xi = copysign(cap_xi, xi);
-        out[n++] = (contact_record){d->gid[i], d->gid[j], fn, -p->kt * xi, sliding};
+        const contact_state c = contact_stored_state(&s->cp, rs - sqrt(r2), nl->xi ? &nl->xi[k] : NULL);
+        out[n++] = (contact_record){d->gid[i], d->gid[j], c.fn, c.ft, c.sliding};
     }
     return n;
 }

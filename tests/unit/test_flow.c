@@ -112,7 +112,7 @@ static void test_nonfinite_position_is_a_fault(void **state)
     integrate_result res;
     integrate_overdamped(&d, &p, &res);
     assert_int_equal(res.n_faults, 1);
-    assert_int_equal(res.fault_kind, 8);
+    assert_int_equal(res.fault_kind, FAULT_NONFINITE_POSITION);
     assert_int_equal(res.fault_gid, 1);
     discs_free(&d);
 }

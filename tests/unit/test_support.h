@@ -65,20 +65,11 @@ static inline sc_config ts_default_config(void)
     return c;
 }
 
-/* Contact parameters of a configuration (as sim.c derives them). */
+/* Contact parameters of a configuration (contact_params_from_config, as the engine builds them). */
 static inline contact_params ts_contact_params(const sc_config *c, double dt)
 {
-    contact_params p = {
-        .kn = config_kn(c),
-        .kt = c->kt_over_kn * config_kn(c),
-        .mu_p = c->mu_p,
-        .dt = dt,
-        .length_x = c->length_x,
-        .friction = c->mu_p > 0,
-        .first_wall_gid = INT64_MAX,
-        .first_top_gid = INT64_MAX,
-        .max_overlap = 1.0,
-    };
+    contact_params p = contact_params_from_config(c, dt);
+    p.max_overlap = 1.0; /* the tests' random packings overlap more than a run allows */
     return p;
 }
 
@@ -88,14 +79,12 @@ static inline int ts_push_disc(disc_arrays *d, int k, double x, double y, double
                                int shift)
 {
     discs_reserve(d, k + 1);
+    discs_clear_entry(d, k);
     d->x[k] = x;
     d->y[k] = y;
-    d->vx[k] = d->vy[k] = d->w[k] = 0;
     d->rad[k] = rad;
     d->gid[k] = gid;
     d->shift[k] = (int8_t)shift;
-    d->wall_index[k] = -1;
-    d->fx[k] = d->fy[k] = d->tq[k] = 0;
     d->x_build[k] = x;
     d->y_build[k] = y;
     return k + 1;
