@@ -3,7 +3,7 @@
 
 docs/evidence.md has one table, under "## Claims", one row a claim:
 
-    | claim | where | what it says | command | commit | date | sources |
+    | claim | where | what it says | command | commit | date | sources | kind |
 
 `commit` is the commit the figures were measured at (a hash, then optional
 words: "(text)" where the document names no commit and the hash is that of
@@ -12,8 +12,11 @@ commits), `sources` the paths
 (space-separated, directories or files) whose change can move them.  A claim
 is stale when a commit after `commit` touched one of its sources; this
 script lists each claim as current or stale (with the commits that touched
-its sources since).  It exits 1 when the table is malformed: a row without
-its seven cells, a commit that does not exist, a source path or a document
+its sources since).  `kind` is `bits` (figures read from a run's outputs) or
+`code` (timings, behaviour); the commits in the table under "## Same-bits
+commits" (| commit | shown by |: changes shown to keep every output bit) do
+not make a `bits` claim stale.  It exits 1 when the table is malformed: a row
+without its eight cells, a kind other than those two, a commit that does not exist, a source path or a document
 that is not in the tree, or a claim named twice; and, with --strict, when a
 claim is stale.  In a shallow clone it says it cannot tell and exits 0.
 
@@ -25,7 +28,8 @@ import re
 import subprocess
 import sys
 
-COLUMNS = ["claim", "where", "what it says", "command", "commit", "date", "sources"]
+COLUMNS = ["claim", "where", "what it says", "command", "commit", "date", "sources", "kind"]
+KINDS = ("bits", "code")
 
 
 def git(root, *args, check=True):
@@ -39,6 +43,28 @@ def cells(line):
     """The cells of one markdown table row (backticks stripped)."""
     parts = [c.strip() for c in line.strip().strip("|").split("|")]
     return [c.strip("`").strip() for c in parts]
+
+
+def same_bits_commits(path, root, problems):
+    """Full hashes of the commits listed under '## Same-bits commits'."""
+    out, in_section = set(), False
+    with open(path, encoding="utf-8") as f:
+        for n, line in enumerate(f, 1):
+            if line.startswith("## "):
+                in_section = line.strip() == "## Same-bits commits"
+                continue
+            if not in_section or not line.lstrip().startswith("|"):
+                continue
+            c = cells(line)
+            m = re.match(r"`?([0-9a-fA-F]{7,40})\b", c[0]) if c else None
+            if not m:
+                continue  # header, separator
+            r = git(root, "rev-parse", "--verify", "--quiet", m.group(1) + "^{commit}", check=False)
+            if r.returncode:
+                problems.append(f"{path}:{n}: same-bits commit {m.group(1)!r} does not exist")
+            else:
+                out.add(r.stdout.strip())
+    return out
 
 
 def parse(path):
@@ -75,7 +101,7 @@ def parse(path):
     return rows, problems
 
 
-def check(root, rows):
+def check(root, rows, same_bits=frozenset()):
     """Adds 'state' and 'since' to each row; returns the problems."""
     problems, seen = [], set()
     for r in rows:
@@ -86,6 +112,8 @@ def check(root, rows):
         doc = r["where"].split("#")[0].strip()
         if not os.path.exists(os.path.join(root, doc)):
             problems.append(f"{where}: document {doc!r} is not in the tree")
+        if r["kind"] not in KINDS:
+            problems.append(f"{where}: kind {r['kind']!r}, expected one of {KINDS}")
         sources = r["sources"].split()
         missing = [s for s in sources if not os.path.exists(os.path.join(root, s))]
         if not sources or missing:
@@ -94,8 +122,9 @@ def check(root, rows):
         if git(root, "cat-file", "-e", r["commit"] + "^{commit}", check=False).returncode:
             problems.append(f"{where}: commit {r['commit']!r} does not exist")
             continue
-        log = git(root, "log", "--format=%h %cs", f"{r['commit']}..HEAD", "--", *sources).stdout
-        r["since"] = [x for x in log.splitlines() if x]
+        log = git(root, "log", "--format=%H %h %cs", f"{r['commit']}..HEAD", "--", *sources).stdout
+        since = [x.split(" ", 1) for x in log.splitlines() if x]
+        r["since"] = [short for full, short in since if not (r["kind"] == "bits" and full in same_bits)]
         r["state"] = "stale" if r["since"] else "current"
     return problems
 
@@ -112,7 +141,7 @@ def main():
         print("stale-claims: shallow clone, the history to tell stale claims is missing (git fetch --unshallow)")
         return 0
     rows, problems = parse(path)
-    problems += check(root, rows)
+    problems += check(root, rows, same_bits_commits(path, root, problems))
     stale = [r for r in rows if r.get("state") == "stale"]
     for r in rows:
         if "state" not in r:

@@ -14,9 +14,13 @@ def sh(repo, *args):
     return subprocess.run(["git", "-C", str(repo), *args], check=True, capture_output=True, text=True).stdout.strip()
 
 
-def table(rows):
-    head = "| claim | where | what it says | command | commit | date | sources |\n| --- | --- | --- | --- | --- | --- | --- |\n"
-    return "# Evidence\n\n## Claims\n\n" + head + "".join(f"| {' | '.join(r)} |\n" for r in rows) + "\n## Other\n| x |\n"
+def table(rows, same_bits=()):
+    head = ("| claim | where | what it says | command | commit | date | sources | kind |\n"
+            "| --- | --- | --- | --- | --- | --- | --- | --- |\n")
+    tail = "\n## Same-bits commits\n\n| commit | shown by |\n| --- | --- |\n" + "".join(
+        f"| `{c}` | compare_builds |\n" for c in same_bits)
+    return ("# Evidence\n\n## Claims\n\n" + head + "".join(f"| {' | '.join(r)} |\n" for r in rows)
+            + tail + "\n## Other\n| x |\n")
 
 
 def run(repo, *extra):
@@ -44,8 +48,8 @@ def repo(tmp_path):
 def test_current_then_stale(repo):
     c = sh(repo, "rev-parse", "--short", "HEAD")
     (repo / "docs" / "evidence.md").write_text(table([
-        ["speed", "docs/perf.md#Speed", "1e7 steps/s", "make bench", c, "2026-12-17", "src/"],
-        ["tests", "docs/perf.md", "all pass", "make test", c, "2026-12-17", "tests/t.sh"],
+        ["speed", "docs/perf.md#Speed", "1e7 steps/s", "make bench", c, "2026-12-17", "src/", "code"],
+        ["tests", "docs/perf.md", "all pass", "make test", c, "2026-12-17", "tests/t.sh", "code"],
     ]))
     sh(repo, "commit", "-qam", "table")
     rc, out = run(repo, "--strict")
@@ -61,11 +65,30 @@ def test_current_then_stale(repo):
     assert rc == 1
 
 
+def test_same_bits_commit_keeps_bits_claims_current(repo):
+    c = sh(repo, "rev-parse", "--short", "HEAD")
+    rows = [["mu", "docs/perf.md", "mu = 0.5", "make validate", c, "2026-12-17", "src/", "bits"],
+            ["speed", "docs/perf.md", "1e7 steps/s", "make bench", c, "2026-12-17", "src/", "code"]]
+    (repo / "src" / "a.c").write_text("int a; /* refactored */\n")
+    sh(repo, "commit", "-qam", "refactor")
+    r = sh(repo, "rev-parse", "--short", "HEAD")
+    (repo / "docs" / "evidence.md").write_text(table(rows))
+    rc, out = run(repo)
+    assert "STALE    mu" in out and "STALE    speed" in out, out  # not declared: both stale
+    (repo / "docs" / "evidence.md").write_text(table(rows, same_bits=[r]))
+    rc, out = run(repo)
+    assert rc == 0 and "current  mu" in out and "STALE    speed" in out, out
+    (repo / "docs" / "evidence.md").write_text(table(rows, same_bits=["0123abc"]))
+    rc, out = run(repo)
+    assert rc == 1 and "same-bits commit" in out, out
+
+
 @pytest.mark.parametrize("row, why", [
-    (["x", "docs/perf.md", "y", "z", "0123abc", "2026-12-17", "src/"], "does not exist"),
-    (["x", "docs/perf.md", "y", "z", "HEAD", "2026-12-17", "src/gone.c"], "not in the tree"),
-    (["x", "docs/gone.md", "y", "z", "HEAD", "2026-12-17", "src/"], "document"),
-    (["x", "docs/perf.md", "y", "HEAD", "2026-12-17", "src/"], "cells"),
+    (["x", "docs/perf.md", "y", "z", "0123abc", "2026-12-17", "src/", "code"], "does not exist"),
+    (["x", "docs/perf.md", "y", "z", "HEAD", "2026-12-17", "src/gone.c", "code"], "not in the tree"),
+    (["x", "docs/gone.md", "y", "z", "HEAD", "2026-12-17", "src/", "code"], "document"),
+    (["x", "docs/perf.md", "y", "HEAD", "2026-12-17", "src/", "code"], "cells"),
+    (["x", "docs/perf.md", "y", "z", "HEAD", "2026-12-17", "src/", "physics"], "kind"),
 ])
 def test_malformed_rows_are_refused(repo, row, why):
     (repo / "docs" / "evidence.md").write_text(table([row]))
@@ -74,7 +97,7 @@ def test_malformed_rows_are_refused(repo, row, why):
 
 
 def test_duplicate_claim_refused(repo):
-    row = ["x", "docs/perf.md", "y", "z", "HEAD", "2026-12-17", "src/"]
+    row = ["x", "docs/perf.md", "y", "z", "HEAD", "2026-12-17", "src/", "code"]
     (repo / "docs" / "evidence.md").write_text(table([row, row]))
     rc, out = run(repo)
     assert rc == 1 and "named twice" in out, out
