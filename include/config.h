@@ -6,6 +6,7 @@
 #ifndef SHEARCELL_CONFIG_H
 #define SHEARCELL_CONFIG_H
 
+#include <stddef.h>
 #include <stdint.h>
 
 #include "diagnostics_config.h"
@@ -81,6 +82,12 @@ void config_parse(sc_config *c, const char *ini_text, const char *source_name,
 void config_validate(const sc_config *c, int n_ranks, config_errors *errs);
 /* The configuration as INI text, every key, defaults filled in (malloc'd). */
 char *config_to_ini(const sc_config *c);
+/* The first key a restart may not change whose values differ between a and b, as
+ * "section.key = A vs key = B" into out; returns 1, or 0 when they agree. */
+int config_first_difference(const sc_config *a, const sc_config *b, char *out, size_t n);
+/* Whether a restart may set "section.key=value" (the key table's column: how far to
+ * run and what to write); 0 for any other or unknown key. */
+int config_restart_may_set(const char *assignment);
 /* Help text listing every key with its default and range (malloc'd). */
 char *config_help(void);
 void config_errors_add(config_errors *errs, const char *fmt, ...)

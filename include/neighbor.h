@@ -118,6 +118,20 @@ void neighbor_largest_departure(int n, const double affine[5], const double *res
                                 const double *restrict y, const double *restrict x_build,
                                 const double *restrict y_build, double *a2_out, double *e2_out);
 
+/* Whether the lists must be rebuilt before the next step: when a pair from outside
+ * them could have come into range, i.e. two departures from the walls' affine map
+ * (measured against walls moved at their previous velocity: the 3 step_w margin
+ * covers the change of wall velocity in this step) plus the affine strain across
+ * the widest listed separation (strain x range) reach the skin; or, on more than
+ * one rank, before a disc can leave its strip by more than half a strip (it must
+ * migrate to a neighbour).  departure, displacement: the largest over all ranks. */
+static inline int neighbor_rebuild_due(double departure, double step_w, double strain, double range,
+                                       double skin, double displacement, double strip, int n_ranks)
+{
+    return 2.0 * (departure + 3.0 * step_w) + strain * range >= skin ||
+           (n_ranks > 1 && displacement >= 0.5 * strip);
+}
+
 void history_init(contact_history *h);
 void history_free(contact_history *h);
 void history_reserve(contact_history *h, int n_discs, int n_entries);

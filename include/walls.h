@@ -32,6 +32,16 @@ void walls_init(walls *wl, const double *diam_bottom, int n_bottom, const double
                 int n_top, double length_x, double y_bottom, double y_top, int64_t first_gid,
                 double zeta);
 void walls_free(walls *wl);
+/* One step of the walls: x-velocities -/+ gdot H / 2 (the imposed shear), y-velocities
+ * from the force balance zeta_w v = F_y -/+ P_ext L_x (follow_pressure; wall_force:
+ * bottom fx, fy, top fx, fy, the discs' force on the walls) or the prescribed
+ * prescribed_vy, then the positions moved by dt.  Returns the larger of the two walls'
+ * change of velocity times dt (the rebuild test's margin, neighbor_rebuild_due). */
+double walls_advance(walls *wl, double gdot, double H, const double wall_force[4], double load,
+                     int follow_pressure, const double prescribed_vy[2], double dt);
+/* The affine shear strain of the channel since the last list build: the walls' relative
+ * displacement over the height at the build. */
+double walls_strain_since_build(const walls *wl);
 static inline double walls_height(const walls *wl) { return wl->y[1] - wl->y[0]; }
 double walls_disc_x(const walls *wl, int wall, int k);
 /* Which wall a global id belongs to, or -1 for a flowing disc. */

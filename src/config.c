@@ -22,61 +22,62 @@ typedef struct {
     double lo, hi;       /* allowed range for numbers */
     int lo_open, hi_open; /* 1: bound excluded */
     const char *units, *description;
+    int restart_may_change; /* 1: a restart may set it (how far to run, what to write) */
 } key_spec;
 
 #define OFF(f) offsetof(sc_config, f)
 #define INF HUGE_VAL
 static const key_spec KEYS[] = {
-    {"system", "n_discs", K_INT, OFF(n_discs), "1000", 2, 1e9, 0, 0, "1", "flowing discs N"},
-    {"system", "length_x", K_DOUBLE, OFF(length_x), "32", 0, 1e7, 1, 0, "d", "channel length L_x (periodic in x)"},
-    {"system", "polydispersity", K_DOUBLE, OFF(polydispersity), "0.2", 0, 1, 0, 1, "1", "diameters uniform in [1-p, 1+p]"},
-    {"system", "seed", K_INT, OFF(seed), "1", 0, 4294967295.0, 0, 0, "1", "random seed (GSL mt19937)"},
-    {"system", "phi_start", K_DOUBLE, OFF(phi_start), "0", 0, 0.9, 0, 0, "1", "packing fraction of the start (0: estimate from MODEL.md's phi(J))"},
-    {"system", "start_from", K_PATH, OFF(start_from), "", 0, 0, 0, 0, "", "start from the final state in another run's checkpoint.h5 instead of a new packing (empty: new packing; docs/model.md)"},
-    {"contact", "kn_over_P", K_DOUBLE, OFF(kn_over_P), "3e4", 1e2, 1e8, 0, 0, "1", "normal stiffness k_n / P_ext"},
-    {"contact", "kt_over_kn", K_DOUBLE, OFF(kt_over_kn), "0.5", 0, 1, 1, 0, "1", "tangential over normal stiffness"},
-    {"contact", "mu_p", K_DOUBLE, OFF(mu_p), "0.4", 0, 10, 0, 0, "1", "Coulomb friction between discs (0: frictionless, no tangential spring)"},
-    {"fluid", "phi0", K_DOUBLE, OFF(phi0), "0.76", 0, 1, 0, 1, "1", "typical packing fraction in the drag law"},
-    {"shear", "mode", K_MODE, OFF(mode), "oscillatory", 0, 0, 0, 0, "", "steady | oscillatory"},
-    {"shear", "J", K_DOUBLE, OFF(J), "2e-2", 0, 1, 1, 0, "1", "viscous number eta_f gdot / P_ext (oscillatory: peak value)"},
-    {"shear", "gamma0", K_DOUBLE, OFF(gamma0), "0.5", 0, 1e4, 1, 0, "1", "oscillation strain amplitude (oscillatory mode)"},
-    {"integrator", "scheme", K_SCHEME, OFF(scheme), "overdamped", 0, 0, 0, 0, "", "overdamped | lubrication"},
-    {"integrator", "dt_over_t0", K_DOUBLE, OFF(dt_over_t0), "0.1", 0, DT_OVER_T0_MAX, 1, 0, "1", "time step over t_0 = zeta/k_n (upper bound)"},
-    {"integrator", "skin", K_DOUBLE, OFF(skin), "0.05", 0, 2, 1, 0, "d", "Verlet-list skin"},
-    {"integrator", "stokes", K_DOUBLE, OFF(stokes), "0.01", 0, 0.4, 1, 0, "1", "lubrication scheme: Stokes number St = rho gdot_0 d^2/eta_f (sets the disc mass)"},
-    {"integrator", "lub_hmin", K_DOUBLE, OFF(lub_hmin), "1e-3", 0, 0.1, 1, 0, "d", "lubrication scheme: gaps below this use the resistance at this gap"},
-    {"integrator", "lub_hmax", K_DOUBLE, OFF(lub_hmax), "0.2", 0, 1, 1, 0, "d", "lubrication scheme: no lubrication beyond this gap (docs/lubrication.md)"},
-    {"run", "pre_strain", K_DOUBLE, OFF(pre_strain), "1", 0, INF, 0, 1, "1", "absolute strain sheared before measuring (run.equilibrate: at least this much)"},
-    {"run", "strain", K_DOUBLE, OFF(strain), "4", 0, INF, 1, 1, "1", "absolute strain measured (oscillatory: rounded up to whole periods)"},
-    {"run", "equilibrate", K_BOOL, OFF(equilibrate), "false", 0, 0, 0, 0, "", "pre-shear until the trailing window of run.strain passes shearcell-post's steady-state test, then measure that window (docs/model.md)"},
-    {"run", "pre_strain_max", K_DOUBLE, OFF(pre_strain_max), "100", 0, 1e6, 0, 0, "1", "run.equilibrate: absolute strain of pre-shear after which the last window is measured anyway (flagged not steady)"},
-    {"run", "samples_per_period", K_INT, OFF(samples_per_period), "60", 4, 1e6, 0, 0, "1", "samples per oscillation period"},
-    {"run", "sample_strain", K_DOUBLE, OFF(sample_strain), "0.01", 0, INF, 1, 1, "1", "absolute strain between samples (steady mode)"},
-    {"run", "pre_shear_compaction", K_BOOL, OFF(pre_shear_compaction), "true", 0, 0, 0, 0, "", "during pre-shear only, the fluid's y-velocity follows the walls affinely (fast equilibration; docs/model.md)"},
-    {"run", "progress_seconds", K_DOUBLE, OFF(progress_seconds), "10", 0, INF, 0, 1, "s", "wall seconds between progress lines (0: none)"},
-    {"measure", "bulk_margin", K_DOUBLE, OFF(bulk_margin), "5", 0, INF, 0, 1, "d", "layers excluded next to each wall"},
-    {"measure", "fabric_bins", K_INT, OFF(fabric_bins), "36", 1, 3600, 0, 0, "1", "contact-angle bins over [0, pi)"},
-    {"pressure", "step_factor", K_DOUBLE, OFF(pressure_step_factor), "1", 0.1, 10, 0, 0, "P_ext", "imposed wall pressure after the step, in units of the initial P_ext (1: no step; docs/model.md)"},
-    {"pressure", "step_strain", K_DOUBLE, OFF(pressure_step_strain), "0", 0, INF, 0, 1, "1", "absolute strain at which the pressure steps to step_factor (0: no step)"},
-    {"safety", "max_overlap", K_DOUBLE, OFF(max_overlap), "0.1", 0, 1, 1, 1, "d", "overlap that stops the run as numerical trouble"},
-    {"output", "dir", K_STRING, OFF(dir), "shearcell-out", 0, 0, 0, 0, "", "output directory (never overwritten without --force)"},
-    {"output", "snapshot_strain", K_DOUBLE, OFF(snapshot_strain), "0.5", 0, INF, 0, 1, "1", "absolute strain between HDF5 snapshots + XDMF (0: no snapshots)"},
-    {"output", "contacts", K_BOOL, OFF(contacts), "false", 0, 0, 0, 0, "", "snapshots also hold the contact network (pairs, forces, sliding)"},
-    {"output", "checkpoint_minutes", K_DOUBLE, OFF(checkpoint_minutes), "30", 0, INF, 0, 1, "min", "wall minutes between checkpoints (0: only at the end and on SIGTERM/SIGUSR1)"},
-    {"diagnostics", "all", K_BOOL, OFF(diag.all), "false", 0, 0, 0, 0, "", "turn every diagnostic below on (docs/diagnostics.md)"},
-    {"diagnostics", "structure", K_BOOL, OFF(diag.structure), "false", 0, 0, 0, 0, "", "S(k), S(|k|) and g(r) of the bulk at snapshots and phase-averaged (diagnostics.h5)"},
-    {"diagnostics", "hexatic", K_BOOL, OFF(diag.hexatic), "false", 0, 0, 0, 0, "", "psi_6 (global, local) and hexatic fraction per sample (timeseries.h5)"},
-    {"diagnostics", "reversibility", K_BOOL, OFF(diag.reversibility), "false", 0, 0, 0, 0, "", "oscillatory: stroboscopic MSD, return fraction, D2_min per period (diagnostics.h5)"},
-    {"diagnostics", "harmonics", K_BOOL, OFF(diag.harmonics), "false", 0, 0, 0, 0, "", "oscillatory: eta', eta'', I3/I1 of sigma and P per period, on the progress line and in diagnostics.h5"},
-    {"diagnostics", "sk_grid", K_DOUBLE, OFF(diag.sk_grid), "0.2", 0.01, 1, 0, 0, "d", "grid spacing of the S(k) density"},
-    {"diagnostics", "structure_phases", K_INT, OFF(diag.structure_phases), "4", 1, 1e6, 0, 0, "1", "oscillatory: phases per period of the phase-averaged S(k), g(r)"},
-    {"diagnostics", "structure_every", K_INT, OFF(diag.structure_every), "10", 1, 1e9, 0, 0, "1", "steady: samples between evaluations of the averaged S(k), g(r)"},
-    {"diagnostics", "gr_rmax", K_DOUBLE, OFF(diag.gr_rmax), "5", 0, 1e3, 1, 0, "d", "g(r) range"},
-    {"diagnostics", "gr_dr", K_DOUBLE, OFF(diag.gr_dr), "0.02", 0, 1, 1, 0, "d", "g(r) bin width"},
-    {"diagnostics", "hexatic_cutoff", K_DOUBLE, OFF(diag.hexatic_cutoff), "2", 0, 10, 1, 0, "d", "psi_6 neighbours: Gabriel neighbours closer than this"},
-    {"diagnostics", "hexatic_threshold", K_DOUBLE, OFF(diag.hexatic_threshold), "0.7", 0, 1, 0, 0, "1", "a disc is hexatic when |psi_6,local| exceeds this"},
-    {"diagnostics", "return_tolerance", K_DOUBLE, OFF(diag.return_tolerance), "0.05", 0, 1e3, 1, 0, "d", "stroboscopic displacement below which a disc returned"},
-    {"diagnostics", "d2min_cutoff", K_DOUBLE, OFF(diag.d2min_cutoff), "2.5", 0, 10, 1, 0, "d", "D2_min neighbours: centre distance below this at the reference"},
+    {"system", "n_discs", K_INT, OFF(n_discs), "1000", 2, 1e9, 0, 0, "1", "flowing discs N", 0},
+    {"system", "length_x", K_DOUBLE, OFF(length_x), "32", 0, 1e7, 1, 0, "d", "channel length L_x (periodic in x)", 0},
+    {"system", "polydispersity", K_DOUBLE, OFF(polydispersity), "0.2", 0, 1, 0, 1, "1", "diameters uniform in [1-p, 1+p]", 0},
+    {"system", "seed", K_INT, OFF(seed), "1", 0, 4294967295.0, 0, 0, "1", "random seed (GSL mt19937)", 0},
+    {"system", "phi_start", K_DOUBLE, OFF(phi_start), "0", 0, 0.9, 0, 0, "1", "packing fraction of the start (0: estimate from MODEL.md's phi(J))", 0},
+    {"system", "start_from", K_PATH, OFF(start_from), "", 0, 0, 0, 0, "", "start from the final state in another run's checkpoint.h5 instead of a new packing (empty: new packing; docs/model.md)", 0},
+    {"contact", "kn_over_P", K_DOUBLE, OFF(kn_over_P), "3e4", 1e2, 1e8, 0, 0, "1", "normal stiffness k_n / P_ext", 0},
+    {"contact", "kt_over_kn", K_DOUBLE, OFF(kt_over_kn), "0.5", 0, 1, 1, 0, "1", "tangential over normal stiffness", 0},
+    {"contact", "mu_p", K_DOUBLE, OFF(mu_p), "0.4", 0, 10, 0, 0, "1", "Coulomb friction between discs (0: frictionless, no tangential spring)", 0},
+    {"fluid", "phi0", K_DOUBLE, OFF(phi0), "0.76", 0, 1, 0, 1, "1", "typical packing fraction in the drag law", 0},
+    {"shear", "mode", K_MODE, OFF(mode), "oscillatory", 0, 0, 0, 0, "", "steady | oscillatory", 0},
+    {"shear", "J", K_DOUBLE, OFF(J), "2e-2", 0, 1, 1, 0, "1", "viscous number eta_f gdot / P_ext (oscillatory: peak value)", 0},
+    {"shear", "gamma0", K_DOUBLE, OFF(gamma0), "0.5", 0, 1e4, 1, 0, "1", "oscillation strain amplitude (oscillatory mode)", 0},
+    {"integrator", "scheme", K_SCHEME, OFF(scheme), "overdamped", 0, 0, 0, 0, "", "overdamped | lubrication", 0},
+    {"integrator", "dt_over_t0", K_DOUBLE, OFF(dt_over_t0), "0.1", 0, DT_OVER_T0_MAX, 1, 0, "1", "time step over t_0 = zeta/k_n (upper bound)", 0},
+    {"integrator", "skin", K_DOUBLE, OFF(skin), "0.05", 0, 2, 1, 0, "d", "Verlet-list skin", 0},
+    {"integrator", "stokes", K_DOUBLE, OFF(stokes), "0.01", 0, 0.4, 1, 0, "1", "lubrication scheme: Stokes number St = rho gdot_0 d^2/eta_f (sets the disc mass)", 0},
+    {"integrator", "lub_hmin", K_DOUBLE, OFF(lub_hmin), "1e-3", 0, 0.1, 1, 0, "d", "lubrication scheme: gaps below this use the resistance at this gap", 0},
+    {"integrator", "lub_hmax", K_DOUBLE, OFF(lub_hmax), "0.2", 0, 1, 1, 0, "d", "lubrication scheme: no lubrication beyond this gap (docs/lubrication.md)", 0},
+    {"run", "pre_strain", K_DOUBLE, OFF(pre_strain), "1", 0, INF, 0, 1, "1", "absolute strain sheared before measuring (run.equilibrate: at least this much)", 0},
+    {"run", "strain", K_DOUBLE, OFF(strain), "4", 0, INF, 1, 1, "1", "absolute strain measured (oscillatory: rounded up to whole periods)", 1},
+    {"run", "equilibrate", K_BOOL, OFF(equilibrate), "false", 0, 0, 0, 0, "", "pre-shear until the trailing window of run.strain passes shearcell-post's steady-state test, then measure that window (docs/model.md)", 0},
+    {"run", "pre_strain_max", K_DOUBLE, OFF(pre_strain_max), "100", 0, 1e6, 0, 0, "1", "run.equilibrate: absolute strain of pre-shear after which the last window is measured anyway (flagged not steady)", 0},
+    {"run", "samples_per_period", K_INT, OFF(samples_per_period), "60", 4, 1e6, 0, 0, "1", "samples per oscillation period", 0},
+    {"run", "sample_strain", K_DOUBLE, OFF(sample_strain), "0.01", 0, INF, 1, 1, "1", "absolute strain between samples (steady mode)", 0},
+    {"run", "pre_shear_compaction", K_BOOL, OFF(pre_shear_compaction), "true", 0, 0, 0, 0, "", "during pre-shear only, the fluid's y-velocity follows the walls affinely (fast equilibration; docs/model.md)", 0},
+    {"run", "progress_seconds", K_DOUBLE, OFF(progress_seconds), "10", 0, INF, 0, 1, "s", "wall seconds between progress lines (0: none)", 1},
+    {"measure", "bulk_margin", K_DOUBLE, OFF(bulk_margin), "5", 0, INF, 0, 1, "d", "layers excluded next to each wall", 0},
+    {"measure", "fabric_bins", K_INT, OFF(fabric_bins), "36", 1, 3600, 0, 0, "1", "contact-angle bins over [0, pi)", 0},
+    {"pressure", "step_factor", K_DOUBLE, OFF(pressure_step_factor), "1", 0.1, 10, 0, 0, "P_ext", "imposed wall pressure after the step, in units of the initial P_ext (1: no step; docs/model.md)", 0},
+    {"pressure", "step_strain", K_DOUBLE, OFF(pressure_step_strain), "0", 0, INF, 0, 1, "1", "absolute strain at which the pressure steps to step_factor (0: no step)", 0},
+    {"safety", "max_overlap", K_DOUBLE, OFF(max_overlap), "0.1", 0, 1, 1, 1, "d", "overlap that stops the run as numerical trouble", 0},
+    {"output", "dir", K_STRING, OFF(dir), "shearcell-out", 0, 0, 0, 0, "", "output directory (never overwritten without --force)", 1},
+    {"output", "snapshot_strain", K_DOUBLE, OFF(snapshot_strain), "0.5", 0, INF, 0, 1, "1", "absolute strain between HDF5 snapshots + XDMF (0: no snapshots)", 1},
+    {"output", "contacts", K_BOOL, OFF(contacts), "false", 0, 0, 0, 0, "", "snapshots also hold the contact network (pairs, forces, sliding)", 1},
+    {"output", "checkpoint_minutes", K_DOUBLE, OFF(checkpoint_minutes), "30", 0, INF, 0, 1, "min", "wall minutes between checkpoints (0: only at the end and on SIGTERM/SIGUSR1)", 1},
+    {"diagnostics", "all", K_BOOL, OFF(diag.all), "false", 0, 0, 0, 0, "", "turn every diagnostic below on (docs/diagnostics.md)", 0},
+    {"diagnostics", "structure", K_BOOL, OFF(diag.structure), "false", 0, 0, 0, 0, "", "S(k), S(|k|) and g(r) of the bulk at snapshots and phase-averaged (diagnostics.h5)", 0},
+    {"diagnostics", "hexatic", K_BOOL, OFF(diag.hexatic), "false", 0, 0, 0, 0, "", "psi_6 (global, local) and hexatic fraction per sample (timeseries.h5)", 0},
+    {"diagnostics", "reversibility", K_BOOL, OFF(diag.reversibility), "false", 0, 0, 0, 0, "", "oscillatory: stroboscopic MSD, return fraction, D2_min per period (diagnostics.h5)", 0},
+    {"diagnostics", "harmonics", K_BOOL, OFF(diag.harmonics), "false", 0, 0, 0, 0, "", "oscillatory: eta', eta'', I3/I1 of sigma and P per period, on the progress line and in diagnostics.h5", 0},
+    {"diagnostics", "sk_grid", K_DOUBLE, OFF(diag.sk_grid), "0.2", 0.01, 1, 0, 0, "d", "grid spacing of the S(k) density", 0},
+    {"diagnostics", "structure_phases", K_INT, OFF(diag.structure_phases), "4", 1, 1e6, 0, 0, "1", "oscillatory: phases per period of the phase-averaged S(k), g(r)", 0},
+    {"diagnostics", "structure_every", K_INT, OFF(diag.structure_every), "10", 1, 1e9, 0, 0, "1", "steady: samples between evaluations of the averaged S(k), g(r)", 0},
+    {"diagnostics", "gr_rmax", K_DOUBLE, OFF(diag.gr_rmax), "5", 0, 1e3, 1, 0, "d", "g(r) range", 0},
+    {"diagnostics", "gr_dr", K_DOUBLE, OFF(diag.gr_dr), "0.02", 0, 1, 1, 0, "d", "g(r) bin width", 0},
+    {"diagnostics", "hexatic_cutoff", K_DOUBLE, OFF(diag.hexatic_cutoff), "2", 0, 10, 1, 0, "d", "psi_6 neighbours: Gabriel neighbours closer than this", 0},
+    {"diagnostics", "hexatic_threshold", K_DOUBLE, OFF(diag.hexatic_threshold), "0.7", 0, 1, 0, 0, "1", "a disc is hexatic when |psi_6,local| exceeds this", 0},
+    {"diagnostics", "return_tolerance", K_DOUBLE, OFF(diag.return_tolerance), "0.05", 0, 1e3, 1, 0, "d", "stroboscopic displacement below which a disc returned", 0},
+    {"diagnostics", "d2min_cutoff", K_DOUBLE, OFF(diag.d2min_cutoff), "2.5", 0, 10, 1, 0, "d", "D2_min neighbours: centre distance below this at the reference", 0},
 };
 #define N_KEYS ((int)(sizeof KEYS / sizeof KEYS[0]))
 
@@ -380,6 +381,49 @@ void config_validate(const sc_config *c, int n_ranks, config_errors *errs)
                           (long long)ceil(need * c->length_x * config_phi_start(c) / mean_area));
 }
 
+/* Key k's value in c as the INI text writes it (doubles to 17 digits: exact). */
+static void key_value_text(const key_spec *k, const sc_config *c, char *value, size_t n)
+{
+    const char *base = (const char *)c + k->offset;
+    switch (k->type) {
+    case K_DOUBLE: snprintf(value, n, "%.17g", *(const double *)base); break;
+    case K_INT: snprintf(value, n, "%lld", (long long)*(const int64_t *)base); break;
+    case K_MODE: snprintf(value, n, "%s", *(const shear_mode *)base == SHEAR_STEADY ? "steady" : "oscillatory"); break;
+    case K_SCHEME: snprintf(value, n, "%s", *(const integrator_scheme *)base == SCHEME_OVERDAMPED ? "overdamped" : "lubrication"); break;
+    case K_STRING:
+    case K_PATH: snprintf(value, n, "%s", base); break;
+    case K_BOOL: snprintf(value, n, "%s", *(const int *)base ? "true" : "false"); break;
+    }
+}
+
+int config_first_difference(const sc_config *a, const sc_config *b, char *out, size_t n)
+{
+    for (int i = 0; i < N_KEYS; i++) {
+        const key_spec *k = &KEYS[i];
+        if (k->restart_may_change) continue;
+        char va[1100], vb[1100];
+        key_value_text(k, a, va, sizeof va);
+        key_value_text(k, b, vb, sizeof vb);
+        if (strcmp(va, vb)) {
+            snprintf(out, n, "%s.%s = %s vs %s = %s", k->section, k->name, va, k->name, vb);
+            return 1;
+        }
+    }
+    return 0;
+}
+
+int config_restart_may_set(const char *assignment)
+{
+    for (int i = 0; i < N_KEYS; i++) {
+        const key_spec *k = &KEYS[i];
+        size_t ls = strlen(k->section), ln = strlen(k->name);
+        if (!strncmp(assignment, k->section, ls) && assignment[ls] == '.' &&
+            !strncmp(assignment + ls + 1, k->name, ln) && assignment[ls + 1 + ln] == '=')
+            return k->restart_may_change;
+    }
+    return 0;
+}
+
 char *config_to_ini(const sc_config *c)
 {
     size_t cap = 8192, len = 0;
@@ -388,17 +432,8 @@ char *config_to_ini(const sc_config *c)
     out[0] = 0;
     for (int i = 0; i < N_KEYS; i++) {
         const key_spec *k = &KEYS[i];
-        const char *base = (const char *)c + k->offset;
         char value[1100];
-        switch (k->type) {
-        case K_DOUBLE: snprintf(value, sizeof value, "%.17g", *(const double *)base); break;
-        case K_INT: snprintf(value, sizeof value, "%lld", (long long)*(const int64_t *)base); break;
-        case K_MODE: snprintf(value, sizeof value, "%s", *(const shear_mode *)base == SHEAR_STEADY ? "steady" : "oscillatory"); break;
-        case K_SCHEME: snprintf(value, sizeof value, "%s", *(const integrator_scheme *)base == SCHEME_OVERDAMPED ? "overdamped" : "lubrication"); break;
-        case K_STRING:
-        case K_PATH: snprintf(value, sizeof value, "%s", base); break;
-        case K_BOOL: snprintf(value, sizeof value, "%s", *(const int *)base ? "true" : "false"); break;
-        }
+        key_value_text(k, c, value, sizeof value);
         char line[1300];
         int n = 0;
         if (strcmp(last_section, k->section)) {

@@ -145,13 +145,6 @@ static int same_file(const char *path, const char *dir)
     return stat(path, &a) == 0 && stat(ck, &b) == 0 && a.st_dev == b.st_dev && a.st_ino == b.st_ino;
 }
 
-/* Keys a restart may change: how far to run and what to write. */
-static int key_may_change_on_restart(const char *key)
-{
-    return !strncmp(key, "run.strain=", 11) || !strncmp(key, "run.progress_seconds=", 21) ||
-           !strncmp(key, "output.", 7);
-}
-
 /* First key (other than those a restart may change) whose value differs
  * between two configurations given as INI text; 0 when they agree. */
 static int config_differs(const char *ini_a, const char *ini_b, char *out, size_t n)
@@ -167,27 +160,7 @@ static int config_differs(const char *ini_a, const char *ini_b, char *out, size_
         config_errors_free(&errs);
         return 1;
     }
-    char *ta = config_to_ini(&a), *tb = config_to_ini(&b);
-    char section[64] = "";
-    int differs = 0;
-    char *sa = NULL, *sb = NULL;
-    for (char *la = strtok_r(ta, "\n", &sa), *lb = strtok_r(tb, "\n", &sb); la && lb && !differs;
-         la = strtok_r(NULL, "\n", &sa), lb = strtok_r(NULL, "\n", &sb)) {
-        if (la[0] == '[') {
-            snprintf(section, sizeof section, "%.*s", (int)strcspn(la + 1, "]"), la + 1);
-            continue;
-        }
-        char key[1400];
-        snprintf(key, sizeof key, "%s.%s", section, la);
-        char *eq = strstr(key, " = ");
-        if (eq) memmove(eq + 1, eq + 3, strlen(eq + 3) + 1), *eq = '=';
-        if (key_may_change_on_restart(key) || !strcmp(la, lb)) continue;
-        snprintf(out, n, "%s.%s vs %s", section, la, lb);
-        differs = 1;
-    }
-    free(ta);
-    free(tb);
-    return differs;
+    return config_first_difference(&a, &b, out, n);
 }
 
 int main(int argc, char **argv)
@@ -242,7 +215,7 @@ int main(int argc, char **argv)
         bad_args = 1;
     }
     for (int k = 0; restart_path && k < n_overrides; k++)
-        if (!key_may_change_on_restart(overrides[k])) {
+        if (!config_restart_may_set(overrides[k])) {
             if (root)
                 fprintf(stderr, "shearcell: --set '%s' cannot change on --restart: the checkpoint fixes the "
                                 "physics, scene and schedule (allowed: run.strain, run.progress_seconds, output.*)\n",

@@ -230,6 +230,37 @@ static double runaway_step(const sc_config *c)
     return fmax(0.5 * c->skin, RUNAWAY_STEP_MIN);
 }
 
+/* Names this rank's first fault (and the contacts' further ones) on stderr; the
+ * run stops on every rank with fault_text set.  n_all: faults on all ranks. */
+static void report_faults(simulation *s, const contact_result *cres, const integrate_result *ires,
+                          int escaped, int overflow, int64_t n_all)
+{
+    fault_type kind = FAULT_NONE;
+    long long gid = -1;
+    double value = 0;
+    if (cres->n_faults) {
+        kind = cres->fault_kind[0];
+        gid = (long long)cres->fault_gid[0];
+        value = cres->fault_value[0];
+    } else if (ires->n_faults) {
+        kind = ires->fault_kind;
+        gid = ires->fault_gid;
+    } else if (escaped) {
+        kind = FAULT_STRIP_JUMP;
+    } else if (overflow) {
+        kind = FAULT_FIXED_OVERFLOW;
+    }
+    if (kind)
+        fprintf(stderr, "shearcell: numerical trouble on rank %d: %s (disc %lld, value %.6g); "
+                        "%lld fault(s) on this rank\n",
+                par_rank(), fault_name(kind), gid, value,
+                (long long)(cres->n_faults + ires->n_faults + escaped + overflow));
+    for (int k = 1; k < (cres->n_faults < CONTACT_MAX_FAULTS ? cres->n_faults : CONTACT_MAX_FAULTS); k++)
+        fprintf(stderr, "shearcell:   also disc %lld: %s (%.6g)\n", (long long)cres->fault_gid[k],
+                fault_name(cres->fault_kind[k]), cres->fault_value[k]);
+    snprintf(s->fault_text, sizeof s->fault_text, "%lld fault(s) in all ranks", (long long)n_all);
+}
+
 int sim_step(simulation *s, const step_controls *ctl)
 {
     disc_arrays *d = &s->d;
@@ -319,68 +350,14 @@ int sim_step(simulation *s, const step_controls *ctl)
     for (int k = 0; k < 4; k++) s->wall_force[k] = fixed_to_double(sums[k]);
 
     if (sums[4] > 0) {
-        /* each rank names its own offending discs; all ranks stop together */
-        fault_type kind = FAULT_NONE;
-        long long gid = -1;
-        double value = 0;
-        if (cres.n_faults) {
-            kind = cres.fault_kind[0];
-            gid = (long long)cres.fault_gid[0];
-            value = cres.fault_value[0];
-        } else if (ires.n_faults) {
-            kind = ires.fault_kind;
-            gid = ires.fault_gid;
-        } else if (escaped) {
-            kind = FAULT_STRIP_JUMP;
-        } else if (overflow) {
-            kind = FAULT_FIXED_OVERFLOW;
-        }
-        if (kind)
-            fprintf(stderr, "shearcell: numerical trouble on rank %d: %s (disc %lld, value %.6g); "
-                            "%lld fault(s) on this rank\n",
-                    par_rank(), fault_name(kind), gid, value,
-                    (long long)(cres.n_faults + ires.n_faults + escaped + overflow));
-        for (int k = 1; k < (cres.n_faults < CONTACT_MAX_FAULTS ? cres.n_faults : CONTACT_MAX_FAULTS); k++)
-            fprintf(stderr, "shearcell:   also disc %lld: %s (%.6g)\n", (long long)cres.fault_gid[k],
-                    fault_name(cres.fault_kind[k]), cres.fault_value[k]);
-        snprintf(s->fault_text, sizeof s->fault_text, "%lld fault(s) in all ranks",
-                 (long long)sums[4]);
+        report_faults(s, &cres, &ires, escaped, overflow, sums[4]);
         return EXIT_NUMERICAL;
     }
 
-    /* walls: imposed shear rate, then pressure (or prescribed) in y */
-    const double vx_prev[2] = {wl->vx[0], wl->vx[1]}, vy_prev[2] = {wl->vy[0], wl->vy[1]};
-    wl->vx[WALL_BOTTOM] = -0.5 * ctl->gdot * H;
-    wl->vx[WALL_TOP] = 0.5 * ctl->gdot * H;
-    if (ctl->walls_follow_pressure) {
-        const double load = s->p_ext * s->length_x; /* P_ext L_x */
-        wl->vy[WALL_BOTTOM] = (s->wall_force[1] + load) / wl->zeta_w[WALL_BOTTOM];
-        wl->vy[WALL_TOP] = (s->wall_force[3] - load) / wl->zeta_w[WALL_TOP];
-    } else {
-        wl->vy[WALL_BOTTOM] = ctl->wall_vy[0];
-        wl->vy[WALL_TOP] = ctl->wall_vy[1];
-    }
-    for (int w = 0; w < 2; w++) {
-        wl->y[w] += wl->vy[w] * s->sched.dt;
-        wl->X[w] += wl->vx[w] * s->sched.dt;
-    }
-
-    /* Rebuild when a pair from outside the lists could have come into range:
-     * two departures from the affine map (measured against walls moved at
-     * their previous velocity: the 3 step_w margin covers the change of wall
-     * velocity in this step) plus the affine strain g across the widest
-     * listed separation must stay below the skin; and before a disc can
-     * leave its strip by more than half a strip (it must migrate to a
-     * neighbour). */
-    double step_w = 0;
-    for (int w = 0; w < 2; w++)
-        step_w = fmax(step_w, hypot(wl->vx[w] - vx_prev[w], wl->vy[w] - vy_prev[w]) * s->sched.dt);
-    const double hb = wl->y_build[1] - wl->y_build[0];
-    const double g = hypot(wl->X[1] - wl->X_build[1] - (wl->X[0] - wl->X_build[0]),
-                           wl->y[1] - wl->y_build[1] - (wl->y[0] - wl->y_build[0])) / hb;
-    const double strip = s->length_x / par_size();
-    if (2.0 * (moved[1] + 3.0 * step_w) + g * s->halo_width >= s->cfg.skin ||
-        (par_size() > 1 && moved[0] >= 0.5 * strip))
+    const double step_w = walls_advance(wl, ctl->gdot, H, s->wall_force, s->p_ext * s->length_x,
+                                        ctl->walls_follow_pressure, ctl->wall_vy, s->sched.dt);
+    if (neighbor_rebuild_due(moved[1], step_w, walls_strain_since_build(wl), s->halo_width, s->cfg.skin,
+                             moved[0], s->length_x / par_size(), par_size()))
         s->need_rebuild = 1;
     s->max_overlap = moved[2];
     if (moved[2] > s->max_overlap_run) s->max_overlap_run = moved[2];

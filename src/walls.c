@@ -44,6 +44,35 @@ void walls_free(walls *wl)
     memset(wl, 0, sizeof *wl);
 }
 
+double walls_advance(walls *wl, double gdot, double H, const double wall_force[4], double load,
+                     int follow_pressure, const double prescribed_vy[2], double dt)
+{
+    const double vx_prev[2] = {wl->vx[0], wl->vx[1]}, vy_prev[2] = {wl->vy[0], wl->vy[1]};
+    wl->vx[WALL_BOTTOM] = -0.5 * gdot * H;
+    wl->vx[WALL_TOP] = 0.5 * gdot * H;
+    if (follow_pressure) {
+        wl->vy[WALL_BOTTOM] = (wall_force[1] + load) / wl->zeta_w[WALL_BOTTOM];
+        wl->vy[WALL_TOP] = (wall_force[3] - load) / wl->zeta_w[WALL_TOP];
+    } else {
+        wl->vy[WALL_BOTTOM] = prescribed_vy[0];
+        wl->vy[WALL_TOP] = prescribed_vy[1];
+    }
+    for (int w = 0; w < 2; w++) {
+        wl->y[w] += wl->vy[w] * dt;
+        wl->X[w] += wl->vx[w] * dt;
+    }
+    double step_w = 0;
+    for (int w = 0; w < 2; w++) step_w = fmax(step_w, hypot(wl->vx[w] - vx_prev[w], wl->vy[w] - vy_prev[w]) * dt);
+    return step_w;
+}
+
+double walls_strain_since_build(const walls *wl)
+{
+    const double hb = wl->y_build[1] - wl->y_build[0];
+    return hypot(wl->X[1] - wl->X_build[1] - (wl->X[0] - wl->X_build[0]),
+                 wl->y[1] - wl->y_build[1] - (wl->y[0] - wl->y_build[0])) / hb;
+}
+
 double walls_disc_x(const walls *wl, int wall, int k)
 {
     return periodic_wrap(wl->x0[wall][k] + wl->X[wall], wl->length_x);

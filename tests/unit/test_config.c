@@ -209,6 +209,31 @@ static void test_ini_round_trip(void **state)
     config_errors_free(&e);
 }
 
+/* The key table's restart column and the comparison that walks the table:
+ * what a restart may set, and the first other key that differs, by name. */
+static void test_restart_keys_and_differences(void **state)
+{
+    (void)state;
+    assert_true(config_restart_may_set("run.strain=20"));
+    assert_true(config_restart_may_set("run.progress_seconds=0"));
+    assert_true(config_restart_may_set("output.dir=elsewhere"));
+    assert_false(config_restart_may_set("contact.mu_p=0"));
+    assert_false(config_restart_may_set("run.pre_strain=3"));
+    assert_false(config_restart_may_set("run.strainx=3")); /* a prefix is not the key */
+    assert_false(config_restart_may_set("no.such=1"));
+    sc_config a, b;
+    config_set_defaults(&a);
+    config_set_defaults(&b);
+    char why[256] = "";
+    assert_int_equal(config_first_difference(&a, &b, why, sizeof why), 0);
+    b.strain = a.strain + 5; /* a restart may change it */
+    snprintf(b.dir, sizeof b.dir, "%s", "elsewhere");
+    assert_int_equal(config_first_difference(&a, &b, why, sizeof why), 0);
+    b.mu_p = 0.25;
+    assert_int_equal(config_first_difference(&a, &b, why, sizeof why), 1);
+    assert_string_equal(why, "contact.mu_p = 0.40000000000000002 vs mu_p = 0.25");
+}
+
 int main(int argc, char **argv)
 {
     ts_mpi_init(&argc, &argv);
@@ -217,6 +242,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_all_errors_together),
         cmocka_unit_test(test_overrides),
         cmocka_unit_test(test_ini_round_trip),
+        cmocka_unit_test(test_restart_keys_and_differences),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     par_finalize();
