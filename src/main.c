@@ -250,6 +250,11 @@ int main(int argc, char **argv)
             if (root) fprintf(stderr, "shearcell: %s\n", bad ? msg : "the checkpoint could not be read on every rank");
             finish(EXIT_USAGE);
         }
+        if (root && ckpt.code_revision && strcmp(ckpt.code_revision, shearcell_revision()))
+            fprintf(stderr, "shearcell: note: checkpoint '%s' was written by code revision %s, this is revision %s: "
+                            "the continuation is bitwise the uninterrupted run only if both revisions give the same "
+                            "bits (tests/bitwise/compare_builds.sh)\n",
+                    restart_path, ckpt.code_revision, shearcell_revision());
         if (config_path) {
             int differs = config_differs(text, ckpt.config_ini, msg, sizeof msg);
             par_bcast_int(&differs);

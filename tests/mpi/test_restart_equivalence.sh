@@ -22,6 +22,7 @@ for pair in 2:2 2:1 1:3; do
     run "$a" "$TMP/half$a$b" 0.04
     restart "$b" "$TMP/half$a$b/checkpoint.h5" 0.08
     grep -q "restarting from" "$TMP/half$a$b/checkpoint.h5.log" || fail "no restart message"
+    grep -q "written by code revision" "$TMP/half$a$b/checkpoint.h5.log" && fail "a restart by the same revision notes another revision"
     "$PY" "$ROOT/tests/mpi/h5_equal.py" "$TMP/full/timeseries.h5" "$TMP/half$a$b/timeseries.h5" --min-rows 20 \
         || fail "time series of the restarted run ($a -> $b ranks) differs"
     "$PY" - "$TMP/full" "$TMP/half$a$b" <<'PYEOF' || fail "snapshots of the restarted run ($a -> $b ranks) differ"

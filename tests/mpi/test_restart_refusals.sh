@@ -50,4 +50,9 @@ grep -q "another configuration" "$TMP/r-ts.log" || { cat "$TMP/r-ts.log"; fail "
 # keys that fix the physics cannot change on restart
 expect_rc 2 "$TMP/r-key.log" "${MPIRUN[@]}" -np 2 "$BIN" --restart "$good" --set contact.mu_p=0.2
 grep -q "cannot change on --restart" "$TMP/r-key.log" || fail "forbidden key message"
-echo "refusals: truncated, corrupt, other version, non-finite, wrong shape, other configuration, forbidden keys"
+# a checkpoint of another code revision is accepted, and the restart says so
+cp -r "$TMP/k9" "$TMP/rev" && cp "$good" "$TMP/rev/checkpoint.h5"
+"$PY" -c "import h5py, numpy as np, sys; h5py.File(sys.argv[1], 'r+').attrs.create('code_revision', np.bytes_('0000000'))" "$TMP/rev/checkpoint.h5"
+expect_rc 0 "$TMP/r-rev.log" "$BIN" --restart "$TMP/rev/checkpoint.h5" --set output.dir="$TMP/rev" --set run.strain=0.03
+grep -q "written by code revision 0000000, this is revision" "$TMP/r-rev.log" || { cat "$TMP/r-rev.log"; fail "no note of the other revision"; }
+echo "refusals: truncated, corrupt, other version, non-finite, wrong shape, other configuration, forbidden keys; another revision noted"
