@@ -30,6 +30,7 @@ import sys
 
 COLUMNS = ["claim", "where", "what it says", "command", "commit", "date", "sources", "kind"]
 KINDS = ("bits", "code")
+HASH = re.compile(r"`?([0-9a-fA-F]{7,40})\b")  # a cell that starts with a commit hash
 
 
 def git(root, *args, check=True):
@@ -45,57 +46,54 @@ def cells(line):
     return [c.strip("`").strip() for c in parts]
 
 
-def same_bits_commits(path, root, problems):
-    """Full hashes of the commits listed under '## Same-bits commits'."""
-    out, in_section = set(), False
+def table_rows(path, heading):
+    """(line number, cells) of every table row under the '## heading' section."""
+    in_section = False
     with open(path, encoding="utf-8") as f:
         for n, line in enumerate(f, 1):
             if line.startswith("## "):
-                in_section = line.strip() == "## Same-bits commits"
-                continue
-            if not in_section or not line.lstrip().startswith("|"):
-                continue
-            c = cells(line)
-            m = re.match(r"`?([0-9a-fA-F]{7,40})\b", c[0]) if c else None
-            if not m:
-                continue  # header, separator
-            r = git(root, "rev-parse", "--verify", "--quiet", m.group(1) + "^{commit}", check=False)
-            if r.returncode:
-                problems.append(f"{path}:{n}: same-bits commit {m.group(1)!r} does not exist")
-            else:
-                out.add(r.stdout.strip())
+                in_section = line.strip() == "## " + heading
+            elif in_section and line.lstrip().startswith("|"):
+                yield n, cells(line)
+
+
+def same_bits_commits(path, root, problems):
+    """Full hashes of the commits listed under '## Same-bits commits'."""
+    out = set()
+    for n, c in table_rows(path, "Same-bits commits"):
+        m = HASH.match(c[0]) if c else None
+        if not m:
+            continue  # header, separator
+        r = git(root, "rev-parse", "--verify", "--quiet", m.group(1) + "^{commit}", check=False)
+        if r.returncode:
+            problems.append(f"{path}:{n}: same-bits commit {m.group(1)!r} does not exist")
+        else:
+            out.add(r.stdout.strip())
     return out
 
 
 def parse(path):
     """Rows of the table under '## Claims': a list of dicts, and the problems found."""
-    rows, problems, in_section, header = [], [], False, None
-    with open(path, encoding="utf-8") as f:
-        for n, line in enumerate(f, 1):
-            if line.startswith("## "):
-                in_section = line.strip() == "## Claims"
-                continue
-            if not in_section or not line.lstrip().startswith("|"):
-                continue
-            c = cells(line)
-            if header is None:
-                header = [h.lower() for h in c]
-                if header != COLUMNS:
-                    problems.append(f"{path}:{n}: header {header}, expected {COLUMNS}")
-                    return rows, problems
-                continue
-            if all(re.fullmatch(r":?-+:?", x) for x in c):
-                continue  # the separator row
-            if len(c) != len(COLUMNS):
-                problems.append(f"{path}:{n}: {len(c)} cells, expected {len(COLUMNS)}")
-                continue
-            row = dict(zip(COLUMNS, c))
-            # the commit cell: a hash, then optional words ("(text)": the doc names no commit,
-            # this is the commit of its text; "(newest of ...)": measured over several)
-            m = re.match(r"`?([0-9a-fA-F]{7,40})\b", row["commit"])
-            row["commit"] = m.group(1) if m else row["commit"]
-            row["line"] = n
-            rows.append(row)
+    rows, problems, header = [], [], None
+    for n, c in table_rows(path, "Claims"):
+        if header is None:
+            header = [h.lower() for h in c]
+            if header != COLUMNS:
+                problems.append(f"{path}:{n}: header {header}, expected {COLUMNS}")
+                return rows, problems
+            continue
+        if all(re.fullmatch(r":?-+:?", x) for x in c):
+            continue  # the separator row
+        if len(c) != len(COLUMNS):
+            problems.append(f"{path}:{n}: {len(c)} cells, expected {len(COLUMNS)}")
+            continue
+        row = dict(zip(COLUMNS, c))
+        # the commit cell: a hash, then optional words ("(text)": the doc names no commit,
+        # this is the commit of its text; "(newest of ...)": measured over several)
+        m = HASH.match(row["commit"])
+        row["commit"] = m.group(1) if m else row["commit"]
+        row["line"] = n
+        rows.append(row)
     if header is None:
         problems.append(f"{path}: no table under '## Claims'")
     return rows, problems

@@ -39,7 +39,7 @@ def repo(tmp_path):
     (tmp_path / "src" / "a.c").write_text("int a;\n")
     (tmp_path / "tests" / "t.sh").write_text("true\n")
     (tmp_path / "docs" / "perf.md").write_text("fast\n")
-    (tmp_path / "docs" / "evidence.md").write_text("placeholder\n")
+    (tmp_path / "docs" / "evidence.md").write_text("# Evidence\n")  # each test writes its table
     sh(tmp_path, "add", "-A")
     sh(tmp_path, "commit", "-qm", "one")
     return tmp_path
