@@ -24,7 +24,7 @@ TEST_BIN := $(UNIT_BIN) $(MPI_BIN)
 LAUNCHERS := bin/shearcell-post bin/shearcell-sweep
 
 .PHONY: all deps run test test-bin test-unit test-mpi test-python bench clean
-all: bin/shearcell $(LAUNCHERS)
+all: bin/shearcell $(LAUNCHERS) post/shearcell_post/schema.json
 
 # everything make test runs: the binary, the launchers, the C unit tests and MPI drivers
 test-bin: all $(TEST_BIN)
@@ -36,14 +36,19 @@ $(BUILD)/obj/%.o: src/%.c $(wildcard include/*.h) | $(BUILD)/obj
 	$(CC) $(CFLAGS) $(PKG_CFLAGS) -c $< -o $@
 
 # only the provenance file sees the revision, so a commit does not rebuild everything
-$(BUILD)/obj/timeseries_io.o: CFLAGS += -DSHEARCELL_REVISION='"$(REVISION)"'
-$(BUILD)/obj/timeseries_io.o: $(BUILD)/revision.stamp
+$(BUILD)/obj/version.o: CFLAGS += -DSHEARCELL_REVISION='"$(REVISION)"'
+$(BUILD)/obj/version.o: $(BUILD)/revision.stamp
 $(BUILD)/revision.stamp: FORCE | $(BUILD)/obj
 	@echo '$(REVISION)' | cmp -s - $@ || echo '$(REVISION)' > $@
 FORCE:
 
 $(BUILD)/libshearcell.a: $(LIB_OBJ)
 	ar rcs $@ $^
+
+# the HDF5 schema for the Python reader, from the C tables (h5_schema.h); committed so
+# that the tools work without a build; rewritten only when it changes
+post/shearcell_post/schema.json: bin/shearcell
+	@bin/shearcell --print-schema > $@.tmp && { cmp -s $@.tmp $@ && rm $@.tmp || mv $@.tmp $@; }
 
 bin/shearcell: $(BUILD)/obj/main.o $(BUILD)/libshearcell.a | bin
 	$(CC) $(CFLAGS) -o $@ $^ $(PKG_LIBS)

@@ -12,8 +12,6 @@
 #include "sim.h"
 #include "snapshot_io.h"
 
-#define CHECKPOINT_SCHEMA "shearcell-checkpoint"
-#define CHECKPOINT_SCHEMA_VERSION 1
 #define CHECKPOINT_NAME "checkpoint.h5"
 
 /* Collective: writes DIR/checkpoint.h5 for the state after s->step steps
@@ -24,6 +22,7 @@ int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snaps
 
 typedef struct {
     hid_t file; /* open after checkpoint_read: the discs and springs stay in it */
+    int version; /* schema_version of the file (1 or 2: h5_schema.c) */
     char *config_ini, *code_revision;
     int64_t step, n_rows, n_discs, n_hist;
     double strain; /* absolute strain of the saved state */

@@ -102,7 +102,6 @@ double config_interaction_range(const sc_config *c); /* max a_i + a_j */
 double config_halo_width(const sc_config *c);    /* range + skin */
 double config_phi_start(const sc_config *c);
 
-#define SHEARCELL_VERSION "0.1.0"
 #define DT_OVER_T0_MAX 0.3
 
 #endif

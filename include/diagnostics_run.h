@@ -13,8 +13,6 @@
 #include "timeseries_io.h"
 
 #define DIAGNOSTICS_FILE "diagnostics.h5"
-#define DIAGNOSTICS_SCHEMA "shearcell-diagnostics"
-#define DIAGNOSTICS_SCHEMA_VERSION 1
 
 typedef struct diag_run diag_run;
 

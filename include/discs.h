@@ -23,7 +23,9 @@
  * The struct, growth, copy, free, the memory count and the halo's packing
  * are generated from this list, so a new per-disc quantity is one line here
  * plus its physics (docs/architecture.md, "Adding a per-disc field").
- * Checkpoints and snapshots name the fields they store (docs/hdf5-schema.md). */
+ * The files store the state in their own layout, DISC_DATASETS of h5_schema.h
+ * (position = (x, y), diameter = 2 rad, ...), filled in snapshot_io.c and
+ * checkpoint_io.c. */
 #define DISC_MIGRATES 1
 #define DISC_GHOSTED 2
 #define DISC_REFRESHED 4
@@ -68,6 +70,8 @@ void discs_reserve(disc_arrays *d, int n);
 static inline int discs_n_local(const disc_arrays *d) { return d->n_owned + d->n_ghost + d->n_wall; }
 /* Copies local entry src to dst (all per-disc fields). */
 void discs_copy(disc_arrays *d, int dst, int src);
+/* Copies the fields that carry `flag` (e.g. DISC_GHOSTED: a ghost of src). */
+void discs_copy_fields(disc_arrays *d, int dst, int src, int flag);
 /* Entry k set to zero in every field (wall_index -1: not a wall image). */
 void discs_clear_entry(disc_arrays *d, int k);
 /* Appends the fields of entry i that carry `flag` to buffer b (packed bytes). */

@@ -7,7 +7,8 @@
  * each rank writes its rows of every dataset at the offset given by an
  * exclusive scan of the row counts, one collective hyperslab write per
  * dataset and round (MPI-IO driver).  The file therefore does not depend
- * on the number of ranks, and no rank holds more than a round of records.  Every dataset carries `units` and `description`, and a
+ * on the number of ranks, and no rank holds more than a round of records.
+ * Every dataset carries `units` and `description`, and a
  * `checksum` attribute (order-free, see h5_checksum) that readers verify.
  * Files are written under a temporary name and renamed when complete. */
 #ifndef SHEARCELL_H5_PAR_H
@@ -16,6 +17,9 @@
 #include <hdf5.h>
 #include <stddef.h>
 #include <stdint.h>
+
+#include "h5_schema.h"
+#include "h5_util.h"
 
 /* Sends every fixed-size record (its first int64 is the key, a global id in
  * [key_lo, key_hi)) to the rank writing that key's block of the range, sorts
@@ -50,33 +54,38 @@ int64_t h5par_redistribute_rows(const void *records, int64_t n, size_t rec_size,
 hid_t h5par_create(const char *path);
 hid_t h5par_group(hid_t file, const char *name);
 
-/* Collective write of a dataset of n_global rows of n_cols (0: 1-D) values;
- * this rank's n_local rows start at row `offset`.  mem_type is the native
- * type of data, file_type the little-endian file type.  Adds the units,
- * description and checksum attributes.  Returns 0 or -1 (on every rank). */
-int h5par_write(hid_t loc, const char *name, hid_t file_type, hid_t mem_type, int64_t n_global,
-                int n_cols, int64_t offset, int64_t n_local, const void *data, const char *units,
-                const char *description);
-
-/* The same dataset written in several collective calls (rounds), each rank
- * writing n_local rows at `offset` in each (n_local may be 0); the checksum
- * is summed over the calls and stored, with units and description, by
- * h5par_dataset_close (0 or -1 on every rank). */
+/* A dataset of column c (h5_schema.h: leaf name, type, columns, units,
+ * description) with n_global rows, written in one or more collective calls
+ * (rounds), each rank writing n_local rows at `offset` in each (n_local may
+ * be 0); the checksum is summed over the calls and stored, with units and
+ * description, by h5par_dataset_close (0 or -1 on every rank). */
 typedef struct {
+    const h5_column *c;
     hid_t ds, fspace;
     int rank, cols;
     int64_t n_global, checksum;
     int bad;
 } h5par_dataset;
-int h5par_dataset_create(h5par_dataset *w, hid_t loc, const char *name, hid_t file_type, int64_t n_global,
-                         int n_cols);
-void h5par_dataset_write(h5par_dataset *w, hid_t mem_type, int64_t offset, int64_t n_local, const void *data);
-int h5par_dataset_close(h5par_dataset *w, const char *units, const char *description);
+int h5par_dataset_create(h5par_dataset *w, hid_t loc, const h5_column *c, int64_t n_global);
+void h5par_dataset_write(h5par_dataset *w, int64_t offset, int64_t n_local, const void *data);
+int h5par_dataset_close(h5par_dataset *w);
+/* The three in one call: a dataset written at once. */
+int h5par_write(hid_t loc, const h5_column *c, int64_t n_global, int64_t offset, int64_t n_local, const void *data);
 
-/* Attributes: called with the same values on every rank (collective metadata). */
-void h5_attr_string(hid_t obj, const char *name, const char *value);
-void h5_attr_double(hid_t obj, const char *name, double v);
-void h5_attr_int(hid_t obj, const char *name, long long v);
+/* THE BOUNDED-ROUNDS WRITER.  A table of records (row records of
+ * h5_schema.h: each column's values at its offset, H5_I8 values as int64)
+ * written under loc, one dataset per column of `columns` held by file kind
+ * `kind`.  Round r covers keys [lo, hi) of n_keys: fill() puts this rank's
+ * records of the round into *records (grown with h5par_reserve) and returns
+ * their count; they are redistributed and sorted by their first n_sort
+ * int64 fields, and each dataset gets one collective hyperslab write.
+ * n_rows < 0: the rows are the keys (one record per key, row = key), else
+ * the table has n_rows rows in key order.  0 or -1 on every rank. */
+typedef int64_t (*h5par_fill_fn)(void *ctx, int r, int64_t lo, int64_t hi, void **records, int64_t *cap);
+int h5par_write_rounds(hid_t loc, const h5_column *columns, int n_columns, h5_file_kind kind, size_t rec_size,
+                       int64_t n_keys, int64_t n_rows, int n_sort, h5par_fill_fn fill, void *ctx);
+/* Room for n records of rec_size in *buf (capacity *cap records). */
+void *h5par_reserve(void **buf, int64_t *cap, int64_t n, size_t rec_size);
 
 /* Order-free checksum of n elements of elem_size (<= 8) bytes whose first
  * has global index first_index: the sum of the high 32 bits of a 64-bit mix

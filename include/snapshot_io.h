@@ -8,8 +8,6 @@
 
 #include "sim.h"
 
-#define SNAPSHOT_SCHEMA "shearcell-snapshot"
-#define SNAPSHOT_SCHEMA_VERSION 1
 #define SNAPSHOT_XDMF_NAME "snapshots.xdmf"
 
 /* The snapshots written so far (for the XDMF collection; kept in the checkpoint). */

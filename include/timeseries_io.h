@@ -7,19 +7,20 @@
 #include <stdint.h>
 
 #include "config.h"
+#include "h5_schema.h"
 #include "shear.h"
 
-#define TIMESERIES_SCHEMA "shearcell-timeseries"
-#define TIMESERIES_SCHEMA_VERSION 1
 #define TIMESERIES_BLOCK 64 /* rows buffered between writes */
 
+/* One sample: a member per scalar column (TIMESERIES_SCALARS, h5_schema.h),
+ * the measuring flag and the fabric rows (n_fabric_bins each). */
+#define TIMESERIES_MEMBER(name, units, what) double name;
 typedef struct {
-    double time, gamma, gdot, strain_abs;
+    TIMESERIES_SCALARS(TIMESERIES_MEMBER)
     int measuring;
-    double sxx, sxy, syx, syy, P, phi, Z, Z_s, n_bulk, H;
-    double wall[4];
     const double *fabric_count, *fabric_fn, *fabric_ft;
 } timeseries_row;
+#undef TIMESERIES_MEMBER
 
 typedef struct timeseries_writer timeseries_writer;
 
@@ -53,14 +54,11 @@ char *timeseries_read_config(const char *path);
  * after create/open_append and before the next append: a reopened file
  * keeps an existing column's rows up to the checkpoint, a new column gets
  * NaN for the rows already written.  Returns the column index or -1. */
-int timeseries_add_column(timeseries_writer *w, const char *name, const char *units,
-                          const char *description);
+int timeseries_add_column(timeseries_writer *w, const char *name); /* a column of the schema */
 /* Value of an added column for the next appended row (NaN when not set). */
 void timeseries_set_column(timeseries_writer *w, int col, double v);
 int timeseries_append(timeseries_writer *w, const timeseries_row *row);
 int timeseries_flush(timeseries_writer *w);
 int timeseries_close(timeseries_writer *w);
-
-const char *shearcell_revision(void);
 
 #endif

@@ -13,6 +13,8 @@
 #include "diagnostics.h"
 #include "error.h"
 #include "geometry.h"
+#include "h5_schema.h"
+#include "h5_util.h"
 #include "parallel.h"
 
 typedef struct {
@@ -20,31 +22,10 @@ typedef struct {
     double x, y, rad;
 } diag_record;
 
-/* growing datasets of /periods */
-enum {
-    PD_PERIOD, PD_SAMPLE, PD_TIME, PD_MEASURING, PD_ETA1, PD_ETA2, PD_SIG_I3I1, PD_P_MEAN, PD_P_I3I1,
-    PD_MSD, PD_RETURN, PD_TRACKED, PD_D2MEAN, PD_D2MAX, PD_SIG_C1, PD_SIG_C3, PD_P_C1, PD_P_C3, PD_COUNT
-};
-static const struct { const char *name, *units, *desc; int cols; } PD[PD_COUNT] = {
-    {"period", "1", "period index p (samples p spp .. (p+1) spp - 1 since shear start)", 0},
-    {"sample", "1", "time-series row of the period's last sample (where the strobe is taken)", 0},
-    {"time_start", "eta_f/P_ext", "time of the period's first sample", 0},
-    {"measuring", "1", "1 when the whole period lies after pre-shear", 0},
-    {"eta_prime", "eta_f", "sum(sigma gdot)/sum(gdot^2) over the period's samples", 0},
-    {"eta_dprime", "eta_f", "(1/w) sum(sigma gamma)/sum(gamma^2) over the period's samples", 0},
-    {"sigma_I3_I1", "1", "|c3|/|c1| of sigma_xy over the period", 0},
-    {"P_mean", "P_ext", "mean bulk P over the period", 0},
-    {"P_I3_I1", "1", "|c3|/|c1| of P over the period", 0},
-    {"msd", "d^2", "stroboscopic mean-squared non-affine displacement over the period", 0},
-    {"return_fraction", "1", "fraction of tracked discs displaced less than return_tolerance", 0},
-    {"n_tracked", "1", "discs tracked (centre in the bulk at the period start)", 0},
-    {"d2min_mean", "d^2", "mean Falk-Langer D2_min per neighbour over the period", 0},
-    {"d2min_max", "d^2", "largest D2_min per neighbour", 0},
-    {"sigma_c1", "P_ext", "(re, im) of (2/spp) FFT(sigma_xy)[1] over the period", 2},
-    {"sigma_c3", "P_ext", "(re, im) of (2/spp) FFT(sigma_xy)[3]", 2},
-    {"P_c1", "P_ext", "(re, im) of (2/spp) FFT(P)[1]", 2},
-    {"P_c3", "P_ext", "(re, im) of (2/spp) FFT(P)[3]", 2},
-};
+/* /periods: PERIOD_COLUMNS (h5_schema.h), one growing dataset each */
+#define PERIOD_CHUNK_ROWS 64
+
+static const h5_column *dg_column(const char *name) { return h5_schema_column(H5_DIAGNOSTICS, name); }
 
 struct diag_run {
     sc_diag_config c;
@@ -73,44 +54,10 @@ struct diag_run {
     int failed;
 };
 
-static void attr_string(hid_t obj, const char *name, const char *value)
+/* A fixed dataset of the schema's /structure (replaced if it exists). */
+static int write_fixed(hid_t loc, const char *schema_name, int rank, const hsize_t *dims, const double *data)
 {
-    hid_t t = H5Tcopy(H5T_C_S1);
-    H5Tset_size(t, strlen(value) + 1);
-    hid_t sp = H5Screate(H5S_SCALAR);
-    if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
-    hid_t a = H5Acreate2(obj, name, t, sp, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, t, value);
-    H5Aclose(a);
-    H5Sclose(sp);
-    H5Tclose(t);
-}
-
-static void attr_double(hid_t obj, const char *name, double v)
-{
-    hid_t sp = H5Screate(H5S_SCALAR);
-    if (H5Aexists(obj, name) > 0) H5Adelete(obj, name);
-    hid_t a = H5Acreate2(obj, name, H5T_NATIVE_DOUBLE, sp, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
-    H5Aclose(a);
-    H5Sclose(sp);
-}
-
-/* A fixed dataset (replaced if it exists); returns 0 or -1. */
-static int write_fixed(hid_t loc, const char *name, int rank, const hsize_t *dims, const double *data,
-                       const char *units, const char *desc)
-{
-    if (H5Lexists(loc, name, H5P_DEFAULT) > 0) H5Ldelete(loc, name, H5P_DEFAULT);
-    hid_t sp = H5Screate_simple(rank, dims, NULL);
-    hid_t ds = H5Dcreate2(loc, name, H5T_IEEE_F64LE, sp, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-    int rc = ds < 0 || H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, data) < 0 ? -1 : 0;
-    if (ds >= 0) {
-        attr_string(ds, "units", units);
-        attr_string(ds, "description", desc);
-        H5Dclose(ds);
-    }
-    H5Sclose(sp);
-    return rc;
+    return h5_write_fixed(loc, dg_column(schema_name), rank, dims, data);
 }
 
 /* Gathers the flowing discs with lo <= y <= hi on rank 0, sorted by gid. */
@@ -158,20 +105,13 @@ static int enabled(int all, int one) { return all || one; }
 static hid_t open_periods(diag_run *dg, hid_t g, int reopen, int64_t m_first)
 {
     for (int k = 0; k < PD_COUNT; k++) {
-        int cols = PD[k].cols, rank = cols ? 2 : 1;
-        if (reopen && H5Lexists(g, PD[k].name, H5P_DEFAULT) > 0) {
-            dg->periods[k] = H5Dopen2(g, PD[k].name, H5P_DEFAULT);
+        const char *leaf = h5_column_leaf(&PERIOD_COLUMNS[k]);
+        if (reopen && H5Lexists(g, leaf, H5P_DEFAULT) > 0) {
+            dg->periods[k] = H5Dopen2(g, leaf, H5P_DEFAULT);
             continue;
         }
-        hsize_t dims[2] = {0, (hsize_t)cols}, maxd[2] = {H5S_UNLIMITED, (hsize_t)cols}, chunk[2] = {64, (hsize_t)(cols ? cols : 1)};
-        hid_t sp = H5Screate_simple(rank, dims, maxd), pl = H5Pcreate(H5P_DATASET_CREATE);
-        H5Pset_chunk(pl, rank, chunk);
-        dg->periods[k] = H5Dcreate2(g, PD[k].name, H5T_IEEE_F64LE, sp, H5P_DEFAULT, pl, H5P_DEFAULT);
-        H5Pclose(pl);
-        H5Sclose(sp);
+        dg->periods[k] = h5_growing_create(g, &PERIOD_COLUMNS[k], 0, PERIOD_CHUNK_ROWS);
         if (dg->periods[k] < 0) return -1;
-        attr_string(dg->periods[k], "units", PD[k].units);
-        attr_string(dg->periods[k], "description", PD[k].desc);
     }
     /* restart: keep the periods that ended before the checkpoint */
     hid_t sp = H5Dget_space(dg->periods[PD_SAMPLE]);
@@ -184,11 +124,66 @@ static hid_t open_periods(diag_run *dg, hid_t g, int reopen, int64_t m_first)
     while (keep < n && smp[keep] < (double)m_first) keep++;
     free(smp);
     for (int k = 0; k < PD_COUNT; k++) {
-        hsize_t dims[2] = {keep, (hsize_t)PD[k].cols};
+        hsize_t dims[2] = {keep, (hsize_t)PERIOD_COLUMNS[k].cols};
         if (H5Dset_extent(dg->periods[k], dims) < 0) return -1;
     }
     dg->n_periods = keep;
     return 0;
+}
+
+/* Rank 0: creates diagnostics.h5 (or reopens it after a restart, keeping
+ * the periods before the checkpoint) with its fixed axes.  0 or EXIT_RUNTIME. */
+static int open_output(diag_run *dg, simulation *s, const char *out_dir, int64_t m_first)
+{
+    const sc_diag_config *c = &s->cfg.diag;
+    int rc = 0;
+    char path[1200];
+    snprintf(path, sizeof path, "%s/%s", out_dir, DIAGNOSTICS_FILE);
+    H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
+    int reopen = 0;
+    if (s->step > 0) {
+        dg->file = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
+        reopen = dg->file >= 0;
+    }
+    if (dg->file < 0) dg->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
+    if (dg->file < 0) {
+        fprintf(stderr, "shearcell: cannot create %s\n", path);
+        rc = EXIT_RUNTIME;
+    } else {
+        char *ini = config_to_ini(&s->cfg);
+        h5_write_provenance(dg->file, H5_DIAGNOSTICS, ini);
+        free(ini);
+        h5_attr_double(dg->file, "length_x", dg->lx);
+        h5_attr_double(dg->file, "omega", s->sched.omega);
+        h5_attr_double(dg->file, "samples_per_period", dg->spp);
+        if (dg->reversibility || dg->harmonics) {
+            hid_t g = h5_group_open_or_create(dg->file, "periods");
+            if (g < 0 || open_periods(dg, g, reopen, m_first)) rc = EXIT_RUNTIME;
+            if (g >= 0) H5Gclose(g);
+        }
+        if (dg->structure) {
+            hid_t g = h5_group_open_or_create(dg->file, "structure");
+            double *kr = sc_malloc((size_t)dg->sk.n_radial * sizeof *kr), *r = sc_malloc((size_t)dg->n_r * sizeof *r);
+            for (int b = 0; b < dg->sk.n_radial; b++) kr[b] = (b + 1) * dg->sk.dk;
+            for (int b = 0; b < dg->n_r; b++) r[b] = (b + 0.5) * c->gr_dr;
+            for (int i = 0; i < dg->sk.mx; i++) dg->kx[i] = 2.0 * M_PI * (i - dg->sk.mx / 2) / dg->lx;
+            hsize_t d1 = (hsize_t)dg->sk.mx, d2 = (hsize_t)dg->sk.n_radial, d3 = (hsize_t)dg->n_r;
+            if (g < 0 || write_fixed(g, "structure/kx", 1, &d1, dg->kx) ||
+                write_fixed(g, "structure/k_radial", 1, &d2, kr) ||
+                write_fixed(g, "structure/r", 1, &d3, r))
+                rc = EXIT_RUNTIME;
+            if (g >= 0) {
+                h5_attr_double(g, "dk", dg->sk.dk);
+                h5_attr_double(g, "sk_grid_x", dg->lx / dg->sk.mx);
+                h5_attr_double(g, "my", dg->sk.my);
+                H5Gclose(g);
+            }
+            free(kr);
+            free(r);
+        }
+        if (!rc && H5Fflush(dg->file, H5F_SCOPE_GLOBAL) < 0) rc = EXIT_RUNTIME;
+    }
+    return rc;
 }
 
 diag_run *diag_run_create(simulation *s, timeseries_writer *tw, const char *out_dir)
@@ -233,9 +228,9 @@ diag_run *diag_run_create(simulation *s, timeseries_writer *tw, const char *out_
     }
     int rc = 0;
     if (root && hx) {
-        dg->col_psi_global = timeseries_add_column(tw, "psi6_global", "1", "|<psi_6,i>| over bulk discs (Gabriel neighbours)");
-        dg->col_psi_local = timeseries_add_column(tw, "psi6_local", "1", "<|psi_6,i|> over bulk discs");
-        dg->col_hexatic = timeseries_add_column(tw, "hexatic_fraction", "1", "fraction of bulk discs with |psi_6,i| > hexatic_threshold");
+        dg->col_psi_global = timeseries_add_column(tw, "psi6_global");
+        dg->col_psi_local = timeseries_add_column(tw, "psi6_local");
+        dg->col_hexatic = timeseries_add_column(tw, "hexatic_fraction");
         if (dg->col_psi_global < 0 || dg->col_psi_local < 0 || dg->col_hexatic < 0) rc = EXIT_RUNTIME;
     }
     double y_lo, y_hi;
@@ -259,66 +254,7 @@ diag_run *diag_run_create(simulation *s, timeseries_writer *tw, const char *out_
         dg->avg_n = sc_calloc((size_t)dg->n_phase, sizeof(double));
         dg->avg_phase = sc_calloc((size_t)dg->n_phase, sizeof(double));
     }
-    if (root && (st || rv || hm) && !rc) {
-        char path[1200];
-        snprintf(path, sizeof path, "%s/%s", out_dir, DIAGNOSTICS_FILE);
-        H5Eset_auto2(H5E_DEFAULT, NULL, NULL);
-        int reopen = 0;
-        if (s->step > 0) {
-            dg->file = H5Fopen(path, H5F_ACC_RDWR, H5P_DEFAULT);
-            reopen = dg->file >= 0;
-        }
-        if (dg->file < 0) dg->file = H5Fcreate(path, H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
-        if (dg->file < 0) {
-            fprintf(stderr, "shearcell: cannot create %s\n", path);
-            rc = EXIT_RUNTIME;
-        } else {
-            attr_string(dg->file, "schema", DIAGNOSTICS_SCHEMA);
-            hid_t sp = H5Screate(H5S_SCALAR);
-            long long v = DIAGNOSTICS_SCHEMA_VERSION;
-            if (H5Aexists(dg->file, "schema_version") > 0) H5Adelete(dg->file, "schema_version");
-            hid_t a = H5Acreate2(dg->file, "schema_version", H5T_NATIVE_LLONG, sp, H5P_DEFAULT, H5P_DEFAULT);
-            H5Awrite(a, H5T_NATIVE_LLONG, &v);
-            H5Aclose(a);
-            H5Sclose(sp);
-            char *ini = config_to_ini(&s->cfg);
-            attr_string(dg->file, "config", ini);
-            free(ini);
-            attr_double(dg->file, "length_x", dg->lx);
-            attr_double(dg->file, "omega", s->sched.omega);
-            attr_double(dg->file, "samples_per_period", dg->spp);
-            if (rv || hm) {
-                hid_t g = H5Lexists(dg->file, "periods", H5P_DEFAULT) > 0
-                    ? H5Gopen2(dg->file, "periods", H5P_DEFAULT)
-                    : H5Gcreate2(dg->file, "periods", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-                if (g < 0 || open_periods(dg, g, reopen, m_first)) rc = EXIT_RUNTIME;
-                if (g >= 0) H5Gclose(g);
-            }
-            if (st) {
-                hid_t g = H5Lexists(dg->file, "structure", H5P_DEFAULT) > 0
-                    ? H5Gopen2(dg->file, "structure", H5P_DEFAULT)
-                    : H5Gcreate2(dg->file, "structure", H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-                double *kr = sc_malloc((size_t)dg->sk.n_radial * sizeof *kr), *r = sc_malloc((size_t)dg->n_r * sizeof *r);
-                for (int b = 0; b < dg->sk.n_radial; b++) kr[b] = (b + 1) * dg->sk.dk;
-                for (int b = 0; b < dg->n_r; b++) r[b] = (b + 0.5) * c->gr_dr;
-                for (int i = 0; i < dg->sk.mx; i++) dg->kx[i] = 2.0 * M_PI * (i - dg->sk.mx / 2) / dg->lx;
-                hsize_t d1 = (hsize_t)dg->sk.mx, d2 = (hsize_t)dg->sk.n_radial, d3 = (hsize_t)dg->n_r;
-                if (g < 0 || write_fixed(g, "kx", 1, &d1, dg->kx, "1/d", "kx = 2 pi i / L_x, ascending (first axis of S_k)") ||
-                    write_fixed(g, "k_radial", 1, &d2, kr, "1/d", "bin centres of S_radial (width dk)") ||
-                    write_fixed(g, "r", 1, &d3, r, "d", "bin centres of g_r"))
-                    rc = EXIT_RUNTIME;
-                if (g >= 0) {
-                    attr_double(g, "dk", dg->sk.dk);
-                    attr_double(g, "sk_grid_x", dg->lx / dg->sk.mx);
-                    attr_double(g, "my", dg->sk.my);
-                    H5Gclose(g);
-                }
-                free(kr);
-                free(r);
-            }
-            if (!rc && H5Fflush(dg->file, H5F_SCOPE_GLOBAL) < 0) rc = EXIT_RUNTIME;
-        }
-    }
+    if (root && (st || rv || hm) && !rc) rc = open_output(dg, s, out_dir, m_first);
     par_bcast_int(&rc);
     timers_stop(&s->tm, TIMER_DIAGNOSTICS);
     if (rc) {
@@ -333,23 +269,13 @@ static int append_period_row(diag_run *dg, const double *v, const double complex
 {
     int rc = 0;
     for (int k = 0; k < PD_COUNT && !rc; k++) {
-        int cols = PD[k].cols, rank = cols ? 2 : 1;
-        hsize_t dims[2] = {dg->n_periods + 1, (hsize_t)cols};
-        if (H5Dset_extent(dg->periods[k], dims) < 0) { rc = -1; break; }
-        hid_t fs = H5Dget_space(dg->periods[k]);
-        hsize_t start[2] = {dg->n_periods, 0}, count[2] = {1, (hsize_t)(cols ? cols : 1)};
-        H5Sselect_hyperslab(fs, H5S_SELECT_SET, start, NULL, count, NULL);
-        hid_t ms = H5Screate_simple(rank, count, NULL);
-        double buf[2];
+        const int cols = PERIOD_COLUMNS[k].cols;
+        double buf[2] = {v[k], 0};
         if (cols) {
             buf[0] = creal(cv[k - PD_SIG_C1]);
             buf[1] = cimag(cv[k - PD_SIG_C1]);
-        } else {
-            buf[0] = v[k];
         }
-        if (H5Dwrite(dg->periods[k], H5T_NATIVE_DOUBLE, ms, fs, H5P_DEFAULT, buf) < 0) rc = -1;
-        H5Sclose(ms);
-        H5Sclose(fs);
+        rc = h5_growing_write(dg->periods[k], cols, dg->n_periods, 1, H5T_NATIVE_DOUBLE, buf, 1, 0);
     }
     if (!rc && H5Fflush(dg->file, H5F_SCOPE_GLOBAL) < 0) rc = -1;
     dg->n_periods++;
@@ -506,18 +432,18 @@ int diag_run_snapshot(diag_run *dg, simulation *s, int64_t index)
         hid_t g = H5Gcreate2(dg->file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
         hsize_t dk[2] = {(hsize_t)dg->sk.mx, (hsize_t)(dg->sk.my + 1)}, dr = (hsize_t)dg->sk.n_radial;
         hsize_t dg_r = (hsize_t)dg->n_r, dky = (hsize_t)(dg->sk.my + 1);
-        if (g < 0 || write_fixed(g, "S_k", 2, dk, dg->S_k, "1", "S(kx, ky) of the bulk centres (kx, ky axes)") ||
-            write_fixed(g, "ky", 1, &dky, dg->ky, "1/d", "ky = pi m / h_bulk") ||
-            write_fixed(g, "S_radial", 1, &dr, dg->S_rad, "1", "S(|k|), mean over the modes of each k_radial bin") ||
-            write_fixed(g, "g_r", 1, &dg_r, dg->g_r, "1", "pair correlation of the bulk centres"))
+        if (g < 0 || write_fixed(g, "structure/snapshot_NNNNNN/S_k", 2, dk, dg->S_k) ||
+            write_fixed(g, "structure/snapshot_NNNNNN/ky", 1, &dky, dg->ky) ||
+            write_fixed(g, "structure/snapshot_NNNNNN/S_radial", 1, &dr, dg->S_rad) ||
+            write_fixed(g, "structure/snapshot_NNNNNN/g_r", 1, &dg_r, dg->g_r))
             rc = EXIT_RUNTIME;
         if (g >= 0) {
             const double t = (double)s->step * s->sched.dt;
-            attr_double(g, "time", t);
-            attr_double(g, "phase", dg->osc ? fmod(s->sched.omega * t, 2 * M_PI) : 0);
-            attr_double(g, "n_bulk", used);
-            attr_double(g, "y_lo", y_lo);
-            attr_double(g, "y_hi", y_hi);
+            h5_attr_double(g, "time", t);
+            h5_attr_double(g, "phase", dg->osc ? fmod(s->sched.omega * t, 2 * M_PI) : 0);
+            h5_attr_double(g, "n_bulk", used);
+            h5_attr_double(g, "y_lo", y_lo);
+            h5_attr_double(g, "y_hi", y_hi);
             H5Gclose(g);
         }
         if (!rc && H5Fflush(dg->file, H5F_SCOPE_GLOBAL) < 0) rc = EXIT_RUNTIME;
@@ -551,12 +477,12 @@ int diag_run_finish(diag_run *dg, simulation *s)
             hsize_t d3[3] = {(hsize_t)np, (hsize_t)dg->sk.mx, (hsize_t)mk};
             hsize_t dr[2] = {(hsize_t)np, (hsize_t)dg->sk.n_radial}, dgr[2] = {(hsize_t)np, (hsize_t)dg->n_r};
             hsize_t dky[2] = {(hsize_t)np, (hsize_t)mk}, d1 = (hsize_t)np;
-            if (g < 0 || write_fixed(g, "S_k", 3, d3, dg->avg_S, "1", "S(kx, ky) averaged per phase (measured samples)") ||
-                write_fixed(g, "S_radial", 2, dr, dg->avg_rad, "1", "S(|k|) averaged per phase") ||
-                write_fixed(g, "g_r", 2, dgr, dg->avg_g, "1", "g(r) averaged per phase") ||
-                write_fixed(g, "ky", 2, dky, dg->avg_ky, "1/d", "mean ky per phase (the bulk height fluctuates)") ||
-                write_fixed(g, "n_evaluations", 1, &d1, dg->avg_n, "1", "evaluations averaged per phase") ||
-                write_fixed(g, "phase", 1, &d1, dg->avg_phase, "rad", "omega t mod 2 pi of each phase (0 in steady shear)"))
+            if (g < 0 || write_fixed(g, "structure/phase_average/S_k", 3, d3, dg->avg_S) ||
+                write_fixed(g, "structure/phase_average/S_radial", 2, dr, dg->avg_rad) ||
+                write_fixed(g, "structure/phase_average/g_r", 2, dgr, dg->avg_g) ||
+                write_fixed(g, "structure/phase_average/ky", 2, dky, dg->avg_ky) ||
+                write_fixed(g, "structure/phase_average/n_evaluations", 1, &d1, dg->avg_n) ||
+                write_fixed(g, "structure/phase_average/phase", 1, &d1, dg->avg_phase))
                 rc = EXIT_RUNTIME;
             if (g >= 0) H5Gclose(g);
         }

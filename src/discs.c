@@ -26,6 +26,14 @@ void discs_copy(disc_arrays *d, int dst, int src)
 #undef COPY
 }
 
+void discs_copy_fields(disc_arrays *d, int dst, int src, int flag)
+{
+#define COPY_FLAGGED(name, type, what, flags) \
+    if ((flags) & flag) d->name[dst] = d->name[src];
+    DISC_FIELDS(COPY_FLAGGED)
+#undef COPY_FLAGGED
+}
+
 void discs_clear_entry(disc_arrays *d, int k)
 {
 #define CLEAR(name, type, what, flags) d->name[k] = 0;

@@ -137,37 +137,6 @@ hid_t h5par_group(hid_t file, const char *name)
     return H5Gcreate2(file, name, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
 }
 
-void h5_attr_string(hid_t obj, const char *name, const char *value)
-{
-    hid_t type = H5Tcopy(H5T_C_S1);
-    H5Tset_size(type, strlen(value) + 1);
-    H5Tset_strpad(type, H5T_STR_NULLTERM);
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, type, value);
-    H5Aclose(a);
-    H5Sclose(space);
-    H5Tclose(type);
-}
-
-void h5_attr_double(hid_t obj, const char *name, double v)
-{
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, H5T_NATIVE_DOUBLE, &v);
-    H5Aclose(a);
-    H5Sclose(space);
-}
-
-void h5_attr_int(hid_t obj, const char *name, long long v)
-{
-    hid_t space = H5Screate(H5S_SCALAR);
-    hid_t a = H5Acreate2(obj, name, H5T_STD_I64LE, space, H5P_DEFAULT, H5P_DEFAULT);
-    H5Awrite(a, H5T_NATIVE_LLONG, &v);
-    H5Aclose(a);
-    H5Sclose(space);
-}
-
 static uint64_t mix64(uint64_t z)
 {
     z += 0x9e3779b97f4a7c15ULL;
@@ -188,22 +157,24 @@ int64_t h5_checksum(const void *data, size_t elem_size, int64_t first_index, int
     return sum;
 }
 
-int h5par_dataset_create(h5par_dataset *w, hid_t loc, const char *name, hid_t file_type, int64_t n_global,
-                         int n_cols)
+int h5par_dataset_create(h5par_dataset *w, hid_t loc, const h5_column *c, int64_t n_global)
 {
     memset(w, 0, sizeof *w);
-    w->rank = n_cols > 0 ? 2 : 1;
-    w->cols = n_cols > 0 ? n_cols : 1;
+    w->c = c;
+    w->rank = c->cols > 0 ? 2 : 1;
+    w->cols = c->cols > 0 ? c->cols : 1;
     w->n_global = n_global;
     hsize_t dims[2] = {(hsize_t)n_global, (hsize_t)w->cols};
     w->fspace = H5Screate_simple(w->rank, dims, NULL);
-    w->ds = H5Dcreate2(loc, name, file_type, w->fspace, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+    w->ds = H5Dcreate2(loc, h5_column_leaf(c), h5_file_type(c->type), w->fspace, H5P_DEFAULT, H5P_DEFAULT,
+                       H5P_DEFAULT);
     w->bad = w->ds < 0;
     return w->bad ? -1 : 0;
 }
 
-void h5par_dataset_write(h5par_dataset *w, hid_t mem_type, int64_t offset, int64_t n_local, const void *data)
+void h5par_dataset_write(h5par_dataset *w, int64_t offset, int64_t n_local, const void *data)
 {
+    const hid_t mem_type = h5_mem_type(w->c->type);
     const hsize_t cols = (hsize_t)w->cols;
     if (w->ds >= 0) {
         hsize_t start[2] = {(hsize_t)offset, 0}, count[2] = {(hsize_t)n_local, cols};
@@ -221,28 +192,94 @@ void h5par_dataset_write(h5par_dataset *w, hid_t mem_type, int64_t offset, int64
     w->checksum += h5_checksum(data, H5Tget_size(mem_type), offset * w->cols, n_local * w->cols);
 }
 
-int h5par_dataset_close(h5par_dataset *w, const char *units, const char *description)
+int h5par_dataset_close(h5par_dataset *w)
 {
     H5Sclose(w->fspace);
     int64_t v[2] = {w->bad, w->checksum};
     par_sum_i64(v, 2);
     if (w->ds >= 0) {
-        h5_attr_string(w->ds, "units", units);
-        h5_attr_string(w->ds, "description", description);
+        h5_attr_string(w->ds, "units", w->c->units);
+        h5_attr_string(w->ds, "description", w->c->description);
         h5_attr_int(w->ds, "checksum", (long long)v[1]);
         H5Dclose(w->ds);
     }
     return v[0] ? -1 : 0;
 }
 
-int h5par_write(hid_t loc, const char *name, hid_t file_type, hid_t mem_type, int64_t n_global,
-                int n_cols, int64_t offset, int64_t n_local, const void *data, const char *units,
-                const char *description)
+int h5par_write(hid_t loc, const h5_column *c, int64_t n_global, int64_t offset, int64_t n_local, const void *data)
 {
     h5par_dataset w;
-    h5par_dataset_create(&w, loc, name, file_type, n_global, n_cols);
-    h5par_dataset_write(&w, mem_type, offset, n_local, data);
-    return h5par_dataset_close(&w, units, description);
+    h5par_dataset_create(&w, loc, c, n_global);
+    h5par_dataset_write(&w, offset, n_local, data);
+    return h5par_dataset_close(&w);
+}
+
+void *h5par_reserve(void **buf, int64_t *cap, int64_t n, size_t rec_size)
+{
+    if (n + 1 > *cap) {
+        *cap = 2 * n + 1;
+        *buf = sc_realloc(*buf, (size_t)*cap * rec_size);
+    }
+    return *buf;
+}
+
+/* Column c of n records into out, as the memory type of its values. */
+static void column_of(const h5_column *c, const char *rec, int64_t n, size_t rec_size, void *out)
+{
+    const int cols = c->cols > 0 ? c->cols : 1;
+    for (int64_t i = 0; i < n; i++)
+        for (int j = 0; j < cols; j++) {
+            const char *v = rec + (size_t)i * rec_size + c->offset + 8 * (size_t)j;
+            if (c->type == H5_I8) {
+                int64_t x;
+                memcpy(&x, v, 8);
+                ((signed char *)out)[i * cols + j] = (signed char)x;
+            } else {
+                memcpy((char *)out + 8 * (size_t)(i * cols + j), v, 8);
+            }
+        }
+}
+
+int h5par_write_rounds(hid_t loc, const h5_column *columns, int n_columns, h5_file_kind kind, size_t rec_size,
+                       int64_t n_keys, int64_t n_rows, int n_sort, h5par_fill_fn fill, void *ctx)
+{
+    const int rows_are_keys = n_rows < 0;
+    h5par_dataset *ds = sc_malloc((size_t)n_columns * sizeof *ds);
+    int n_ds = 0, rc = 0, max_cols = 1;
+    const h5_column **col = sc_malloc((size_t)n_columns * sizeof *col);
+    for (int k = 0; k < n_columns; k++) {
+        if (!(columns[k].files >> kind & 1u)) continue;
+        col[n_ds] = &columns[k];
+        if (columns[k].cols > max_cols) max_cols = columns[k].cols;
+        rc |= h5par_dataset_create(&ds[n_ds++], loc, &columns[k], rows_are_keys ? n_keys : n_rows);
+    }
+    void *mine = NULL, *values = NULL;
+    int64_t cap = 0, values_cap = 0, rows_before = 0;
+    for (int r = 0; r < h5par_n_rounds(n_keys); r++) {
+        int64_t lo, hi, off;
+        h5par_round_range(r, n_keys, &lo, &hi);
+        const int64_t m = fill(ctx, r, lo, hi, &mine, &cap);
+        char *rec;
+        int64_t n;
+        if (rows_are_keys) {
+            n = h5par_redistribute(mine, m, rec_size, lo, hi, n_sort, &rec);
+            off = lo + par_exscan_i64(n); /* this rank's block of the range */
+        } else {
+            n = h5par_redistribute_rows(mine, m, rec_size, lo, hi, n_sort, &rec, &rows_before, &off);
+        }
+        h5par_reserve(&values, &values_cap, n * max_cols, 8);
+        for (int k = 0; k < n_ds; k++) {
+            column_of(col[k], rec, n, rec_size, values);
+            h5par_dataset_write(&ds[k], off, n, values);
+        }
+        free(rec);
+    }
+    for (int k = 0; k < n_ds; k++) rc |= h5par_dataset_close(&ds[k]);
+    free(mine);
+    free(values);
+    free(ds);
+    free(col);
+    return rc;
 }
 
 static int fsync_path(const char *path, int directory)

@@ -18,11 +18,13 @@
 #include "sim.h"
 #include "snapshot_io.h"
 #include "timeseries_io.h"
+#include "version.h"
+#include "h5_schema.h"
 
 static const char *USAGE =
     "usage: shearcell [CONFIG.ini] [--set section.key=value]... [--force] [--print-config]\n"
     "       shearcell --restart CHECKPOINT [CONFIG.ini] [--set run.strain=S]... \n"
-    "       shearcell --help | --version\n"
+    "       shearcell --help | --version | --print-schema\n"
     "\n"
     "Shears a 2D channel of polydisperse discs between rough walls at imposed pressure\n"
     "(overdamped scheme, MODEL.md) and writes OUTPUT_DIR/timeseries.h5 and run.ini.\n"
@@ -183,6 +185,9 @@ int main(int argc, char **argv)
             finish(EXIT_OK);
         } else if (!strcmp(a, "--version")) {
             if (root) printf("shearcell %s (revision %s)\n", SHEARCELL_VERSION, shearcell_revision());
+            finish(EXIT_OK);
+        } else if (!strcmp(a, "--print-schema")) {
+            if (root) h5_schema_print_json(stdout);
             finish(EXIT_OK);
         } else if (!strcmp(a, "--set")) {
             if (i + 1 >= argc) {

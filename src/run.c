@@ -230,9 +230,10 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
                     .time = t, .gamma = shear_strain(sc, t), .gdot = ctl.gdot,
                     .strain_abs = shear_abs_strain(sc, t),
                     .measuring = n / sps >= sc->n_pre_samples,
-                    .sxx = sv.sxx, .sxy = sv.sxy, .syx = sv.syx, .syy = sv.syy, .P = sv.P,
+                    .sigma_xx = sv.sxx, .sigma_xy = sv.sxy, .sigma_yx = sv.syx, .sigma_yy = sv.syy, .P = sv.P,
                     .phi = sv.phi, .Z = sv.Z, .Z_s = sv.Z_s, .n_bulk = sv.n_bulk, .H = H,
-                    .wall = {s->wall_force[0], s->wall_force[1], s->wall_force[2], s->wall_force[3]},
+                    .wall_bot_fx = s->wall_force[0], .wall_bot_fy = s->wall_force[1],
+                    .wall_top_fx = s->wall_force[2], .wall_top_fy = s->wall_force[3],
                     .fabric_count = sv.fabric_count, .fabric_fn = sv.fabric_fn, .fabric_ft = sv.fabric_ft,
                 };
                 if (timeseries_append(tw, &row)) rc = EXIT_RUNTIME;

@@ -10,19 +10,9 @@
 #include "geometry.h"
 #include "h5_par.h"
 #include "parallel.h"
-#include "timeseries_io.h"
+#include "h5_schema.h"
 
-typedef struct {
-    int64_t gid;
-    double x, y, vx, vy, w, diam;
-    int64_t wall;
-} disc_record;
-
-typedef struct {
-    int64_t gi, gj;
-    double fn, ft;
-    int64_t sliding;
-} contact_record;
+/* Rows are DISC_DATASETS' disc_row and CONTACT_DATASETS' contact_row (h5_schema.h). */
 
 void snapshot_catalog_free(snapshot_catalog *c)
 {
@@ -49,7 +39,7 @@ void snapshot_catalog_add(snapshot_catalog *c, int64_t index, double time, int64
 /* Contacts of owned disc i with partners of higher id (walls last), evaluated
  * at the current positions with the stored springs, into out (room for i's
  * list entries); returns their count. */
-static int disc_contacts(const simulation *s, int i, contact_record *out)
+static int disc_contacts(const simulation *s, int i, contact_row *out)
 {
     const disc_arrays *d = &s->d;
     const neighbor_list *nl = &s->nl;
@@ -61,7 +51,8 @@ static int disc_contacts(const simulation *s, int i, contact_record *out)
         double rs = d->rad[i] + d->rad[j], r2 = dx * dx + dy * dy;
         if (r2 >= rs * rs) continue;
         const contact_state c = contact_stored_state(&s->cp, rs - sqrt(r2), nl->xi ? &nl->xi[k] : NULL);
-        out[n++] = (contact_record){d->gid[i], d->gid[j], c.fn, c.ft, c.sliding};
+        out[n++] = (contact_row){.pairs = {d->gid[i], d->gid[j]}, .normal_force = {c.fn}, .tangential_force = {c.ft},
+                                 .sliding = {c.sliding}};
     }
     return n;
 }
@@ -76,27 +67,29 @@ typedef struct {
     int n_rounds;
     int *first, *order;
     int64_t max_records;     /* room for one round's disc records, whatever the ids */
-    contact_record *scratch; /* one disc's contacts */
+    contact_row *scratch; /* one disc's contacts */
 } snapshot_rounds;
 
 /* The records of round [lo, hi): its owned discs, and rank 0 adds the wall
  * discs in the range.  Returns the count (<= hi - lo for consistent ids). */
-static int64_t round_discs(const snapshot_rounds *sr, int r, int64_t lo, int64_t hi, disc_record *out)
+static int64_t round_discs(const snapshot_rounds *sr, int r, int64_t lo, int64_t hi, disc_row *out)
 {
     const simulation *s = sr->s;
     const walls *wl = &s->wl;
     int64_t m = 0;
     for (int q = sr->first[r]; q < sr->first[r + 1]; q++) {
         const int i = sr->order[q];
-        out[m++] = (disc_record){s->d.gid[i], periodic_wrap(s->d.x[i], s->length_x), s->d.y[i],
-                                 s->d.vx[i], s->d.vy[i], s->d.w[i], 2.0 * s->d.rad[i], 0};
+        out[m++] = (disc_row){.gid = {s->d.gid[i]}, .position = {periodic_wrap(s->d.x[i], s->length_x), s->d.y[i]},
+                              .velocity = {s->d.vx[i], s->d.vy[i]}, .angular_velocity = {s->d.w[i]},
+                              .diameter = {2.0 * s->d.rad[i]}, .wall = {0}};
     }
     if (par_rank() == 0)
         for (int w = 0; w < 2; w++)
             for (int64_t g = lo > wl->gid0[w] ? lo : wl->gid0[w]; g < hi && g < wl->gid0[w] + wl->n[w]; g++) {
                 const int k = (int)(g - wl->gid0[w]);
-                out[m++] = (disc_record){g, walls_disc_x(wl, w, k), wl->y[w], wl->vx[w], wl->vy[w], 0.0,
-                                         2.0 * wl->rad[w][k], w + 1};
+                out[m++] = (disc_row){.gid = {g}, .position = {walls_disc_x(wl, w, k), wl->y[w]},
+                                      .velocity = {wl->vx[w], wl->vy[w]}, .angular_velocity = {0.0},
+                                      .diameter = {2.0 * wl->rad[w][k]}, .wall = {w + 1}};
             }
     return m;
 }
@@ -106,14 +99,14 @@ static int64_t round_discs(const snapshot_rounds *sr, int r, int64_t lo, int64_t
  * sorted, must be the range); *gathered gets the record count. */
 static int ids_consistent(const snapshot_rounds *sr, int64_t *gathered)
 {
-    disc_record *rec = sc_malloc((size_t)(sr->max_records + 1) * sizeof *rec);
+    disc_row *rec = sc_malloc((size_t)(sr->max_records + 1) * sizeof *rec);
     int64_t *ids = sc_malloc((size_t)(sr->max_records + 1) * sizeof *ids);
     int64_t v[2] = {0, 0}; /* inconsistent rounds, records */
     for (int r = 0; r < sr->n_rounds; r++) {
         int64_t lo, hi;
         h5par_round_range(r, sr->n_total, &lo, &hi);
         const int64_t m = round_discs(sr, r, lo, hi, rec);
-        for (int64_t k = 0; k < m; k++) ids[k] = rec[k].gid;
+        for (int64_t k = 0; k < m; k++) ids[k] = rec[k].gid[0];
         char *buf;
         const int64_t n = h5par_redistribute(ids, m, sizeof *ids, lo, hi, 1, &buf);
         const int64_t *got = (const int64_t *)buf, off = lo + par_exscan_i64(n);
@@ -130,125 +123,29 @@ static int ids_consistent(const snapshot_rounds *sr, int64_t *gathered)
     return v[0] == 0 && v[1] == sr->n_total;
 }
 
-static int write_disc_rounds(const snapshot_rounds *sr, hid_t g)
+static int64_t fill_discs(void *ctx, int r, int64_t lo, int64_t hi, void **records, int64_t *cap)
 {
-    const int64_t n_total = sr->n_total;
-    h5par_dataset ds[6];
-    int rc = h5par_dataset_create(&ds[0], g, "gid", H5T_STD_I64LE, n_total, 0);
-    rc |= h5par_dataset_create(&ds[1], g, "position", H5T_IEEE_F64LE, n_total, 2);
-    rc |= h5par_dataset_create(&ds[2], g, "velocity", H5T_IEEE_F64LE, n_total, 2);
-    rc |= h5par_dataset_create(&ds[3], g, "angular_velocity", H5T_IEEE_F64LE, n_total, 0);
-    rc |= h5par_dataset_create(&ds[4], g, "diameter", H5T_IEEE_F64LE, n_total, 0);
-    rc |= h5par_dataset_create(&ds[5], g, "wall", H5T_STD_I8LE, n_total, 0);
-    const size_t cap = H5PAR_ROUND_ROWS + 1;
-    disc_record *mine = sc_malloc(cap * sizeof *mine);
-    int64_t *gid = sc_malloc(cap * sizeof *gid);
-    double *pos = sc_malloc(2 * cap * sizeof *pos), *vel = sc_malloc(2 * cap * sizeof *vel);
-    double *omega = sc_malloc(cap * sizeof *omega), *diam = sc_malloc(cap * sizeof *diam);
-    signed char *wall = sc_malloc(cap);
-    for (int r = 0; r < sr->n_rounds; r++) {
-        int64_t lo, hi;
-        h5par_round_range(r, n_total, &lo, &hi);
-        const int64_t m = round_discs(sr, r, lo, hi, mine);
-        char *buf;
-        const int64_t n = h5par_redistribute(mine, m, sizeof *mine, lo, hi, 1, &buf);
-        const disc_record *rec = (const disc_record *)buf;
-        const int64_t off = lo + par_exscan_i64(n); /* rows are ids (ids_consistent) */
-        for (int64_t i = 0; i < n; i++) {
-            gid[i] = rec[i].gid;
-            pos[2 * i] = rec[i].x;
-            pos[2 * i + 1] = rec[i].y;
-            vel[2 * i] = rec[i].vx;
-            vel[2 * i + 1] = rec[i].vy;
-            omega[i] = rec[i].w;
-            diam[i] = rec[i].diam;
-            wall[i] = (signed char)rec[i].wall;
-        }
-        free(buf);
-        h5par_dataset_write(&ds[0], H5T_NATIVE_INT64, off, n, gid);
-        h5par_dataset_write(&ds[1], H5T_NATIVE_DOUBLE, off, n, pos);
-        h5par_dataset_write(&ds[2], H5T_NATIVE_DOUBLE, off, n, vel);
-        h5par_dataset_write(&ds[3], H5T_NATIVE_DOUBLE, off, n, omega);
-        h5par_dataset_write(&ds[4], H5T_NATIVE_DOUBLE, off, n, diam);
-        h5par_dataset_write(&ds[5], H5T_NATIVE_SCHAR, off, n, wall);
-    }
-    free(mine); free(gid); free(pos); free(vel); free(omega); free(diam); free(wall);
-    rc |= h5par_dataset_close(&ds[0], "1",
-                              "global id: flowing discs 0..N-1, then bottom wall, then top wall (rows sorted by id)");
-    rc |= h5par_dataset_close(&ds[1], "d", "centre (x wrapped into [0, L_x), y)");
-    rc |= h5par_dataset_close(&ds[2], "d P_ext/eta_f", "velocity (vx, vy) during the last step");
-    rc |= h5par_dataset_close(&ds[3], "P_ext/eta_f", "angular velocity, counter-clockwise positive (0 for wall discs)");
-    rc |= h5par_dataset_close(&ds[4], "d", "disc diameter");
-    rc |= h5par_dataset_close(&ds[5], "1", "0: flowing disc, 1: bottom wall disc, 2: top wall disc");
-    return rc;
+    const snapshot_rounds *sr = ctx;
+    return round_discs(sr, r, lo, hi, h5par_reserve(records, cap, sr->max_records, sizeof(disc_row)));
 }
 
 /* Owned discs whose contacts are written: those the lists cover (a fault
  * dump may come before the lists hold every owned disc). */
 static int listed(const simulation *s, int i) { return i < s->nl.n_owned; }
 
-/* The contacts of round r's discs into *rec (grown as needed); returns the count. */
-static int64_t round_contacts(const snapshot_rounds *sr, int r, contact_record **rec, int64_t *cap)
+static int64_t fill_contacts(void *ctx, int r, int64_t lo, int64_t hi, void **records, int64_t *cap)
 {
+    (void)lo, (void)hi;
+    const snapshot_rounds *sr = ctx;
     int64_t m = 0;
     for (int q = sr->first[r]; q < sr->first[r + 1]; q++) {
         if (!listed(sr->s, sr->order[q])) continue;
         const int c = disc_contacts(sr->s, sr->order[q], sr->scratch); /* each disc's contacts once */
-        if (m + c + 1 > *cap) {
-            *cap = 2 * (m + c) + 1;
-            *rec = sc_realloc(*rec, (size_t)*cap * sizeof **rec);
-        }
-        memcpy(*rec + m, sr->scratch, (size_t)c * sizeof **rec);
+        contact_row *rec = h5par_reserve(records, cap, m + c, sizeof *rec);
+        memcpy(rec + m, sr->scratch, (size_t)c * sizeof *rec);
         m += c;
     }
     return m;
-}
-
-static int write_contact_rounds(const snapshot_rounds *sr, hid_t g, int64_t nc_total)
-{
-    h5par_dataset ds[4];
-    int rc = h5par_dataset_create(&ds[0], g, "pairs", H5T_STD_I64LE, nc_total, 2);
-    rc |= h5par_dataset_create(&ds[1], g, "normal_force", H5T_IEEE_F64LE, nc_total, 0);
-    rc |= h5par_dataset_create(&ds[2], g, "tangential_force", H5T_IEEE_F64LE, nc_total, 0);
-    rc |= h5par_dataset_create(&ds[3], g, "sliding", H5T_STD_I8LE, nc_total, 0);
-    contact_record *mine = NULL;
-    int64_t cap = 0, col_cap = 0, base = 0, *pairs = NULL;
-    double *fn = NULL, *ft = NULL;
-    signed char *sl = NULL;
-    for (int r = 0; r < sr->n_rounds; r++) {
-        int64_t lo, hi;
-        h5par_round_range(r, sr->n_total, &lo, &hi);
-        const int64_t m = round_contacts(sr, r, &mine, &cap);
-        contact_record *rec;
-        int64_t off;
-        const int64_t n = h5par_redistribute_rows(mine, m, sizeof *mine, lo, hi, 2, (char **)&rec, &base, &off);
-        if (n + 1 > col_cap) {
-            col_cap = n + 1;
-            pairs = sc_realloc(pairs, 2 * (size_t)col_cap * sizeof *pairs);
-            fn = sc_realloc(fn, (size_t)col_cap * sizeof *fn);
-            ft = sc_realloc(ft, (size_t)col_cap * sizeof *ft);
-            sl = sc_realloc(sl, (size_t)col_cap);
-        }
-        for (int64_t k = 0; k < n; k++) {
-            pairs[2 * k] = rec[k].gi;
-            pairs[2 * k + 1] = rec[k].gj;
-            fn[k] = rec[k].fn;
-            ft[k] = rec[k].ft;
-            sl[k] = (signed char)rec[k].sliding;
-        }
-        free(rec);
-        h5par_dataset_write(&ds[0], H5T_NATIVE_INT64, off, n, pairs);
-        h5par_dataset_write(&ds[1], H5T_NATIVE_DOUBLE, off, n, fn);
-        h5par_dataset_write(&ds[2], H5T_NATIVE_DOUBLE, off, n, ft);
-        h5par_dataset_write(&ds[3], H5T_NATIVE_SCHAR, off, n, sl);
-    }
-    free(mine); free(pairs); free(fn); free(ft); free(sl);
-    rc |= h5par_dataset_close(&ds[0], "1", "global ids (i, j) of discs in contact, i < j, rows sorted by (i, j)");
-    rc |= h5par_dataset_close(&ds[1], "P_ext d", "normal force magnitude k_n delta (repulsive)");
-    rc |= h5par_dataset_close(&ds[2], "P_ext d",
-                              "signed tangential force -k_t xi on i along t = (-n_y, n_x), n from i to j");
-    rc |= h5par_dataset_close(&ds[3], "1", "1 where the spring is at the Coulomb limit k_t |xi| = mu_p k_n delta");
-    return rc;
 }
 
 static void snapshot_path(char *out, size_t n, const char *dir, int64_t index, const char *suffix)
@@ -310,11 +207,7 @@ static int write_snapshot_file(simulation *s, const char *path, const char *tmp,
         rc = -1;
     } else {
         char *ini = config_to_ini(&s->cfg);
-        h5_attr_string(f, "schema", SNAPSHOT_SCHEMA);
-        h5_attr_int(f, "schema_version", SNAPSHOT_SCHEMA_VERSION);
-        h5_attr_string(f, "code_version", SHEARCELL_VERSION);
-        h5_attr_string(f, "code_revision", shearcell_revision());
-        h5_attr_string(f, "config", ini);
+        h5_write_provenance(f, H5_SNAPSHOT, ini);
         free(ini);
         h5_attr_int(f, "index", (long long)index);
         h5_attr_double(f, "time", t);
@@ -336,11 +229,13 @@ static int write_snapshot_file(simulation *s, const char *path, const char *tmp,
         h5_attr_int(f, "n_contacts", (long long)nc_total);
         if (note) h5_attr_string(f, "fault", note);
         hid_t g = h5par_group(f, "discs");
-        rc |= write_disc_rounds(&sr, g);
+        rc |= h5par_write_rounds(g, DISC_COLUMNS, N_DISC_COLUMNS, H5_SNAPSHOT, sizeof(disc_row), n_total, -1, 1,
+                                 fill_discs, &sr);
         H5Gclose(g);
         if (s->cfg.contacts) {
             g = h5par_group(f, "contacts");
-            rc |= write_contact_rounds(&sr, g, nc_total);
+            rc |= h5par_write_rounds(g, CONTACT_COLUMNS, N_CONTACT_COLUMNS, H5_SNAPSHOT, sizeof(contact_row),
+                                     n_total, nc_total, 2, fill_contacts, &sr);
             H5Gclose(g);
         }
         rc |= h5par_close_commit(f, tmp, path, 0);
@@ -408,16 +303,6 @@ int snapshot_write_xdmf(const char *dir, const snapshot_catalog *cat)
                "     Gaussian Radius 0.5, Use Scale Function off (advanced); colour by any attribute. -->\n"
                "<Xdmf Version=\"2.0\">\n  <Domain>\n"
                "    <Grid Name=\"discs\" GridType=\"Collection\" CollectionType=\"Temporal\">\n");
-    static const struct {
-        const char *name, *dataset, *type, *kind;
-        int precision, cols;
-    } ATTRS[] = {
-        {"diameter", "/discs/diameter", "Float", "Scalar", 8, 0},
-        {"velocity", "/discs/velocity", "Float", "Vector", 8, 2},
-        {"angular_velocity", "/discs/angular_velocity", "Float", "Scalar", 8, 0},
-        {"gid", "/discs/gid", "Int", "Scalar", 8, 0},
-        {"wall", "/discs/wall", "Char", "Scalar", 1, 0},
-    };
     for (int s = 0; s < cat->n; s++) {
         char file[64];
         snprintf(file, sizeof file, "snapshot_%06lld.h5", (long long)cat->index[s]);
@@ -431,10 +316,15 @@ int snapshot_write_xdmf(const char *dir, const snapshot_catalog *cat)
         fprintf(f, "        <Geometry GeometryType=\"XY\">\n");
         xdmf_item(f, file, "/discs/position", n, 2, "Float", 8);
         fprintf(f, "        </Geometry>\n");
-        for (size_t a = 0; a < sizeof ATTRS / sizeof ATTRS[0]; a++) {
-            fprintf(f, "        <Attribute Name=\"%s\" AttributeType=\"%s\" Center=\"Node\">\n", ATTRS[a].name,
-                    ATTRS[a].kind);
-            xdmf_item(f, file, ATTRS[a].dataset, n, ATTRS[a].cols, ATTRS[a].type, ATTRS[a].precision);
+        for (int a = 0; a < N_DISC_COLUMNS; a++) { /* every per-disc dataset but the geometry */
+            const h5_column *c = &DISC_COLUMNS[a];
+            if (!(c->files & H5_IN_SNAPSHOT) || !strcmp(c->name, "discs/position")) continue;
+            char dataset[64];
+            snprintf(dataset, sizeof dataset, "/%s", c->name);
+            fprintf(f, "        <Attribute Name=\"%s\" AttributeType=\"%s\" Center=\"Node\">\n", h5_column_leaf(c),
+                    c->cols == 2 ? "Vector" : "Scalar");
+            xdmf_item(f, file, dataset, n, c->cols, c->type == H5_F64 ? "Float" : c->type == H5_I64 ? "Int" : "Char",
+                      c->type == H5_I8 ? 1 : 8);
             fprintf(f, "        </Attribute>\n");
         }
         fprintf(f, "      </Grid>\n");

@@ -11,42 +11,19 @@
 
 #include "error.h"
 #include "h5_par.h"
-
-#ifndef SHEARCELL_REVISION
-#define SHEARCELL_REVISION "unknown"
-#endif
-
-const char *shearcell_revision(void) { return SHEARCELL_REVISION; }
+#include "h5_util.h"
 
 /* free bytes a restart needs before it rewrites the time series' metadata */
 #define TIMESERIES_REOPEN_MIN_FREE (1 << 20)
 
-typedef struct {
-    const char *name, *units, *description;
-} column_spec;
+#define N_COLUMNS N_TIMESERIES_SCALARS
+#define CHUNK_ROWS 256
+static const char *const FABRIC_NAMES[3] = {"fabric_count", "fabric_fn", "fabric_ft"};
+#define TS_NAME(name, units, what) #name,
+static const char *const SCALAR_NAMES[N_COLUMNS] = {TIMESERIES_SCALARS(TS_NAME)};
+#undef TS_NAME
 
-/* Scalar columns in row order (after them: measuring, then the fabric). */
-static const column_spec COLUMNS[] = {
-    {"time", "eta_f/P_ext", "time since shear start (pre-shear included)"},
-    {"gamma", "1", "imposed strain gamma(t)"},
-    {"gdot", "P_ext/eta_f", "imposed shear rate gdot(t)"},
-    {"strain_abs", "1", "absolute strain, integral of |gdot| dt since shear start"},
-    {"sigma_xx", "P_ext", "bulk contact stress xx, tensile positive"},
-    {"sigma_xy", "P_ext", "bulk contact stress xy (force x, branch y), tensile positive"},
-    {"sigma_yx", "P_ext", "bulk contact stress yx (force y, branch x), tensile positive"},
-    {"sigma_yy", "P_ext", "bulk contact stress yy, tensile positive"},
-    {"P", "P_ext", "bulk pressure -sigma_yy"},
-    {"phi", "1", "bulk packing fraction"},
-    {"Z", "1", "contacts per disc with centre in the bulk"},
-    {"Z_s", "1", "sliding contacts per disc with centre in the bulk"},
-    {"n_bulk", "1", "disc centres in the bulk region"},
-    {"H", "d", "wall separation y_top - y_bot"},
-    {"wall_bot_fx", "P_ext d", "x force of the flowing discs on the bottom wall"},
-    {"wall_bot_fy", "P_ext d", "y force of the flowing discs on the bottom wall"},
-    {"wall_top_fx", "P_ext d", "x force of the flowing discs on the top wall"},
-    {"wall_top_fy", "P_ext d", "y force of the flowing discs on the top wall"},
-};
-#define N_COLUMNS ((int)(sizeof COLUMNS / sizeof COLUMNS[0]))
+static const h5_column *ts_column(const char *name) { return h5_schema_column(H5_TIMESERIES, name); }
 
 struct timeseries_writer {
     hid_t file;
@@ -65,25 +42,6 @@ struct timeseries_writer {
     int write_failed;      /* a flush failed (disk full): see h5par_close_file */
 };
 
-static hid_t create_growing(hid_t file, const char *name, hid_t type, int n_cols, const char *units,
-                            const char *description)
-{
-    int rank = n_cols > 0 ? 2 : 1;
-    hsize_t dims[2] = {0, (hsize_t)n_cols}, maxdims[2] = {H5S_UNLIMITED, (hsize_t)n_cols};
-    hsize_t chunk[2] = {256, (hsize_t)(n_cols > 0 ? n_cols : 1)};
-    hid_t space = H5Screate_simple(rank, dims, maxdims);
-    hid_t plist = H5Pcreate(H5P_DATASET_CREATE);
-    H5Pset_chunk(plist, rank, chunk);
-    hid_t ds = H5Dcreate2(file, name, type, space, H5P_DEFAULT, plist, H5P_DEFAULT);
-    H5Pclose(plist);
-    H5Sclose(space);
-    if (ds >= 0) {
-        h5_attr_string(ds, "units", units);
-        h5_attr_string(ds, "description", description);
-    }
-    return ds;
-}
-
 timeseries_writer *timeseries_create(const char *path, const sc_config *c, const shear_schedule *s,
                                      const char *config_ini)
 {
@@ -96,11 +54,7 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
     timeseries_writer *w = sc_calloc(1, sizeof *w);
     w->file = file;
     w->n_bins = (int)c->fabric_bins;
-    h5_attr_string(file, "schema", TIMESERIES_SCHEMA);
-    h5_attr_int(file, "schema_version", TIMESERIES_SCHEMA_VERSION);
-    h5_attr_string(file, "code_version", SHEARCELL_VERSION);
-    h5_attr_string(file, "code_revision", shearcell_revision());
-    h5_attr_string(file, "config", config_ini);
+    h5_write_provenance(file, H5_TIMESERIES, config_ini);
     h5_attr_string(file, "mode", c->mode == SHEAR_STEADY ? "steady" : "oscillatory");
     h5_attr_double(file, "J", c->J);
     h5_attr_double(file, "gamma0", s->mode == SHEAR_OSCILLATORY ? s->gamma0 : 0.0);
@@ -122,29 +76,14 @@ timeseries_writer *timeseries_create(const char *path, const sc_config *c, const
     h5_attr_double(file, "pressure_step_strain", c->pressure_step_strain);
     if (c->equilibrate) h5_attr_int(file, "equilibrate", 1);
 
-    for (int k = 0; k < N_COLUMNS; k++)
-        w->columns[k] = create_growing(file, COLUMNS[k].name, H5T_IEEE_F64LE, 0, COLUMNS[k].units,
-                                       COLUMNS[k].description);
-    w->measuring = create_growing(file, "measuring", H5T_STD_I8LE, 0, "1",
-                                  "1 once t >= pre_shear_end_time, else 0");
-    w->fabric[0] = create_growing(file, "fabric_count", H5T_IEEE_F64LE, w->n_bins, "1",
-                                  "contacts (contact point in the bulk) per contact-angle bin");
-    w->fabric[1] = create_growing(file, "fabric_fn", H5T_IEEE_F64LE, w->n_bins, "P_ext d",
-                                  "mean normal force per contact-angle bin (0 where empty)");
-    w->fabric[2] = create_growing(file, "fabric_ft", H5T_IEEE_F64LE, w->n_bins, "P_ext d",
-                                  "mean signed tangential force -k_t xi per contact-angle bin (0 where empty)");
+    for (int k = 0; k < N_COLUMNS; k++) w->columns[k] = h5_growing_create(file, ts_column(SCALAR_NAMES[k]), 0, CHUNK_ROWS);
+    w->measuring = h5_growing_create(file, ts_column("measuring"), 0, CHUNK_ROWS);
+    for (int f = 0; f < 3; f++) w->fabric[f] = h5_growing_create(file, ts_column(FABRIC_NAMES[f]), w->n_bins, CHUNK_ROWS);
     {
         double *edges = sc_malloc((size_t)(w->n_bins + 1) * sizeof *edges);
         for (int b = 0; b <= w->n_bins; b++) edges[b] = 3.14159265358979323846 * b / w->n_bins;
         hsize_t dim = (hsize_t)w->n_bins + 1;
-        hid_t space = H5Screate_simple(1, &dim, NULL);
-        hid_t ds = H5Dcreate2(file, "fabric_theta_edges", H5T_IEEE_F64LE, space, H5P_DEFAULT,
-                              H5P_DEFAULT, H5P_DEFAULT);
-        H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, edges);
-        h5_attr_string(ds, "units", "rad");
-        h5_attr_string(ds, "description", "contact-angle bin edges over [0, pi]");
-        H5Dclose(ds);
-        H5Sclose(space);
+        h5_write_fixed(file, ts_column("fabric_theta_edges"), 1, &dim, edges);
         free(edges);
     }
     w->buf = sc_malloc(TIMESERIES_BLOCK * N_COLUMNS * sizeof(double));
@@ -171,12 +110,6 @@ int timeseries_set_source(timeseries_writer *w, const char *path, const char *re
     return H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0 ? -1 : 0;
 }
 
-static void replace_attr_double(hid_t obj, const char *name, double v)
-{
-    H5Adelete(obj, name);
-    h5_attr_double(obj, name, v);
-}
-
 int timeseries_mark_window(timeseries_writer *w, int64_t first, int64_t end, double t_first, double t_last,
                            int equilibrated, double strain, int n_tests, const char *reason)
 {
@@ -192,14 +125,11 @@ int timeseries_mark_window(timeseries_writer *w, int64_t first, int64_t end, dou
     H5Sclose(fs);
     free(ones);
     /* a run that died after this and restarted from the checkpoint before it writes them again */
-    replace_attr_double(w->file, "pre_shear_end_time", t_first);
-    replace_attr_double(w->file, "measure_end_time", t_last);
-    H5Adelete(w->file, "equilibrated");
+    h5_attr_double(w->file, "pre_shear_end_time", t_first);
+    h5_attr_double(w->file, "measure_end_time", t_last);
     h5_attr_int(w->file, "equilibrated", equilibrated);
-    replace_attr_double(w->file, "equilibration_strain", strain);
-    H5Adelete(w->file, "equilibration_tests");
+    h5_attr_double(w->file, "equilibration_strain", strain);
     h5_attr_int(w->file, "equilibration_tests", n_tests);
-    H5Adelete(w->file, "equilibration_reason");
     h5_attr_string(w->file, "equilibration_reason", reason);
     if (!rc && H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0) rc = -1;
     if (rc) {
@@ -271,9 +201,9 @@ timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, cons
         H5Aread(a, H5T_NATIVE_LLONG, &version);
         H5Aclose(a);
     }
-    if (strcmp(schema, TIMESERIES_SCHEMA) || version != TIMESERIES_SCHEMA_VERSION) {
-        snprintf(msg, msg_len, "%s is not a %s file of schema_version %d", path, TIMESERIES_SCHEMA,
-                 TIMESERIES_SCHEMA_VERSION);
+    const h5_file_spec *spec = &H5_FILES[H5_TIMESERIES];
+    if (strcmp(schema, spec->schema) || version != spec->version) {
+        snprintf(msg, msg_len, "%s is not a %s file of schema_version %d", path, spec->schema, spec->version);
         H5Fclose(file);
         return NULL;
     }
@@ -284,14 +214,13 @@ timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, cons
     const char *names[N_COLUMNS + 4];
     for (int k = 0; k < N_COLUMNS; k++) {
         all[k] = &w->columns[k];
-        names[k] = COLUMNS[k].name;
+        names[k] = SCALAR_NAMES[k];
     }
     all[N_COLUMNS] = &w->measuring;
     names[N_COLUMNS] = "measuring";
-    static const char *fabric[3] = {"fabric_count", "fabric_fn", "fabric_ft"};
     for (int f = 0; f < 3; f++) {
         all[N_COLUMNS + 1 + f] = &w->fabric[f];
-        names[N_COLUMNS + 1 + f] = fabric[f];
+        names[N_COLUMNS + 1 + f] = FABRIC_NAMES[f];
     }
     int bad = 0, write_failed = 0;
     for (int k = 0; k < N_COLUMNS + 4; k++) *all[k] = -1;
@@ -324,8 +253,7 @@ timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, cons
     }
     if (!bad) {
         double t_sample = s->dt * (double)s->steps_per_sample;
-        replace_attr_double(file, "measure_end_time", t_sample * (double)(s->n_samples - 1));
-        H5Adelete(file, "config");
+        h5_attr_double(file, "measure_end_time", t_sample * (double)(s->n_samples - 1));
         h5_attr_string(file, "config", config_ini);
         if (H5Fflush(file, H5F_SCOPE_GLOBAL) < 0) {
             snprintf(msg, msg_len, "cannot write the time series %s (disk full?)", path);
@@ -348,43 +276,17 @@ timeseries_writer *timeseries_open_append(const char *path, int64_t n_keep, cons
     return w;
 }
 
-static int append_block(hid_t ds, int n_cols, hsize_t row0, int n_rows, hid_t memtype,
-                        const void *data, hsize_t stride, hsize_t col)
-{
-    /* data is n_rows x stride in memory; write column col (n_cols == 0) or
-     * the whole row block (n_cols > 0) */
-    int rank = n_cols > 0 ? 2 : 1;
-    hsize_t dims[2] = {row0 + (hsize_t)n_rows, (hsize_t)n_cols};
-    if (H5Dset_extent(ds, dims) < 0) return -1;
-    hid_t fspace = H5Dget_space(ds);
-    hsize_t start[2] = {row0, 0}, count[2] = {(hsize_t)n_rows, (hsize_t)n_cols};
-    H5Sselect_hyperslab(fspace, H5S_SELECT_SET, start, NULL, count, NULL);
-    hid_t mspace;
-    if (n_cols > 0) {
-        mspace = H5Screate_simple(2, count, NULL);
-    } else {
-        hsize_t mdim[2] = {(hsize_t)n_rows, stride}, mstart[2] = {0, col}, mcount[2] = {(hsize_t)n_rows, 1};
-        mspace = H5Screate_simple(2, mdim, NULL);
-        H5Sselect_hyperslab(mspace, H5S_SELECT_SET, mstart, NULL, mcount, NULL);
-    }
-    herr_t rc = H5Dwrite(ds, memtype, mspace, fspace, H5P_DEFAULT, data);
-    H5Sclose(mspace);
-    H5Sclose(fspace);
-    (void)rank;
-    return rc < 0 ? -1 : 0;
-}
-
 int timeseries_flush(timeseries_writer *w)
 {
     if (!w || w->n_buffered == 0) return 0;
     int rc = 0, n = w->n_buffered;
     for (int k = 0; k < N_COLUMNS && !rc; k++)
-        rc = append_block(w->columns[k], 0, w->n_rows, n, H5T_NATIVE_DOUBLE, w->buf, N_COLUMNS, (hsize_t)k);
-    if (!rc) rc = append_block(w->measuring, 0, w->n_rows, n, H5T_NATIVE_SCHAR, w->buf_measuring, 1, 0);
+        rc = h5_growing_write(w->columns[k], 0, w->n_rows, n, H5T_NATIVE_DOUBLE, w->buf, N_COLUMNS, (hsize_t)k);
+    if (!rc) rc = h5_growing_write(w->measuring, 0, w->n_rows, n, H5T_NATIVE_SCHAR, w->buf_measuring, 1, 0);
     for (int f = 0; f < 3 && !rc; f++)
-        rc = append_block(w->fabric[f], w->n_bins, w->n_rows, n, H5T_NATIVE_DOUBLE, w->buf_fabric[f], 0, 0);
+        rc = h5_growing_write(w->fabric[f], w->n_bins, w->n_rows, n, H5T_NATIVE_DOUBLE, w->buf_fabric[f], 0, 0);
     for (int k = 0; k < w->n_extra && !rc; k++)
-        rc = append_block(w->extra[k], 0, w->n_rows, n, H5T_NATIVE_DOUBLE, w->buf_extra, (hsize_t)w->n_extra,
+        rc = h5_growing_write(w->extra[k], 0, w->n_rows, n, H5T_NATIVE_DOUBLE, w->buf_extra, (hsize_t)w->n_extra,
                           (hsize_t)k);
     if (!rc && H5Fflush(w->file, H5F_SCOPE_GLOBAL) < 0) rc = -1;
     if (rc) {
@@ -400,9 +302,9 @@ int timeseries_flush(timeseries_writer *w)
 int timeseries_append(timeseries_writer *w, const timeseries_row *r)
 {
     double *row = w->buf + (size_t)w->n_buffered * N_COLUMNS;
-    const double values[N_COLUMNS] = {r->time, r->gamma, r->gdot, r->strain_abs, r->sxx, r->sxy,
-                                      r->syx, r->syy, r->P, r->phi, r->Z, r->Z_s, r->n_bulk, r->H,
-                                      r->wall[0], r->wall[1], r->wall[2], r->wall[3]};
+#define TS_VALUE(name, units, what) r->name,
+    const double values[N_COLUMNS] = {TIMESERIES_SCALARS(TS_VALUE)};
+#undef TS_VALUE
     memcpy(row, values, sizeof values);
     w->buf_measuring[w->n_buffered] = (signed char)r->measuring;
     size_t off = (size_t)w->n_buffered * (size_t)w->n_bins;
@@ -417,8 +319,7 @@ int timeseries_append(timeseries_writer *w, const timeseries_row *r)
     return w->n_buffered == TIMESERIES_BLOCK ? timeseries_flush(w) : 0;
 }
 
-int timeseries_add_column(timeseries_writer *w, const char *name, const char *units,
-                          const char *description)
+int timeseries_add_column(timeseries_writer *w, const char *name)
 {
     if (!w || w->n_buffered) return -1;
     hid_t ds;
@@ -428,12 +329,12 @@ int timeseries_add_column(timeseries_writer *w, const char *name, const char *un
         hsize_t dims[1] = {w->n_rows};
         if (ds < 0 || H5Dset_extent(ds, dims) < 0) return -1;
     } else {
-        ds = create_growing(w->file, name, H5T_IEEE_F64LE, 0, units, description);
+        ds = h5_growing_create(w->file, ts_column(name), 0, CHUNK_ROWS);
         if (ds < 0) return -1;
         if (w->n_rows) { /* switched on at a restart: earlier rows are NaN */
             double *nan = sc_malloc((size_t)w->n_rows * sizeof *nan);
             for (hsize_t r = 0; r < w->n_rows; r++) nan[r] = NAN;
-            int rc = append_block(ds, 0, 0, (int)w->n_rows, H5T_NATIVE_DOUBLE, nan, 1, 0);
+            int rc = h5_growing_write(ds, 0, 0, (int)w->n_rows, H5T_NATIVE_DOUBLE, nan, 1, 0);
             free(nan);
             if (rc) return -1;
         }

@@ -7,74 +7,39 @@ message meant for the user; the CLI turns it into exit code 2.
 from __future__ import annotations
 
 import csv
+import json
 import math
 import os
 from dataclasses import dataclass, field
 
 import numpy as np
 
-SCHEMA_NAME = "shearcell-timeseries"
-SCHEMA_VERSION = 1
-FILE_NAME = "timeseries.h5"
+# The file layout comes from the C tables (include/h5_schema.h) through
+# `shearcell --print-schema`, which the build writes to schema.json beside this
+# module (tests/python/test_schema.py checks that they and the files agree).
+# What the analysis needs is decided here.
+with open(os.path.join(os.path.dirname(os.path.abspath(__file__)), "schema.json")) as _fh:
+    SCHEMA = json.load(_fh)
+_TS = SCHEMA["files"]["timeseries"]
+SCHEMA_NAME = _TS["schema"]
+SCHEMA_VERSION = _TS["version"]
+FILE_NAME = _TS["file"]
 
-# root attributes and their kinds
-ROOT_ATTRS = {
-    "schema": "str",
-    "schema_version": "int",
-    "code_version": "str",
-    "code_revision": "str",
-    "config": "str",
-    "mode": "str",
-    "J": "float",
-    "gamma0": "float",
-    "omega": "float",
-    "gdot0": "float",
-    "mu_p": "float",
-    "n_discs": "int",
-    "length_x": "float",
-    "pre_shear_end_time": "float",
-    "measure_end_time": "float",
-    "samples_per_period": "int",
-    "sample_strain": "float",
-    "n_fabric_bins": "int",
-    "dt": "float",
-    "steps_per_sample": "int",
-    "bulk_margin": "float",
-}
+# root attributes every file has, and their kinds (str, int, float)
+ROOT_ATTRS = {a["name"]: a["kind"] for a in _TS["attributes"] if not a["optional"]}
 # attributes the analysis cannot do without (others only warn when missing)
 REQUIRED_ATTRS = (
     "schema", "schema_version", "mode", "J", "gamma0", "omega", "gdot0",
     "mu_p", "n_discs", "samples_per_period", "sample_strain", "n_fabric_bins",
 )
-
-# 1-D datasets: (units, needed by the analysis)
-SERIES = {
-    "time": ("eta_f/P_ext", True),
-    "gamma": ("1", True),
-    "gdot": ("P_ext/eta_f", True),
-    "strain_abs": ("1", True),
-    "measuring": ("1", True),
-    "sigma_xx": ("P_ext", False),
-    "sigma_xy": ("P_ext", True),
-    "sigma_yx": ("P_ext", False),
-    "sigma_yy": ("P_ext", False),
-    "P": ("P_ext", True),
-    "phi": ("1", True),
-    "Z": ("1", True),
-    "Z_s": ("1", True),
-    "n_bulk": ("1", False),
-    "H": ("d", True),
-    "wall_bot_fx": ("P_ext d", False),
-    "wall_bot_fy": ("P_ext d", False),
-    "wall_top_fx": ("P_ext d", False),
-    "wall_top_fy": ("P_ext d", False),
-}
-FABRIC = {
-    "fabric_count": "1",
-    "fabric_fn": "P_ext d",
-    "fabric_ft": "P_ext d",
-}
 FABRIC_EDGES = "fabric_theta_edges"
+# 1-D datasets the analysis needs
+NEEDED_SERIES = ("time", "gamma", "gdot", "strain_abs", "measuring", "sigma_xy", "P", "phi", "Z", "Z_s", "H")
+# 1-D datasets: (units, needed by the analysis)
+SERIES = {d["name"]: (d["units"], d["name"] in NEEDED_SERIES) for d in _TS["datasets"]
+          if d["cols"] == 0 and not d["optional"] and d["name"] != FABRIC_EDGES}
+# per-sample fabric rows (n_fabric_bins columns): units
+FABRIC = {d["name"]: d["units"] for d in _TS["datasets"] if d["cols"] == "n_fabric_bins"}
 
 # quantities that must be finite in the analysed window
 FINITE_REQUIRED = ("time", "gamma", "gdot", "sigma_xy", "P", "phi", "Z", "Z_s", "H")

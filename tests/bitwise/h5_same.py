@@ -1,6 +1,10 @@
 #!/usr/bin/env python3
 """Exit 0 when two HDF5 files hold the same datasets, recursively, bit for bit
 (attributes, which carry the code revision and the configuration, are not compared).
+A checkpoint of schema_version 1 is compared in the layout of version 2 (its
+per-disc datasets x, y, vx, vy, w, radius as position, velocity,
+angular_velocity, diameter = 2 radius: exact), so the renaming step itself
+can be checked for the same bits.
 
 usage: h5_same.py A.h5 B.h5
 """
@@ -12,7 +16,13 @@ import numpy as np
 
 def datasets(f):
     out = {}
-    f.visititems(lambda name, obj: out.__setitem__(name, obj) if isinstance(obj, h5py.Dataset) else None)
+    f.visititems(lambda name, obj: out.__setitem__(name, obj[()]) if isinstance(obj, h5py.Dataset) else None)
+    if f.attrs.get("schema") in (b"shearcell-checkpoint", "shearcell-checkpoint") and f.attrs["schema_version"] == 1:
+        d = {k: out.pop(f"discs/{k}") for k in ("x", "y", "vx", "vy", "w", "radius")}
+        out["discs/position"] = np.column_stack([d["x"], d["y"]])
+        out["discs/velocity"] = np.column_stack([d["vx"], d["vy"]])
+        out["discs/angular_velocity"] = d["w"]
+        out["discs/diameter"] = 2.0 * d["radius"]
     return out
 
 
@@ -24,7 +34,7 @@ def main(a_path, b_path):
             return 1
         bad = []
         for k in sorted(da):
-            x, y = da[k][()], db[k][()]
+            x, y = da[k], db[k]
             if x.shape != y.shape or x.dtype != y.dtype or x.tobytes() != y.tobytes():
                 bad.append(k)
         for k in bad:

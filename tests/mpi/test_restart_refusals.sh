@@ -21,15 +21,15 @@ import h5py, numpy as np
 good, tmp = sys.argv[1:3]
 shutil.copy(good, f"{tmp}/flip.h5")
 with h5py.File(f"{tmp}/flip.h5", "r") as f:
-    off = f["discs/x"].id.get_offset()
+    off = f["discs/position"].id.get_offset()
 with open(f"{tmp}/flip.h5", "r+b") as f:  # one bit of one x, behind HDF5's back
-    f.seek(off + 8 * 17 + 3); b = f.read(1); f.seek(off + 8 * 17 + 3); f.write(bytes([b[0] ^ 4]))
+    f.seek(off + 8 * 34 + 3); b = f.read(1); f.seek(off + 8 * 34 + 3); f.write(bytes([b[0] ^ 4]))
 shutil.copy(good, f"{tmp}/version.h5")
 with h5py.File(f"{tmp}/version.h5", "r+") as f:
     f.attrs["schema_version"] = np.int64(99)
 shutil.copy(good, f"{tmp}/nan.h5")
 with h5py.File(f"{tmp}/nan.h5", "r+") as f:
-    f["discs/vy"][5] = np.nan
+    f["discs/velocity"][5, 1] = np.nan
 shutil.copy(good, f"{tmp}/shape.h5")
 with h5py.File(f"{tmp}/shape.h5", "r+") as f:
     del f["history/xi"]; f["history/xi"] = np.zeros(3)

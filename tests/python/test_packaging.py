@@ -137,7 +137,7 @@ def test_requirements_repeat_pyproject():
     assert {r.split(">")[0] for r in reqs - want} == {"setuptools"}
     import shearcell_post
     import shearcell_sweep
-    with open(os.path.join(REPO, "include", "config.h")) as f:
+    with open(os.path.join(REPO, "include", "version.h")) as f:
         c_version = re.search(r'#define SHEARCELL_VERSION "([^"]+)"', f.read()).group(1)
     assert shearcell_post.__version__ == shearcell_sweep.__version__ == c_version
 

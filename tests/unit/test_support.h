@@ -102,16 +102,11 @@ static inline void ts_add_ghosts_and_walls(disc_arrays *d, double L, double halo
     int n = d->n_owned, k = n;
     for (int i = 0; i < n; i++) {
         double xw = periodic_wrap(d->x[i], L);
-        if (xw < halo) k = ts_push_disc(d, k, d->x[i], d->y[i], d->rad[i], d->gid[i], +1);
-        if (L - xw <= halo) k = ts_push_disc(d, k, d->x[i], d->y[i], d->rad[i], d->gid[i], -1);
-    }
-    for (int i = n; i < k; i++) { /* ghosts carry their owner's velocity */
-        for (int j = 0; j < n; j++)
-            if (d->gid[j] == d->gid[i]) {
-                d->vx[i] = d->vx[j];
-                d->vy[i] = d->vy[j];
-                d->w[i] = d->w[j];
-            }
+        for (int shift = 1; shift >= -1; shift -= 2) {
+            if (shift > 0 ? xw >= halo : L - xw > halo) continue;
+            k = ts_push_disc(d, k, d->x[i], d->y[i], d->rad[i], d->gid[i], shift);
+            discs_copy_fields(d, k - 1, i, DISC_GHOSTED); /* what halo.c sends a ghost */
+        }
     }
     d->n_ghost = k - n;
     int m = k;
