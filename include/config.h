@@ -88,6 +88,9 @@ int config_first_difference(const sc_config *a, const sc_config *b, char *out, s
 /* Whether a restart may set "section.key=value" (the key table's column: how far to
  * run and what to write); 0 for any other or unknown key. */
 int config_restart_may_set(const char *assignment);
+/* The keys a restart may set, from the key table, as "run.strain, ..., output.*" (a section
+ * whose every key may be set is written section.*) into out. */
+void config_restart_keys(char *out, size_t n);
 /* Help text listing every key with its default and range (malloc'd). */
 char *config_help(void);
 void config_errors_add(config_errors *errs, const char *fmt, ...)

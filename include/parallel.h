@@ -34,6 +34,9 @@ int64_t par_max_i64(int64_t v);
 /* Broadcast a heap string from rank 0 (allocated on the others). */
 void par_bcast_string(char **s);
 void par_bcast_int(int *v);
+/* The exit status every rank agrees on: the largest over ranks, so that a
+ * refusal or error seen by rank 0 alone (or by any rank) stops them all. */
+int par_agree_status(int local_status);
 /* Broadcast `bytes` bytes of buf from rank 0 (< 2 GiB). */
 void par_bcast_bytes(void *buf, size_t bytes);
 

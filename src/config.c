@@ -424,6 +424,30 @@ int config_restart_may_set(const char *assignment)
     return 0;
 }
 
+/* Whether every key of k's section may be set by a restart: then "section.*" names them all. */
+static int section_restart_may_change(const key_spec *k)
+{
+    for (int i = 0; i < N_KEYS; i++)
+        if (!strcmp(KEYS[i].section, k->section) && !KEYS[i].restart_may_change) return 0;
+    return 1;
+}
+
+void config_restart_keys(char *out, size_t n)
+{
+    size_t len = 0;
+    const char *listed_section = "";
+    out[0] = 0;
+    for (int i = 0; i < N_KEYS; i++) {
+        const key_spec *k = &KEYS[i];
+        if (!k->restart_may_change || !strcmp(k->section, listed_section)) continue;
+        const int whole = section_restart_may_change(k);
+        if (whole) listed_section = k->section;
+        int w = snprintf(out + len, n - len, "%s%s.%s", len ? ", " : "", k->section, whole ? "*" : k->name);
+        if (w < 0 || (size_t)w >= n - len) break; /* out is full (and terminated) */
+        len += (size_t)w;
+    }
+}
+
 char *config_to_ini(const sc_config *c)
 {
     size_t cap = 8192, len = 0;

@@ -148,6 +148,12 @@ void par_bcast_string(char **s)
 
 void par_bcast_int(int *v) { MPI_Bcast(v, 1, MPI_INT, 0, MPI_COMM_WORLD); }
 
+int par_agree_status(int local_status)
+{
+    MPI_Allreduce(MPI_IN_PLACE, &local_status, 1, MPI_INT, MPI_MAX, MPI_COMM_WORLD);
+    return local_status;
+}
+
 void par_bcast_bytes(void *buf, size_t bytes)
 {
     SC_CHECK(bytes < (size_t)1 << 31, "broadcast of %zu bytes is too large", bytes);

@@ -232,6 +232,13 @@ static void test_restart_keys_and_differences(void **state)
     b.mu_p = 0.25;
     assert_int_equal(config_first_difference(&a, &b, why, sizeof why), 1);
     assert_string_equal(why, "contact.mu_p = 0.40000000000000002 vs mu_p = 0.25");
+    /* the list a refusal prints comes from the same column */
+    char keys[256];
+    config_restart_keys(keys, sizeof keys);
+    assert_string_equal(keys, "run.strain, run.progress_seconds, output.*");
+    char small[12];
+    config_restart_keys(small, sizeof small); /* cut short, still terminated */
+    assert_true(strlen(small) < sizeof small);
 }
 
 int main(int argc, char **argv)
