@@ -19,7 +19,8 @@
 #include "snapshot_io.h"
 #include "timeseries_io.h"
 
-static const char *USAGE =
+/* A format: its %s is the list of keys a restart may set (config_restart_keys). */
+static const char USAGE_FORMAT[] =
     "usage: shearcell [CONFIG.ini] [--set section.key=value]... [--force] [--print-config]\n"
     "       shearcell --restart CHECKPOINT [CONFIG.ini] [--set run.strain=S]... \n"
     "       shearcell --help | --version\n"
@@ -32,7 +33,7 @@ static const char *USAGE =
     "  --force         replace the results already in output.dir\n"
     "  --print-config  print the configuration that would be used, then exit\n"
     "  --restart CKPT  continue the run saved in CKPT (OUTPUT_DIR/checkpoint.h5), appending to its\n"
-    "                  timeseries.h5; only run.strain, run.progress_seconds and output.* may change\n"
+    "                  timeseries.h5; only %s may change\n"
     "                  (a CONFIG.ini given too must match the checkpoint's); see docs/checkpoint.md\n"
     "\n"
     "Snapshots (OUTPUT_DIR/snapshot_*.h5 + snapshots.xdmf for ParaView) every output.snapshot_strain;\n"
@@ -163,356 +164,479 @@ static int config_differs(const char *ini_a, const char *ini_b, char *out, size_
     return config_first_difference(&a, &b, out, n);
 }
 
+/* Every rank ends here together, with the largest status, when any rank has one. */
+static void finish_if_any(int local_status)
+{
+    const int status = par_agree_status(local_status);
+    if (status) finish(status);
+}
+
+/* The command line, as parsed on every rank (the same argv everywhere). */
+typedef struct {
+    const char *config_path, *restart_path;
+    char **overrides; /* "section.key=value", in order */
+    int n_overrides, force, print_config;
+} cli_args;
+
+static void print_help(void)
+{
+    char restart_keys[512];
+    config_restart_keys(restart_keys, sizeof restart_keys);
+    char *keys = config_help();
+    printf(USAGE_FORMAT, restart_keys);
+    fputs(keys, stdout);
+    free(keys);
+}
+
+/* The argument at argv[*i] (an option may take the next one); 1 when it is bad, said on rank 0.
+ * --help and --version end the run here. */
+static int parse_argument(int argc, char **argv, int *i, cli_args *a)
+{
+    const int root = par_rank() == 0;
+    const char *arg = argv[*i];
+    if (!strcmp(arg, "--help") || !strcmp(arg, "-h")) {
+        if (root) print_help();
+        finish(EXIT_OK);
+    } else if (!strcmp(arg, "--version")) {
+        if (root) printf("shearcell %s (revision %s)\n", SHEARCELL_VERSION, shearcell_revision());
+        finish(EXIT_OK);
+    } else if (!strcmp(arg, "--set")) {
+        if (*i + 1 >= argc) {
+            if (root) fprintf(stderr, "shearcell: --set needs section.key=value\n");
+            return 1;
+        }
+        a->overrides[a->n_overrides++] = argv[++*i];
+    } else if (!strcmp(arg, "--restart")) {
+        if (*i + 1 >= argc) {
+            if (root) fprintf(stderr, "shearcell: --restart needs the checkpoint file\n");
+            return 1;
+        }
+        a->restart_path = argv[++*i];
+    } else if (!strncmp(arg, "--set=", 6)) {
+        a->overrides[a->n_overrides++] = argv[*i] + 6;
+    } else if (!strcmp(arg, "--force")) {
+        a->force = 1;
+    } else if (!strcmp(arg, "--print-config")) {
+        a->print_config = 1;
+    } else if (arg[0] == '-') {
+        if (root) fprintf(stderr, "shearcell: unknown option '%s' (see --help)\n", arg);
+        return 1;
+    } else if (!a->config_path) {
+        a->config_path = arg;
+    } else {
+        if (root) fprintf(stderr, "shearcell: more than one configuration file ('%s', '%s')\n", a->config_path, arg);
+        return 1;
+    }
+    return 0;
+}
+
+/* The options that exclude each other: --restart with --force, or with a --set key that the
+ * checkpoint fixes (the allowed keys come from config.c's key table). */
+static int check_restart_options(const cli_args *a)
+{
+    if (!a->restart_path) return 0;
+    const int root = par_rank() == 0;
+    if (a->force) {
+        if (root) fprintf(stderr, "shearcell: --force and --restart exclude each other\n");
+        return 1;
+    }
+    char allowed[512];
+    config_restart_keys(allowed, sizeof allowed);
+    int bad = 0;
+    for (int k = 0; k < a->n_overrides; k++)
+        if (!config_restart_may_set(a->overrides[k])) {
+            if (root)
+                fprintf(stderr, "shearcell: --set '%s' cannot change on --restart: the checkpoint fixes the "
+                                "physics, scene and schedule (allowed: %s)\n", a->overrides[k], allowed);
+            bad = 1;
+        }
+    return bad;
+}
+
+/* Every rank parses the same argv, so a bad command line ends all of them alike. */
+static void parse_cli(int argc, char **argv, cli_args *a)
+{
+    memset(a, 0, sizeof *a);
+    a->overrides = sc_malloc((size_t)argc * sizeof *a->overrides);
+    int bad = 0;
+    for (int i = 1; i < argc; i++) bad |= parse_argument(argc, argv, &i, a);
+    if (!bad) bad = check_restart_options(a);
+    if (bad) finish(EXIT_USAGE);
+}
+
+/* Rank 0 reads CONFIG.ini and every rank parses the same text, so errors are collective;
+ * NULL without a file. */
+static char *read_config_text(const char *path)
+{
+    char *text = NULL;
+    int status = 0;
+    if (par_rank() == 0 && path) {
+        text = read_file(path);
+        if (!text) {
+            fprintf(stderr, "shearcell: cannot read configuration file '%s': %s (a readable regular INI file is allowed)\n",
+                    path, errno == EINVAL ? "not a regular file" : strerror(errno));
+            status = EXIT_USAGE;
+        }
+    }
+    finish_if_any(status);
+    if (path) par_bcast_string(&text);
+    return text;
+}
+
+/* --restart: every rank reads the checkpoint; a CONFIG.ini given too must be its configuration. */
+static void read_restart_checkpoint(const cli_args *a, const char *text, checkpoint_data *ck)
+{
+    const int root = par_rank() == 0;
+    char msg[1024] = "";
+    const int bad = checkpoint_read(a->restart_path, ck, msg, sizeof msg) != 0;
+    if (par_agree_status(bad)) {
+        if (root) fprintf(stderr, "shearcell: %s\n", bad ? msg : "the checkpoint could not be read on every rank");
+        finish(EXIT_USAGE);
+    }
+    if (root && ck->code_revision && strcmp(ck->code_revision, shearcell_revision()))
+        fprintf(stderr, "shearcell: note: checkpoint '%s' was written by code revision %s, this is revision %s: "
+                        "the continuation is bitwise the uninterrupted run only if both revisions give the same "
+                        "bits (tests/bitwise/compare_builds.sh)\n",
+                a->restart_path, ck->code_revision, shearcell_revision());
+    if (!a->config_path) return;
+    const int differs = config_differs(text, ck->config_ini, msg, sizeof msg);
+    if (differs && root)
+        fprintf(stderr, "shearcell: checkpoint '%s' is for another configuration than '%s': %s\n", a->restart_path,
+                a->config_path, msg);
+    finish_if_any(differs ? EXIT_USAGE : 0);
+}
+
+/* The configuration: the checkpoint's on --restart, else CONFIG.ini's (or the built-in
+ * default), then the --set keys; every problem is listed and nothing is written. */
+static void build_config(const cli_args *a, const char *text, const checkpoint_data *ck, sc_config *cfg)
+{
+    config_set_defaults(cfg);
+    config_errors errs = {0};
+    if (a->restart_path)
+        config_parse(cfg, ck->config_ini, a->restart_path, a->overrides, a->n_overrides, &errs);
+    else
+        config_parse(cfg, text, a->config_path ? a->config_path : "built-in default", a->overrides,
+                     a->n_overrides, &errs);
+    if (errs.count == 0) {
+        config_validate(cfg, par_size(), &errs);
+        equil_validate(cfg, &errs);
+    }
+    if (!errs.count) return;
+    if (par_rank() == 0) {
+        for (int k = 0; k < errs.count; k++) fprintf(stderr, "shearcell: configuration error: %s\n", errs.lines[k]);
+        fprintf(stderr, "shearcell: %d error(s); nothing was written\n", errs.count);
+    }
+    finish(EXIT_USAGE);
+}
+
+/* system.start_from: the source is read and checked before anything is written. */
+static void read_start_source(const sc_config *cfg, checkpoint_data *src)
+{
+    char msg[1400] = "";
+    const int bad = checkpoint_read(cfg->start_from, src, msg, sizeof msg) != 0;
+    int refused = par_agree_status(bad);
+    if (refused) {
+        char why[1400];
+        snprintf(why, sizeof why, "system.start_from: %s", bad ? msg : "the checkpoint could not be read on every rank");
+        snprintf(msg, sizeof msg, "%s", why);
+    } else refused = checkpoint_check_source(src, cfg->start_from, cfg, msg, sizeof msg) != 0;
+    if (!refused && par_rank() == 0 && same_file(cfg->start_from, cfg->dir)) {
+        snprintf(msg, sizeof msg, "system.start_from = '%s' is output.dir's own checkpoint, which this run "
+                 "would replace: copy it elsewhere first", cfg->start_from);
+        refused = 1;
+    }
+    if (refused && par_rank() == 0) fprintf(stderr, "shearcell: %s\n", msg);
+    finish_if_any(refused ? EXIT_USAGE : 0);
+}
+
+/* The files of output.dir that a run writes. */
+typedef struct {
+    char ts[1200], ini[1200], ck[1200], xdmf[1200];
+} run_paths;
+
+/* What the shear loop needs once the run is set up, freshly or from a checkpoint. */
+typedef struct {
+    sc_config cfg;
+    char *ini;           /* cfg as INI text */
+    run_paths paths;
+    simulation sim;
+    timeseries_writer *tw; /* rank 0; NULL elsewhere */
+    snapshot_catalog cat;
+} run_setup;
+
+static void set_paths(run_paths *p, const char *dir)
+{
+    snprintf(p->ts, sizeof p->ts, "%s/timeseries.h5", dir);
+    snprintf(p->ini, sizeof p->ini, "%s/run.ini", dir);
+    snprintf(p->ck, sizeof p->ck, "%s/%s", dir, CHECKPOINT_NAME);
+    snprintf(p->xdmf, sizeof p->xdmf, "%s/%s", dir, SNAPSHOT_XDMF_NAME);
+}
+
+/* --restart: the schedule under the configuration, with run.equilibrate's saved state (it sets
+ * the schedule); 0, or EXIT_USAGE with msg. */
+static int restart_schedule(const checkpoint_data *ck, const sc_config *cfg, shear_schedule *sched,
+                            equilibrator **eq, char *msg, size_t n)
+{
+    int status = checkpoint_check_config(ck, cfg, msg, n) ? EXIT_USAGE : 0;
+    shear_schedule_init(sched, cfg);
+    *eq = NULL;
+    if (!status && cfg->equilibrate) {
+        *eq = equil_create(cfg, sched);
+        if (equil_restore(*eq, ck->eq_window, ck->eq_n_seen, ck->eq_decided, ck->eq_equilibrated, ck->eq_n_tests,
+                          ck->eq_window_start, ck->eq_rows, ck->eq_n_rows, msg, n))
+            status = EXIT_USAGE;
+        else equil_schedule(*eq, sched);
+    }
+    return status;
+}
+
+/* Rank 0, --restart: the time series to append to must be the checkpoint's run; the status. */
+static int restart_open_timeseries(const char *restart_path, const checkpoint_data *ck, run_setup *r,
+                                   const shear_schedule *sched, char *msg, size_t n)
+{
+    const char *ts_path = r->paths.ts;
+    char *ts_ini = timeseries_read_config(ts_path);
+    char why[1024];
+    int status = 0;
+    if (!ts_ini) {
+        snprintf(msg, n, "the restart appends to %s, which is missing or unreadable", ts_path);
+        status = EXIT_USAGE;
+    } else if (config_differs(ts_ini, ck->config_ini, why, sizeof why)) {
+        snprintf(msg, n, "checkpoint '%s' is for another configuration than %s: %s", restart_path, ts_path, why);
+        status = EXIT_USAGE;
+    } else {
+        int io_error = 0;
+        r->tw = timeseries_open_append(ts_path, ck->n_rows, &r->cfg, sched, r->ini, msg, n, &io_error);
+        /* a full disk is an I/O error, not a refused file */
+        if (!r->tw) status = io_error ? EXIT_RUNTIME : EXIT_USAGE;
+    }
+    free(ts_ini);
+    return status;
+}
+
+/* The restart policy: the checkpoint must fit the schedule and end before the run does (at
+ * its end there is nothing to do), and the time series must be its run's; then the state. */
+static void restart_run(const char *restart_path, checkpoint_data *ck, run_setup *r, int argc, char **argv)
+{
+    const int root = par_rank() == 0;
+    char msg[4096] = "";
+    shear_schedule sched;
+    equilibrator *eq;
+    int status = restart_schedule(ck, &r->cfg, &sched, &eq, msg, sizeof msg);
+    const int64_t total_steps = (sched.n_samples - 1) * sched.steps_per_sample + 1;
+    const double ck_strain = shear_abs_strain(&sched, (double)ck->step * sched.dt);
+    if (!status && ck->step > total_steps) {
+        snprintf(msg, sizeof msg, "run.strain = %g ends before the checkpoint (absolute strain %.6g, step %lld): "
+                 "give a larger --set run.strain", r->cfg.strain, ck_strain, (long long)ck->step);
+        status = EXIT_USAGE;
+    }
+    if (!status && ck->step == total_steps) { /* every rank knows: no collective needed */
+        if (root)
+            fprintf(stderr, "shearcell: checkpoint '%s' is already at the end of the run (absolute strain %.6g); "
+                            "nothing to do (give --set run.strain=S to continue further)\n", restart_path, ck_strain);
+        finish(EXIT_OK);
+    }
+    if (!status && root) status = restart_open_timeseries(restart_path, ck, r, &sched, msg, sizeof msg);
+    if (status && root) fprintf(stderr, "shearcell: %s\n", msg);
+    finish_if_any(status);
+    checkpoint_restore(&r->sim, &r->cfg, ck);
+    r->sim.eq = eq;
+    if (eq) equil_schedule(eq, &r->sim.sched);
+    r->cat = ck->cat; /* the snapshots written before the checkpoint stay listed */
+    memset(&ck->cat, 0, sizeof ck->cat);
+    checkpoint_data_free(ck);
+    if (root)
+        fprintf(stderr, "shearcell %s: restarting from '%s' at step %lld (absolute strain %.6g) on %d rank(s), "
+                        "to absolute strain %.6g\n", SHEARCELL_VERSION, restart_path, (long long)r->sim.step,
+                ck_strain, par_size(), shear_abs_strain(&sched, (double)(total_steps - 1) * sched.dt));
+    if (root) record_start(r->cfg.dir, argc, argv, 1);
+}
+
+/* Rank 0, fresh start: never overwrite results without --force; the status. */
+static int claim_output_dir(const sc_config *cfg, const run_paths *p, int force)
+{
+    if ((file_exists(p->ts) || file_exists(p->ini) || file_exists(p->ck) || file_exists(p->xdmf)) && !force) {
+        fprintf(stderr, "shearcell: output.dir = '%s' already holds results (timeseries.h5, run.ini, "
+                        "checkpoint.h5 or snapshots.xdmf); "
+                        "choose another output.dir or pass --force to replace them\n", cfg->dir);
+        return EXIT_USAGE;
+    }
+    if (mkdir_p(cfg->dir)) {
+        fprintf(stderr, "shearcell: cannot create output.dir = '%s': %s\n", cfg->dir, strerror(errno));
+        return EXIT_RUNTIME;
+    }
+    return 0;
+}
+
+/* A new packing (sim_create), or the state in system.start_from's checkpoint. */
+static void prepare_packing(const sc_config *cfg, const checkpoint_data *src, simulation *sim)
+{
+    const int root = par_rank() == 0, chained = cfg->start_from[0] != 0;
+    const double t_prep = par_wtime();
+    if (root)
+        fprintf(stderr, "shearcell %s: %lld discs, L_x %g, %d rank(s), %s shear, J %g%s; %s\n",
+                SHEARCELL_VERSION, (long long)cfg->n_discs, cfg->length_x, par_size(),
+                cfg->mode == SHEAR_STEADY ? "steady" : "oscillatory", cfg->J,
+                cfg->mode == SHEAR_STEADY ? "" : " (peak)", chained ? "reading the start state" : "preparing the packing");
+    if (chained) {
+        checkpoint_start_from(sim, cfg, src);
+        if (root)
+            fprintf(stderr, "shearcell: packing ready in %.1f s: the state of '%s' (its step %lld, absolute strain "
+                            "%.6g, revision %s; H %.3f); dt/t0 %.4g, %lld steps per sample, %lld samples\n",
+                    par_wtime() - t_prep, cfg->start_from, (long long)src->step, src->strain, src->code_revision,
+                    walls_height(&sim->wl), sim->sched.dt / config_t0(cfg), (long long)sim->sched.steps_per_sample,
+                    (long long)sim->sched.n_samples);
+        return;
+    }
+    const int status = sim_create(sim, cfg); /* the same on every rank */
+    if (status == EXIT_NUMERICAL) run_fault_dump(sim, cfg->dir, 0, 0);
+    if (status) finish(status);
+    if (root)
+        fprintf(stderr, "shearcell: packing ready in %.1f s (H %.3f, phi %.4g, largest overlap while preparing %.3g d); "
+                        "dt/t0 %.4g, %lld steps per sample, %lld samples\n",
+                par_wtime() - t_prep, walls_height(&sim->wl), sim->prep_phi, sim->max_overlap_run,
+                sim->sched.dt / config_t0(cfg), (long long)sim->sched.steps_per_sample,
+                (long long)sim->sched.n_samples);
+}
+
+/* run.equilibrate on a fresh start: its schedule, and where its window and tests fall. */
+static void start_equilibrate(const sc_config *cfg, simulation *sim)
+{
+    sim->eq = equil_create(cfg, &sim->sched);
+    equil_schedule(sim->eq, &sim->sched);
+    const equilibrator *e = sim->eq;
+    const shear_schedule *sc = &sim->sched;
+    const double t_sample = sc->dt * (double)sc->steps_per_sample;
+    if (par_rank() == 0)
+        fprintf(stderr, "shearcell: run.equilibrate: a window of %lld samples (%.4g strain); tests from strain "
+                        "%.4g every %.4g strain; at the cap (run.pre_strain_max = %g) the window from strain "
+                        "%.4g is measured anyway\n", (long long)e->window,
+                shear_abs_strain(sc, t_sample * (double)(e->first_start + e->window)) -
+                    shear_abs_strain(sc, t_sample * (double)e->first_start),
+                shear_abs_strain(sc, t_sample * (double)(e->first_start + e->window - 1)),
+                shear_abs_strain(sc, t_sample * (double)(e->first_start + e->every)) -
+                    shear_abs_strain(sc, t_sample * (double)e->first_start),
+                cfg->pre_strain_max, shear_abs_strain(sc, t_sample * (double)e->last_start));
+}
+
+/* Rank 0, fresh start: run.ini and a new time series (naming system.start_from's source);
+ * with --force the old results go first.  The status. */
+static int write_run_files(int force, const checkpoint_data *src, run_setup *r)
+{
+    const run_paths *p = &r->paths;
+    if (force) {
+        remove(p->ts);
+        remove(p->ini);
+        remove(p->ck);
+        remove(p->xdmf);
+    }
+    FILE *f = fopen(p->ini, "w");
+    if (!f || fputs(r->ini, f) < 0 || fclose(f)) {
+        fprintf(stderr, "shearcell: cannot write %s\n", p->ini);
+        return EXIT_RUNTIME;
+    }
+    r->tw = timeseries_create(p->ts, &r->cfg, &r->sim.sched, r->ini);
+    if (!r->tw) return EXIT_RUNTIME;
+    if (r->cfg.start_from[0] && timeseries_set_source(r->tw, r->cfg.start_from, src->code_revision, src->config_ini,
+                                                      (long long)src->step, src->strain)) {
+        fprintf(stderr, "shearcell: cannot write %s\n", p->ts);
+        return EXIT_RUNTIME;
+    }
+    return 0;
+}
+
+/* A fresh start: claim output.dir, prepare the packing, write run.ini and the time series. */
+static void fresh_start(int force, checkpoint_data *src, run_setup *r, int argc, char **argv)
+{
+    const int root = par_rank() == 0;
+    finish_if_any(root ? claim_output_dir(&r->cfg, &r->paths, force) : 0);
+    if (root) record_start(r->cfg.dir, argc, argv, 0);
+    prepare_packing(&r->cfg, src, &r->sim);
+    if (r->cfg.equilibrate) start_equilibrate(&r->cfg, &r->sim);
+    const int status = root ? write_run_files(force, src, r) : 0;
+    checkpoint_data_free(src);
+    finish_if_any(status);
+}
+
+static void report_output(const char *what, int n, double bytes, double seconds, double loop_seconds)
+{
+    if (!n) return;
+    fprintf(stderr, "shearcell: %s: %d written, %.3f MB in %.3f s (%.1f MB/s), %.2f%% of the loop\n", what, n,
+            bytes / 1e6, seconds, seconds > 0 ? bytes / 1e6 / seconds : 0,
+            loop_seconds > 0 ? 100 * seconds / loop_seconds : 0);
+}
+
+/* The run's summary on stderr: steps, overlaps, output, timers, memory (collective). */
+static void report_run(const run_setup *r, const run_stats *st)
+{
+    const int root = par_rank() == 0;
+    const simulation *sim = &r->sim;
+    if (root) {
+        fprintf(stderr, "shearcell: %lld steps in %.2f s, %lld neighbour-list builds\n", st->steps,
+                st->loop_seconds, (long long)sim->n_rebuilds);
+        fprintf(stderr, "shearcell: largest overlap during shear: %.6g d (last step %.6g d; safety.max_overlap %g)\n",
+                sim->max_overlap_run, sim->max_overlap, r->cfg.max_overlap);
+        report_output("snapshots", st->n_snapshots, st->snapshot_bytes, st->snapshot_seconds, st->loop_seconds);
+        report_output("checkpoints", st->n_checkpoints, st->checkpoint_bytes, st->checkpoint_seconds,
+                      st->loop_seconds);
+    }
+    timers_report(&sim->tm, st->loop_seconds);
+    /* memory that scales with N, and what the processes really held */
+    struct rusage ru;
+    getrusage(RUSAGE_SELF, &ru);
+    const double engine = par_sum_double(sim_memory_bytes(sim));
+    const double rss = par_sum_double((double)ru.ru_maxrss * 1024.0);
+    if (root)
+        fprintf(stderr, "shearcell: memory: engine arrays %.0f bytes/disc at their peak; peak resident set %.1f MB "
+                        "over %d rank(s) (%.0f bytes/disc)\n", engine / (double)r->cfg.n_discs,
+                rss / 1048576.0, par_size(), rss / (double)r->cfg.n_discs);
+}
+
+/* The shear loop, the summary and the exit: every rank ends here with the same code. */
+static _Noreturn void run_and_finish(run_setup *r)
+{
+    const int root = par_rank() == 0;
+    run_stats stats;
+    int status = run_shear(&r->sim, r->tw, r->cfg.dir, &r->cat, &stats);
+    if (root && timeseries_close(r->tw) && !status) status = EXIT_RUNTIME;
+    status = par_agree_status(status);
+    report_run(r, &stats);
+    if (root) {
+        printf("particle-steps/s: %.6g\n", stats.particle_steps_per_second);
+        if (!status) printf("wrote %s\n", r->paths.ts);
+    }
+    free(r->ini);
+    snapshot_catalog_free(&r->cat);
+    sim_free(&r->sim);
+    finish(status);
+}
+
 int main(int argc, char **argv)
 {
     sc_alloc_init();
     par_init(&argc, &argv);
     signals_install();
-    const int root = par_rank() == 0;
-    const char *config_path = NULL, *restart_path = NULL;
-    char **overrides = sc_malloc((size_t)argc * sizeof *overrides);
-    int n_overrides = 0, force = 0, print_config = 0, bad_args = 0;
-    for (int i = 1; i < argc; i++) {
-        const char *a = argv[i];
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
-            if (root) {
-                char *keys = config_help();
-                printf("%s%s", USAGE, keys);
-                free(keys);
-            }
-            finish(EXIT_OK);
-        } else if (!strcmp(a, "--version")) {
-            if (root) printf("shearcell %s (revision %s)\n", SHEARCELL_VERSION, shearcell_revision());
-            finish(EXIT_OK);
-        } else if (!strcmp(a, "--set")) {
-            if (i + 1 >= argc) {
-                if (root) fprintf(stderr, "shearcell: --set needs section.key=value\n");
-                bad_args = 1;
-            } else overrides[n_overrides++] = argv[++i];
-        } else if (!strncmp(a, "--set=", 6)) {
-            overrides[n_overrides++] = argv[i] + 6;
-        } else if (!strcmp(a, "--restart")) {
-            if (i + 1 >= argc) {
-                if (root) fprintf(stderr, "shearcell: --restart needs the checkpoint file\n");
-                bad_args = 1;
-            } else restart_path = argv[++i];
-        } else if (!strcmp(a, "--force")) {
-            force = 1;
-        } else if (!strcmp(a, "--print-config")) {
-            print_config = 1;
-        } else if (a[0] == '-') {
-            if (root) fprintf(stderr, "shearcell: unknown option '%s' (see --help)\n", a);
-            bad_args = 1;
-        } else if (!config_path) {
-            config_path = a;
-        } else {
-            if (root) fprintf(stderr, "shearcell: more than one configuration file ('%s', '%s')\n", config_path, a);
-            bad_args = 1;
-        }
-    }
-    if (!bad_args && restart_path && force) {
-        if (root) fprintf(stderr, "shearcell: --force and --restart exclude each other\n");
-        bad_args = 1;
-    }
-    for (int k = 0; restart_path && k < n_overrides; k++)
-        if (!config_restart_may_set(overrides[k])) {
-            if (root)
-                fprintf(stderr, "shearcell: --set '%s' cannot change on --restart: the checkpoint fixes the "
-                                "physics, scene and schedule (allowed: run.strain, run.progress_seconds, output.*)\n",
-                        overrides[k]);
-            bad_args = 1;
-        }
-    if (bad_args) finish(EXIT_USAGE);
-
-    /* rank 0 reads, every rank parses the same text: errors are collective */
-    char *text = NULL;
-    int unreadable = 0;
-    if (root && config_path) {
-        text = read_file(config_path);
-        if (!text) {
-            fprintf(stderr, "shearcell: cannot read configuration file '%s': %s (a readable regular INI file is allowed)\n",
-                    config_path, errno == EINVAL ? "not a regular file" : strerror(errno));
-            unreadable = 1;
-        }
-    }
-    par_bcast_int(&unreadable);
-    if (unreadable) finish(EXIT_USAGE);
-    if (config_path) par_bcast_string(&text);
-
+    cli_args a;
+    parse_cli(argc, argv, &a);
+    char *text = read_config_text(a.config_path);
     checkpoint_data ckpt;
     memset(&ckpt, 0, sizeof ckpt);
-    if (restart_path) {
-        char msg[1024] = "";
-        int64_t bad = checkpoint_read(restart_path, &ckpt, msg, sizeof msg);
-        int64_t any = bad;
-        par_sum_i64(&any, 1);
-        if (any) {
-            if (root) fprintf(stderr, "shearcell: %s\n", bad ? msg : "the checkpoint could not be read on every rank");
-            finish(EXIT_USAGE);
-        }
-        if (root && ckpt.code_revision && strcmp(ckpt.code_revision, shearcell_revision()))
-            fprintf(stderr, "shearcell: note: checkpoint '%s' was written by code revision %s, this is revision %s: "
-                            "the continuation is bitwise the uninterrupted run only if both revisions give the same "
-                            "bits (tests/bitwise/compare_builds.sh)\n",
-                    restart_path, ckpt.code_revision, shearcell_revision());
-        if (config_path) {
-            int differs = config_differs(text, ckpt.config_ini, msg, sizeof msg);
-            par_bcast_int(&differs);
-            if (differs) {
-                if (root)
-                    fprintf(stderr, "shearcell: checkpoint '%s' is for another configuration than '%s': %s\n",
-                            restart_path, config_path, msg);
-                finish(EXIT_USAGE);
-            }
-        }
-    }
-
-    sc_config cfg;
-    config_set_defaults(&cfg);
-    config_errors errs = {0};
-    if (restart_path)
-        config_parse(&cfg, ckpt.config_ini, restart_path, overrides, n_overrides, &errs);
-    else
-        config_parse(&cfg, text, config_path ? config_path : "built-in default", overrides, n_overrides, &errs);
-    if (errs.count == 0) {
-        config_validate(&cfg, par_size(), &errs);
-        equil_validate(&cfg, &errs);
-    }
-    if (errs.count) {
-        if (root) {
-            for (int k = 0; k < errs.count; k++) fprintf(stderr, "shearcell: configuration error: %s\n", errs.lines[k]);
-            fprintf(stderr, "shearcell: %d error(s); nothing was written\n", errs.count);
-        }
-        finish(EXIT_USAGE);
-    }
+    if (a.restart_path) read_restart_checkpoint(&a, text, &ckpt);
+    run_setup r;
+    memset(&r, 0, sizeof r);
+    build_config(&a, text, &ckpt, &r.cfg);
     free(text);
-    free(overrides);
-    char *ini = config_to_ini(&cfg);
-    if (print_config) {
-        if (root) fputs(ini, stdout);
+    free(a.overrides);
+    r.ini = config_to_ini(&r.cfg);
+    if (a.print_config) {
+        if (par_rank() == 0) fputs(r.ini, stdout);
         finish(EXIT_OK);
     }
-
-    /* system.start_from: the source is read and checked before anything is written */
     checkpoint_data src;
     memset(&src, 0, sizeof src);
-    const int chained = !restart_path && cfg.start_from[0];
-    if (chained) {
-        char msg[1400] = "";
-        int64_t bad = checkpoint_read(cfg.start_from, &src, msg, sizeof msg);
-        int64_t any = bad;
-        par_sum_i64(&any, 1);
-        if (any) {
-            char why[1400];
-            snprintf(why, sizeof why, "system.start_from: %s", bad ? msg : "the checkpoint could not be read on every rank");
-            snprintf(msg, sizeof msg, "%s", why);
-        } else bad = checkpoint_check_source(&src, cfg.start_from, &cfg, msg, sizeof msg);
-        int refused = any || bad;
-        if (!refused && root && same_file(cfg.start_from, cfg.dir)) {
-            snprintf(msg, sizeof msg, "system.start_from = '%s' is output.dir's own checkpoint, which this run "
-                     "would replace: copy it elsewhere first", cfg.start_from);
-            refused = 1;
-        }
-        par_bcast_int(&refused);
-        if (refused) {
-            if (root) fprintf(stderr, "shearcell: %s\n", msg);
-            finish(EXIT_USAGE);
-        }
-    }
-
-    /* the output directory: never overwrite results without --force */
-    char ts_path[1200], ini_path[1200], ck_path[1200], xdmf_path[1200];
-    snprintf(ts_path, sizeof ts_path, "%s/timeseries.h5", cfg.dir);
-    snprintf(ini_path, sizeof ini_path, "%s/run.ini", cfg.dir);
-    snprintf(ck_path, sizeof ck_path, "%s/%s", cfg.dir, CHECKPOINT_NAME);
-    snprintf(xdmf_path, sizeof xdmf_path, "%s/%s", cfg.dir, SNAPSHOT_XDMF_NAME);
-    int status = 0;
-    simulation sim;
-    run_stats stats;
-    timeseries_writer *tw = NULL;
-    snapshot_catalog cat;
-    memset(&cat, 0, sizeof cat);
-    if (restart_path) {
-        char msg[4096] = "";
-        status = checkpoint_check_config(&ckpt, &cfg, msg, sizeof msg) ? EXIT_USAGE : 0;
-        shear_schedule sched;
-        shear_schedule_init(&sched, &cfg);
-        equilibrator *eq = NULL; /* run.equilibrate: its state sets the schedule */
-        if (!status && cfg.equilibrate) {
-            eq = equil_create(&cfg, &sched);
-            if (equil_restore(eq, ckpt.eq_window, ckpt.eq_n_seen, ckpt.eq_decided, ckpt.eq_equilibrated,
-                              ckpt.eq_n_tests, ckpt.eq_window_start, ckpt.eq_rows, ckpt.eq_n_rows, msg, sizeof msg))
-                status = EXIT_USAGE;
-            else equil_schedule(eq, &sched);
-        }
-        const int64_t total_steps = (sched.n_samples - 1) * sched.steps_per_sample + 1;
-        const double ck_strain = shear_abs_strain(&sched, (double)ckpt.step * sched.dt);
-        if (!status && ckpt.step > total_steps) {
-            snprintf(msg, sizeof msg, "run.strain = %g ends before the checkpoint (absolute strain %.6g, step %lld): "
-                     "give a larger --set run.strain", cfg.strain, ck_strain, (long long)ckpt.step);
-            status = EXIT_USAGE;
-        }
-        if (!status && ckpt.step == total_steps) {
-            if (root)
-                fprintf(stderr, "shearcell: checkpoint '%s' is already at the end of the run (absolute strain %.6g); "
-                                "nothing to do (give --set run.strain=S to continue further)\n", restart_path, ck_strain);
-            finish(EXIT_OK);
-        }
-        if (!status && root) {
-            char *ts_ini = timeseries_read_config(ts_path);
-            char why[1024];
-            if (!ts_ini) {
-                snprintf(msg, sizeof msg, "the restart appends to %s, which is missing or unreadable", ts_path);
-                status = EXIT_USAGE;
-            } else if (config_differs(ts_ini, ckpt.config_ini, why, sizeof why)) {
-                snprintf(msg, sizeof msg, "checkpoint '%s' is for another configuration than %s: %s", restart_path,
-                         ts_path, why);
-                status = EXIT_USAGE;
-            } else {
-                int io_error = 0;
-                tw = timeseries_open_append(ts_path, ckpt.n_rows, &cfg, &sched, ini, msg, sizeof msg, &io_error);
-                /* a full disk is an I/O error, not a refused file */
-                if (!tw) status = io_error ? EXIT_RUNTIME : EXIT_USAGE;
-            }
-            free(ts_ini);
-        }
-        if (status && root) fprintf(stderr, "shearcell: %s\n", msg);
-        par_bcast_int(&status);
-        if (status) finish(status);
-        checkpoint_restore(&sim, &cfg, &ckpt);
-        sim.eq = eq;
-        if (eq) equil_schedule(eq, &sim.sched);
-        cat = ckpt.cat;
-        memset(&ckpt.cat, 0, sizeof ckpt.cat);
-        checkpoint_data_free(&ckpt);
-        if (root)
-            fprintf(stderr, "shearcell %s: restarting from '%s' at step %lld (absolute strain %.6g) on %d rank(s), "
-                            "to absolute strain %.6g\n", SHEARCELL_VERSION, restart_path, (long long)sim.step,
-                    ck_strain, par_size(), shear_abs_strain(&sched, (double)(total_steps - 1) * sched.dt));
-        if (root) record_start(cfg.dir, argc, argv, 1);
-        goto shear;
-    }
-    if (root) {
-        if ((file_exists(ts_path) || file_exists(ini_path) || file_exists(ck_path) || file_exists(xdmf_path)) && !force) {
-            fprintf(stderr, "shearcell: output.dir = '%s' already holds results (timeseries.h5, run.ini, "
-                            "checkpoint.h5 or snapshots.xdmf); "
-                            "choose another output.dir or pass --force to replace them\n", cfg.dir);
-            status = EXIT_USAGE;
-        } else if (mkdir_p(cfg.dir)) {
-            fprintf(stderr, "shearcell: cannot create output.dir = '%s': %s\n", cfg.dir, strerror(errno));
-            status = EXIT_RUNTIME;
-        }
-    }
-    par_bcast_int(&status);
-    if (status) finish(status);
-    if (root) record_start(cfg.dir, argc, argv, 0);
-
-    double t_prep = par_wtime();
-    if (root)
-        fprintf(stderr, "shearcell %s: %lld discs, L_x %g, %d rank(s), %s shear, J %g%s; %s\n",
-                SHEARCELL_VERSION, (long long)cfg.n_discs, cfg.length_x, par_size(),
-                cfg.mode == SHEAR_STEADY ? "steady" : "oscillatory", cfg.J,
-                cfg.mode == SHEAR_STEADY ? "" : " (peak)", chained ? "reading the start state" : "preparing the packing");
-    if (chained) {
-        checkpoint_start_from(&sim, &cfg, &src);
-        if (root)
-            fprintf(stderr, "shearcell: packing ready in %.1f s: the state of '%s' (its step %lld, absolute strain "
-                            "%.6g, revision %s; H %.3f); dt/t0 %.4g, %lld steps per sample, %lld samples\n",
-                    par_wtime() - t_prep, cfg.start_from, (long long)src.step, src.strain, src.code_revision,
-                    walls_height(&sim.wl), sim.sched.dt / config_t0(&cfg), (long long)sim.sched.steps_per_sample,
-                    (long long)sim.sched.n_samples);
-    } else {
-        status = sim_create(&sim, &cfg);
-        if (status == EXIT_NUMERICAL) run_fault_dump(&sim, cfg.dir, 0, 0);
-        if (status) finish(status);
-        if (root)
-            fprintf(stderr, "shearcell: packing ready in %.1f s (H %.3f, phi %.4g, largest overlap while preparing %.3g d); "
-                            "dt/t0 %.4g, %lld steps per sample, %lld samples\n",
-                    par_wtime() - t_prep, walls_height(&sim.wl), sim.prep_phi, sim.max_overlap_run,
-                    sim.sched.dt / config_t0(&cfg),
-                    (long long)sim.sched.steps_per_sample, (long long)sim.sched.n_samples);
-    }
-
-    if (cfg.equilibrate) {
-        sim.eq = equil_create(&cfg, &sim.sched);
-        equil_schedule(sim.eq, &sim.sched);
-        const equilibrator *e = sim.eq;
-        const shear_schedule *sc = &sim.sched;
-        const double t_sample = sc->dt * (double)sc->steps_per_sample;
-        if (root)
-            fprintf(stderr, "shearcell: run.equilibrate: a window of %lld samples (%.4g strain); tests from strain "
-                            "%.4g every %.4g strain; at the cap (run.pre_strain_max = %g) the window from strain "
-                            "%.4g is measured anyway\n", (long long)e->window,
-                    shear_abs_strain(sc, t_sample * (double)(e->first_start + e->window)) -
-                        shear_abs_strain(sc, t_sample * (double)e->first_start),
-                    shear_abs_strain(sc, t_sample * (double)(e->first_start + e->window - 1)),
-                    shear_abs_strain(sc, t_sample * (double)(e->first_start + e->every)) -
-                        shear_abs_strain(sc, t_sample * (double)e->first_start),
-                    cfg.pre_strain_max, shear_abs_strain(sc, t_sample * (double)e->last_start));
-    }
-    if (root) {
-        if (force) {
-            remove(ts_path);
-            remove(ini_path);
-            remove(ck_path);
-            remove(xdmf_path);
-        }
-        FILE *f = fopen(ini_path, "w");
-        if (!f || fputs(ini, f) < 0 || fclose(f)) {
-            fprintf(stderr, "shearcell: cannot write %s\n", ini_path);
-            status = EXIT_RUNTIME;
-        } else {
-            tw = timeseries_create(ts_path, &cfg, &sim.sched, ini);
-            if (!tw) status = EXIT_RUNTIME;
-            else if (chained && timeseries_set_source(tw, cfg.start_from, src.code_revision, src.config_ini,
-                                                      (long long)src.step, src.strain)) {
-                fprintf(stderr, "shearcell: cannot write %s\n", ts_path);
-                status = EXIT_RUNTIME;
-            }
-        }
-    }
-    checkpoint_data_free(&src);
-    par_bcast_int(&status);
-    if (status) finish(status);
-
-shear:
-    status = run_shear(&sim, tw, cfg.dir, &cat, &stats);
-    if (root && timeseries_close(tw) && !status) status = EXIT_RUNTIME;
-    par_bcast_int(&status);
-    if (root) {
-        fprintf(stderr, "shearcell: %lld steps in %.2f s, %lld neighbour-list builds\n", stats.steps,
-                stats.loop_seconds, (long long)sim.n_rebuilds);
-        fprintf(stderr, "shearcell: largest overlap during shear: %.6g d (last step %.6g d; safety.max_overlap %g)\n",
-                sim.max_overlap_run, sim.max_overlap, cfg.max_overlap);
-        if (stats.n_snapshots)
-            fprintf(stderr, "shearcell: snapshots: %d written, %.3f MB in %.3f s (%.1f MB/s), %.2f%% of the loop\n",
-                    stats.n_snapshots, stats.snapshot_bytes / 1e6, stats.snapshot_seconds,
-                    stats.snapshot_seconds > 0 ? stats.snapshot_bytes / 1e6 / stats.snapshot_seconds : 0,
-                    stats.loop_seconds > 0 ? 100 * stats.snapshot_seconds / stats.loop_seconds : 0);
-        if (stats.n_checkpoints)
-            fprintf(stderr, "shearcell: checkpoints: %d written, %.3f MB in %.3f s (%.1f MB/s), %.2f%% of the loop\n",
-                    stats.n_checkpoints, stats.checkpoint_bytes / 1e6, stats.checkpoint_seconds,
-                    stats.checkpoint_seconds > 0 ? stats.checkpoint_bytes / 1e6 / stats.checkpoint_seconds : 0,
-                    stats.loop_seconds > 0 ? 100 * stats.checkpoint_seconds / stats.loop_seconds : 0);
-    }
-    timers_report(&sim.tm, stats.loop_seconds);
-    {
-        /* memory that scales with N, and what the processes really held */
-        struct rusage ru;
-        getrusage(RUSAGE_SELF, &ru);
-        double engine = par_sum_double(sim_memory_bytes(&sim));
-        double rss = par_sum_double((double)ru.ru_maxrss * 1024.0);
-        if (root)
-            fprintf(stderr, "shearcell: memory: engine arrays %.0f bytes/disc at their peak; peak resident set %.1f MB "
-                            "over %d rank(s) (%.0f bytes/disc)\n", engine / (double)cfg.n_discs,
-                    rss / 1048576.0, par_size(), rss / (double)cfg.n_discs);
-    }
-    if (root) {
-        printf("particle-steps/s: %.6g\n", stats.particle_steps_per_second);
-        if (!status) printf("wrote %s\n", ts_path);
-    }
-    free(ini);
-    snapshot_catalog_free(&cat);
-    sim_free(&sim);
-    finish(status);
+    if (!a.restart_path && r.cfg.start_from[0]) read_start_source(&r.cfg, &src);
+    set_paths(&r.paths, r.cfg.dir);
+    if (a.restart_path) restart_run(a.restart_path, &ckpt, &r, argc, argv);
+    else fresh_start(a.force, &src, &r, argc, argv);
+    run_and_finish(&r);
 }
