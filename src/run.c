@@ -27,8 +27,7 @@ static int write_checkpoint(simulation *s, timeseries_writer *tw, const char *ou
 {
     timers_start(&s->tm, TIMER_OUTPUT);
     const double t0 = par_wtime();
-    int rc = par_rank() == 0 && timeseries_flush(tw) ? EXIT_RUNTIME : 0;
-    par_bcast_int(&rc);
+    int rc = par_agree_status(par_rank() == 0 && timeseries_flush(tw) ? EXIT_RUNTIME : 0);
     double bytes = 0;
     if (!rc) rc = checkpoint_write(s, out_dir, n_rows, cat, &bytes);
     st->checkpoint_seconds += par_wtime() - t0;
@@ -173,8 +172,7 @@ static int equil_sample(simulation *s, timeseries_writer *tw, int64_t k, double 
                                          e->equilibrated, eq_strain, e->n_tests, why))
             rc = EXIT_RUNTIME;
     }
-    par_bcast_int(&rc);
-    return rc;
+    return par_agree_status(rc);
 }
 
 int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapshot_catalog *cat,
@@ -238,7 +236,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
                 if (timeseries_append(tw, &row)) rc = EXIT_RUNTIME;
                 timers_stop(&s->tm, TIMER_OUTPUT);
             }
-            par_bcast_int(&rc); /* an output failure on rank 0 stops everyone */
+            rc = par_agree_status(rc); /* an output failure on rank 0 stops everyone */
             if (!rc && s->eq) rc = equil_sample(s, tw, n / sps, H, &sv, &total_steps);
             const int n_snap = stats->n_snapshots;
             if (!rc) rc = sample_boundary_output(s, tw, out_dir, n, cat, stats, &last_checkpoint);

@@ -140,8 +140,7 @@ int scene_generate(const sc_config *c, scene *s)
     s->height_target = (area / config_phi_start(c) + wall_area) / L;
     s->y_bottom = 0.0;
     s->y_top = h_loose;
-    int failed = root ? place_discs(s, rng, rad, h_loose, L, p) : 0;
-    par_bcast_int(&failed);
+    const int failed = par_agree_status(root ? place_discs(s, rng, rad, h_loose, L, p) : 0);
     gsl_rng_free(rng);
     return failed;
 }
