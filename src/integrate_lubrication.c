@@ -193,114 +193,164 @@ static void precondition(lub_ctx *c, const double *r, double *z)
         for (int ww = 0; ww < 2; ww++) z[3 * c->n + ww] = m[5 * c->n + ww] * r[3 * c->n + ww];
 }
 
-void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_params *p,
-                           lub_workspace *w, sample_accum *sample, lub_result *res)
+/* One disc's row of M/dt + Z + R (docs/lubrication.md): the right-hand side and the disc's own
+ * diagonal block, which its pairs add to and the preconditioner inverts. */
+typedef struct {
+    double bx, by, bw;         /* right-hand side */
+    double kxx, kyy, kxy, kww; /* 2x2 translational block, rotational diagonal */
+} disc_row;
+
+/* Free walls: per wall pair, the known part of the lubrication force on the wall and the
+ * pair's term of the wall's diagonal; summed exactly (collective) once every disc is done. */
+typedef struct {
+    double *force[2], *diag[2];
+    int n[2];
+} wall_terms;
+
+/* Disc i's pairs at r^n: coefficients, normal and gap kept per list entry for the solve and the
+ * forces after it; their resistance on the diagonal block; a wall disc's known velocity moves to
+ * the right-hand side. */
+static void assemble_pairs(lub_ctx *c, int i, disc_row *row, wall_terms *wt, lub_result *res)
 {
-    memset(res, 0, sizeof *res);
-    const int n = d->n_owned;
-    const int n_entries = nl->start[n];
-    reserve(w, n, n_entries);
-    lub_ctx c = {.d = d, .nl = nl, .p = p, .w = w, .n = n, .free_walls = p->walls_free};
-    c.nv = 3 * n + (c.free_walls ? 2 : 0);
-    const double L = p->length_x, dt = p->dt, inv_dt = 1.0 / dt, omega_f = -0.5 * p->gdot;
-    double *b = w->b, *x = w->x, *r = w->r, *z = w->z, *pp = w->p, *q = w->q, *m = w->m;
-    res->min_gap = HUGE_VAL;
-
-    /* pair geometry and coefficients at r^n; right-hand side; preconditioner */
-    double *wt[2] = {w->terms, w->terms + n_entries}, *wd[2] = {w->terms + 2 * n_entries,
-                                                                 w->terms + 3 * n_entries};
-    int nwt[2] = {0, 0};
-    for (int i = 0; i < n; i++) {
-        const double xi = d->x[i], yi = d->y[i], a = d->rad[i];
-        const double mass = disc_mass(p, a), inertia = 0.5 * mass * a * a;
-        const double zr = p->zeta_r_coeff * a * a;
-        const double ufx = p->gdot * (yi - p->y_mid);
-        const double ufy = p->compaction_v0 + p->compaction_rate * (yi - p->compaction_y0);
-        double bx = mass * inv_dt * d->vx[i] + d->fx[i] + p->zeta * ufx;
-        double by = mass * inv_dt * d->vy[i] + d->fy[i] + p->zeta * ufy;
-        double bw = inertia * inv_dt * d->w[i] + d->tq[i] + zr * omega_f;
-        double kxx = mass * inv_dt + p->zeta, kyy = kxx, kxy = 0, kww = inertia * inv_dt + zr;
-        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
-            const int j = nl->idx[k];
-            const double dx = periodic_dx(d->x[j] - xi, L), dy = d->y[j] - yi;
-            const double rr = sqrt(dx * dx + dy * dy);
-            double A, B;
-            if (!lub_pair_coeffs(rr, a, d->rad[j], p->hmin, p->hmax, &A, &B)) {
-                w->A[k] = 0.0;
-                continue;
-            }
-            const double nx = dx / rr, ny = dy / rr, h = rr - (a + d->rad[j]);
-            w->A[k] = A;
-            w->B[k] = B;
-            w->nx[k] = nx;
-            w->ny[k] = ny;
-            w->h[k] = h;
-            res->n_pairs++;
-            if (h < res->min_gap) res->min_gap = h;
-            kxx += A * nx * nx + B * ny * ny;
-            kyy += A * ny * ny + B * nx * nx;
-            kxy += (A - B) * nx * ny;
-            kww += B * a * a;
-            const int wall = wall_of(p, d->gid[j]);
-            if (wall < 0) continue;
-            /* the wall disc's known velocity moves to the right-hand side */
-            const double vjx = p->wall_vx[wall], vjy = c.free_walls ? 0.0 : p->wall_vy[wall];
-            const double vn = vjx * nx + vjy * ny, vt = -vjx * ny + vjy * nx;
-            double gx, gy;
-            pair_resistance(A, B, nx, ny, vn, vt, &gx, &gy);
-            bx += gx;
-            by += gy;
-            bw += a * B * vt;
-            if (c.free_walls) {
-                wt[wall][nwt[wall]] = -gy;          /* known part of the force on the wall */
-                wd[wall][nwt[wall]++] = A * ny * ny + B * nx * nx; /* its diagonal */
-            }
+    const disc_arrays *d = c->d;
+    const neighbor_list *nl = c->nl;
+    const lub_params *p = c->p;
+    lub_workspace *w = c->w;
+    const double xi = d->x[i], yi = d->y[i], a = d->rad[i];
+    for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
+        const int j = nl->idx[k];
+        const double dx = periodic_dx(d->x[j] - xi, p->length_x), dy = d->y[j] - yi;
+        const double rr = sqrt(dx * dx + dy * dy);
+        double A, B;
+        if (!lub_pair_coeffs(rr, a, d->rad[j], p->hmin, p->hmax, &A, &B)) {
+            w->A[k] = 0.0; /* beyond lub_hmax: the solve and the forces skip it */
+            continue;
         }
-        b[3 * i] = bx;
-        b[3 * i + 1] = by;
-        b[3 * i + 2] = bw;
-        const double det = kxx * kyy - kxy * kxy;
-        double *pc = m + 5 * i;
-        pc[0] = kyy / det;
-        pc[1] = -kxy / det;
-        pc[2] = -kxy / det;
-        pc[3] = kxx / det;
-        pc[4] = 1.0 / kww;
-        x[3 * i] = d->vx[i];
-        x[3 * i + 1] = d->vy[i];
-        x[3 * i + 2] = d->w[i];
+        const double nx = dx / rr, ny = dy / rr, h = rr - (a + d->rad[j]);
+        w->A[k] = A;
+        w->B[k] = B;
+        w->nx[k] = nx;
+        w->ny[k] = ny;
+        w->h[k] = h;
+        res->n_pairs++;
+        if (h < res->min_gap) res->min_gap = h;
+        row->kxx += A * nx * nx + B * ny * ny;
+        row->kyy += A * ny * ny + B * nx * nx;
+        row->kxy += (A - B) * nx * ny;
+        row->kww += B * a * a;
+        const int wall = wall_of(p, d->gid[j]);
+        if (wall < 0) continue;
+        const double vjx = p->wall_vx[wall], vjy = c->free_walls ? 0.0 : p->wall_vy[wall];
+        const double vn = vjx * nx + vjy * ny, vt = -vjx * ny + vjy * nx;
+        double gx, gy;
+        pair_resistance(A, B, nx, ny, vn, vt, &gx, &gy);
+        row->bx += gx;
+        row->by += gy;
+        row->bw += a * B * vt;
+        if (c->free_walls) {
+            wt->force[wall][wt->n[wall]] = -gy;
+            wt->diag[wall][wt->n[wall]++] = A * ny * ny + B * nx * nx;
+        }
     }
-    if (c.free_walls)
-        for (int ww = 0; ww < 2; ww++) {
-            /* sign: zeta_w V - F_lub,y(unknowns) = F_c,y -/+ P L + F_lub,y(known) */
-            b[3 * n + ww] = p->wall_rhs[ww] + exact_sum(wt[ww], nwt[ww]);
-            m[5 * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wd[ww], nwt[ww]));
-            x[3 * n + ww] = p->wall_vy[ww];
-        }
+}
 
-    /* preconditioned conjugate gradients from the last step's velocities */
-    precondition(&c, b, z);
-    const double bpb = dot(&c, b, z);
-    const double tol2 = p->tol * p->tol * bpb;
-    publish(&c, x);
-    matvec(&c, x, q);
-    for (int k = 0; k < c.nv; k++) r[k] = b[k] - q[k];
-    precondition(&c, r, z);
-    double rz = dot(&c, r, z);
-    memcpy(pp, z, (size_t)c.nv * sizeof *pp);
+/* Block Jacobi (docs/lubrication.md, "Solver"): the inverse of the disc's 2x2 translational
+ * block and of its rotational diagonal, 5 numbers a disc. */
+static void set_preconditioner_block(double *pc, const disc_row *row)
+{
+    const double det = row->kxx * row->kyy - row->kxy * row->kxy;
+    pc[0] = row->kyy / det;
+    pc[1] = -row->kxy / det;
+    pc[2] = -row->kxy / det;
+    pc[3] = row->kxx / det;
+    pc[4] = 1.0 / row->kww;
+}
+
+/* Disc i's row: inertia and drag on the diagonal; the last velocity, the contact force and the
+ * fluid's flow on the right; then its pairs.  The solve starts from the last velocity. */
+static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, lub_result *res)
+{
+    const disc_arrays *d = c->d;
+    const lub_params *p = c->p;
+    lub_workspace *w = c->w;
+    const double inv_dt = 1.0 / p->dt, omega_f = -0.5 * p->gdot;
+    const double yi = d->y[i], a = d->rad[i];
+    const double mass = disc_mass(p, a), inertia = 0.5 * mass * a * a;
+    const double zr = p->zeta_r_coeff * a * a;
+    const double ufx = p->gdot * (yi - p->y_mid);
+    const double ufy = p->compaction_v0 + p->compaction_rate * (yi - p->compaction_y0);
+    disc_row row = {
+        .bx = mass * inv_dt * d->vx[i] + d->fx[i] + p->zeta * ufx,
+        .by = mass * inv_dt * d->vy[i] + d->fy[i] + p->zeta * ufy,
+        .bw = inertia * inv_dt * d->w[i] + d->tq[i] + zr * omega_f,
+        .kxx = mass * inv_dt + p->zeta, .kyy = mass * inv_dt + p->zeta, .kxy = 0, .kww = inertia * inv_dt + zr,
+    };
+    assemble_pairs(c, i, &row, wt, res);
+    w->b[3 * i] = row.bx;
+    w->b[3 * i + 1] = row.by;
+    w->b[3 * i + 2] = row.bw;
+    set_preconditioner_block(w->m + 5 * i, &row);
+    w->x[3 * i] = d->vx[i];
+    w->x[3 * i + 1] = d->vy[i];
+    w->x[3 * i + 2] = d->w[i];
+}
+
+/* Free walls: each wall's row (its y-velocity is an unknown) from the exact sums of its pairs'
+ * terms, its scalar preconditioner, and the last velocity to start from.  Collective. */
+static void assemble_walls(lub_ctx *c, const wall_terms *wt)
+{
+    const int n = c->n;
+    const lub_params *p = c->p;
+    lub_workspace *w = c->w;
+    for (int ww = 0; ww < 2; ww++) {
+        /* sign: zeta_w V - F_lub,y(unknowns) = F_c,y -/+ P L + F_lub,y(known) */
+        w->b[3 * n + ww] = p->wall_rhs[ww] + exact_sum(wt->force[ww], wt->n[ww]);
+        w->m[5 * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wt->diag[ww], wt->n[ww]));
+        w->x[3 * n + ww] = p->wall_vy[ww];
+    }
+}
+
+/* The system at r^n: pair geometry and coefficients, right-hand side, preconditioner, start. */
+static void assemble(lub_ctx *c, lub_result *res)
+{
+    lub_workspace *w = c->w;
+    const int n_entries = c->nl->start[c->n];
+    wall_terms wt = {.force = {w->terms, w->terms + n_entries},
+                     .diag = {w->terms + 2 * n_entries, w->terms + 3 * n_entries}};
+    res->min_gap = HUGE_VAL;
+    for (int i = 0; i < c->n; i++) assemble_disc(c, i, &wt, res);
+    if (c->free_walls) assemble_walls(c, &wt);
+}
+
+/* Preconditioned conjugate gradients (the matrix is symmetric positive definite) from the last
+ * step's velocities; every dot product is an exact sum, so every rank iterates alike.  Returns
+ * whether it converged. */
+static int solve(lub_ctx *c, lub_result *res)
+{
+    lub_workspace *w = c->w;
+    double *b = w->b, *x = w->x, *r = w->r, *z = w->z, *pp = w->p, *q = w->q;
+    precondition(c, b, z);
+    const double bpb = dot(c, b, z);
+    const double tol2 = c->p->tol * c->p->tol * bpb;
+    publish(c, x);
+    matvec(c, x, q);
+    for (int k = 0; k < c->nv; k++) r[k] = b[k] - q[k];
+    precondition(c, r, z);
+    double rz = dot(c, r, z);
+    memcpy(pp, z, (size_t)c->nv * sizeof *pp);
     int it = 0, ok = isfinite(rz) && rz <= tol2;
-    while (!ok && it < p->max_iter && isfinite(rz)) {
-        publish(&c, pp);
-        matvec(&c, pp, q);
-        const double pq = dot(&c, pp, q);
+    while (!ok && it < c->p->max_iter && isfinite(rz)) {
+        publish(c, pp);
+        matvec(c, pp, q);
+        const double pq = dot(c, pp, q);
         if (!(pq > 0)) break;
         const double alpha = rz / pq;
-        for (int k = 0; k < c.nv; k++) {
+        for (int k = 0; k < c->nv; k++) {
             x[k] += alpha * pp[k];
             r[k] -= alpha * q[k];
         }
-        precondition(&c, r, z);
-        const double rz_new = dot(&c, r, z);
+        precondition(c, r, z);
+        const double rz_new = dot(c, r, z);
         it++;
         if (rz_new <= tol2) {
             ok = 1;
@@ -308,21 +358,43 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
         }
         const double beta = rz_new / rz;
         rz = rz_new;
-        for (int k = 0; k < c.nv; k++) pp[k] = z[k] + beta * pp[k];
+        for (int k = 0; k < c->nv; k++) pp[k] = z[k] + beta * pp[k];
     }
     res->iterations = it;
     res->converged = ok;
+    return ok;
+}
 
-    /* the solution everywhere (ghosts too), then the lubrication forces at
-     * u^{n+1}: on the walls and in the bulk stress */
-    publish(&c, x);
+/* Pair (i, j)'s force g (by i on j) into the bulk stress, where the middle of the gap lies. */
+static void add_pair_stress(sample_accum *sample, double yi, double a, double aj, double h, double nx,
+                            double ny, double gx, double gy)
+{
+    const double rr = a + aj + h;
+    const double cy = yi + (a + 0.5 * h) * ny;
+    if (!(cy > sample->y_lo && cy < sample->y_hi)) return;
+    const double lx = rr * nx, ly = rr * ny;
+    sample->v[ACC_SXX] += fixed_from_double(gx * lx, &sample->overflow);
+    sample->v[ACC_SXY] += fixed_from_double(gx * ly, &sample->overflow);
+    sample->v[ACC_SYX] += fixed_from_double(gy * lx, &sample->overflow);
+    sample->v[ACC_SYY] += fixed_from_double(gy * ly, &sample->overflow);
+}
+
+/* The solution everywhere (ghosts too), then the lubrication forces at u^{n+1}: on the walls,
+ * and in the bulk stress on a sample step.  Returns 1 when a wall-force sum overflowed. */
+static int apply_solution(lub_ctx *c, sample_accum *sample, lub_result *res)
+{
+    disc_arrays *d = c->d;
+    const neighbor_list *nl = c->nl;
+    const lub_params *p = c->p;
+    const lub_workspace *w = c->w;
+    publish(c, w->x);
     double VW[2];
-    for (int ww = 0; ww < 2; ww++) VW[ww] = c.free_walls ? x[3 * n + ww] : p->wall_vy[ww];
+    for (int ww = 0; ww < 2; ww++) VW[ww] = c->free_walls ? w->x[3 * c->n + ww] : p->wall_vy[ww];
     res->wall_vy[0] = VW[0];
     res->wall_vy[1] = VW[1];
     int overflow = 0;
-    for (int i = 0; i < n; i++) {
-        const double a = d->rad[i], yi = d->y[i];
+    for (int i = 0; i < c->n; i++) {
+        const double a = d->rad[i];
         const int64_t gi = d->gid[i];
         for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
             const double A = w->A[k];
@@ -337,39 +409,51 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
             const double ex = d->vx[i] - vjx, ey = d->vy[i] - vjy;
             const double vn = ex * nx + ey * ny;
             const double s = -ex * ny + ey * nx + a * d->w[i] + d->rad[j] * wj;
-            /* force exerted by i on j */
-            double gx, gy;
+            double gx, gy; /* force exerted by i on j */
             pair_resistance(A, B, nx, ny, vn, s, &gx, &gy);
             if (wall >= 0) {
                 res->wall_force[2 * wall] += fixed_from_double(gx, &overflow);
                 res->wall_force[2 * wall + 1] += fixed_from_double(gy, &overflow);
             }
-            if (sample && gi < gj) { /* each pair once; walls are never owners */
-                const double rr = a + d->rad[j] + w->h[k];
-                const double cy = yi + (a + 0.5 * w->h[k]) * ny;
-                if (cy > sample->y_lo && cy < sample->y_hi) {
-                    const double lx = rr * nx, ly = rr * ny;
-                    sample->v[ACC_SXX] += fixed_from_double(gx * lx, &sample->overflow);
-                    sample->v[ACC_SXY] += fixed_from_double(gx * ly, &sample->overflow);
-                    sample->v[ACC_SYX] += fixed_from_double(gy * lx, &sample->overflow);
-                    sample->v[ACC_SYY] += fixed_from_double(gy * ly, &sample->overflow);
-                }
-            }
+            if (sample && gi < gj) /* each pair once; walls are never owners */
+                add_pair_stress(sample, d->y[i], a, d->rad[j], w->h[k], nx, ny, gx, gy);
         }
     }
+    return overflow;
+}
 
-    /* positions and faults */
+/* r^{n+1} = r^n + dt u^{n+1}, and the faults: a runaway or escaped disc, no convergence, an
+ * overflowed wall force. */
+static void move_discs(lub_ctx *c, int converged, int overflow, lub_result *res)
+{
+    disc_arrays *d = c->d;
+    const lub_params *p = c->p;
+    const double dt = p->dt;
     integrate_result *ir = &res->ires;
-    for (int i = 0; i < n; i++) {
+    for (int i = 0; i < c->n; i++) {
         double sx = d->vx[i] * dt, sy = d->vy[i] * dt;
         d->x[i] += sx;
         d->y[i] += sy;
         fault_type kind = integrate_move_fault(p->max_step, p->y_min, p->y_max, sx, sy, d->x[i], d->y[i]);
-        if (!kind && !ok) kind = FAULT_LUB_NOT_CONVERGED;
+        if (!kind && !converged) kind = FAULT_LUB_NOT_CONVERGED;
         if (kind) integrate_record_fault(ir, d->gid[i], kind);
     }
     if (overflow) {
         if (!ir->n_faults) ir->fault_kind = FAULT_FIXED_OVERFLOW;
         ir->n_faults++;
     }
+}
+
+void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_params *p,
+                           lub_workspace *w, sample_accum *sample, lub_result *res)
+{
+    memset(res, 0, sizeof *res);
+    const int n = d->n_owned;
+    reserve(w, n, nl->start[n]);
+    lub_ctx c = {.d = d, .nl = nl, .p = p, .w = w, .n = n, .free_walls = p->walls_free};
+    c.nv = 3 * n + (c.free_walls ? 2 : 0);
+    assemble(&c, res);
+    const int converged = solve(&c, res);
+    const int overflow = apply_solution(&c, sample, res);
+    move_discs(&c, converged, overflow, res);
 }
