@@ -261,24 +261,21 @@ static void report_faults(simulation *s, const contact_result *cres, const integ
     snprintf(s->fault_text, sizeof s->fault_text, "%lld fault(s) in all ranks", (long long)n_all);
 }
 
-int sim_step(simulation *s, const step_controls *ctl)
+/* On a sample step the bulk sums start with the discs' own terms; NULL on other steps. */
+static sample_accum *sample_begin(simulation *s, const step_controls *ctl)
 {
-    disc_arrays *d = &s->d;
-    walls *wl = &s->wl;
-    int escaped = 0;
-    s->cp.friction = ctl->friction && s->cp.mu_p > 0;
-    if (s->need_rebuild) rebuild(s, &escaped);
-    else walls_update_images(wl, d);
+    if (!ctl->sample) return NULL;
+    double lo, hi;
+    sim_bulk_region(s, &lo, &hi);
+    sample_clear(&s->sample, lo, hi);
+    sample_add_discs(&s->sample, &s->d);
+    return &s->sample;
+}
 
-    sample_accum *sample = NULL;
-    if (ctl->sample) {
-        double lo, hi;
-        sim_bulk_region(s, &lo, &hi);
-        sample_clear(&s->sample, lo, hi);
-        sample_add_discs(&s->sample, d);
-        sample = &s->sample;
-    }
-    const double H = walls_height(wl);
+/* The move's parameters for this step: imposed flow, drag, walls, the runaway bound. */
+static overdamped_params step_params(const simulation *s, const step_controls *ctl, double H)
+{
+    const walls *wl = &s->wl;
     overdamped_params op = {
         .dt = s->sched.dt,
         .gdot = ctl->gdot,
@@ -297,37 +294,61 @@ int sim_step(simulation *s, const step_controls *ctl)
         op.compaction_v0 = vw[0];
         op.compaction_rate = (vw[1] - vw[0]) / H;
     }
+    return op;
+}
+
+/* Forces and move; moved[0], moved[1]: the largest displacement and departure from the walls'
+ * affine map since the build (the rebuild trigger). */
+static void forces_and_move(simulation *s, const step_controls *ctl, const overdamped_params *op,
+                            sample_accum *sample, contact_result *cres, integrate_result *ires, double moved[2])
+{
+    disc_arrays *d = &s->d;
     const int lubricated = s->cfg.scheme == SCHEME_LUBRICATION && !ctl->force_overdamped;
-    contact_result cres;
-    integrate_result ires;
-    double moved[3]; /* largest displacement and departure since the build, largest overlap */
     timers_start(&s->tm, TIMER_FORCE);
     if (!sample && s->cp.branch_free && !lubricated) {
         /* scheme 1 between samples: forces, move and trigger in one sweep */
-        contact_move mv = {.op = op};
+        contact_move mv = {.op = *op};
         walls_affine_since_build(s, mv.affine);
-        contact_forces_and_move(d, &s->nl, &s->cp, &mv, &cres);
-        ires = mv.result;
+        contact_forces_and_move(d, &s->nl, &s->cp, &mv, cres);
+        *ires = mv.result;
         moved[0] = sqrt(mv.a2);
         moved[1] = sqrt(mv.e2);
         timers_stop(&s->tm, TIMER_FORCE);
-    } else {
-        contact_forces(d, &s->nl, &s->cp, sample, &cres);
-        timers_stop(&s->tm, TIMER_FORCE);
-        timers_start(&s->tm, TIMER_INTEGRATE);
-        if (lubricated)
-            sim_lubrication_step(s, ctl, &op, &cres, sample, &ires); /* scheme 2 */
-        else
-            integrate_overdamped(d, &op, &ires);
-        timers_stop(&s->tm, TIMER_INTEGRATE);
-        timers_start(&s->tm, TIMER_COMM);
-        double affine[5], a2, e2;
-        walls_affine_since_build(s, affine);
-        neighbor_largest_departure(d->n_owned, affine, d->x, d->y, d->x_build, d->y_build, &a2, &e2);
-        moved[0] = sqrt(a2);
-        moved[1] = sqrt(e2);
-        timers_stop(&s->tm, TIMER_COMM);
+        return;
     }
+    contact_forces(d, &s->nl, &s->cp, sample, cres);
+    timers_stop(&s->tm, TIMER_FORCE);
+    timers_start(&s->tm, TIMER_INTEGRATE);
+    if (lubricated)
+        sim_lubrication_step(s, ctl, op, cres, sample, ires); /* scheme 2 */
+    else
+        integrate_overdamped(d, op, ires);
+    timers_stop(&s->tm, TIMER_INTEGRATE);
+    timers_start(&s->tm, TIMER_COMM);
+    double affine[5], a2, e2;
+    walls_affine_since_build(s, affine);
+    neighbor_largest_departure(d->n_owned, affine, d->x, d->y, d->x_build, d->y_build, &a2, &e2);
+    moved[0] = sqrt(a2);
+    moved[1] = sqrt(e2);
+    timers_stop(&s->tm, TIMER_COMM);
+}
+
+int sim_step(simulation *s, const step_controls *ctl)
+{
+    disc_arrays *d = &s->d;
+    walls *wl = &s->wl;
+    int escaped = 0;
+    s->cp.friction = ctl->friction && s->cp.mu_p > 0;
+    if (s->need_rebuild) rebuild(s, &escaped);
+    else walls_update_images(wl, d);
+
+    sample_accum *sample = sample_begin(s, ctl);
+    const double H = walls_height(wl);
+    const overdamped_params op = step_params(s, ctl, H);
+    contact_result cres;
+    integrate_result ires;
+    double moved[3]; /* largest displacement and departure since the build, largest overlap */
+    forces_and_move(s, ctl, &op, sample, &cres, &ires, moved);
     /* The branch-free loop evaluates every list entry; the scalar one skips
      * entries out of contact but mispredicts where contacts and gaps mix.
      * Measured (docs/performance.md): branch-free is faster in the dense
