@@ -255,7 +255,7 @@ diag_run *diag_run_create(simulation *s, timeseries_writer *tw, const char *out_
         dg->avg_phase = sc_calloc((size_t)dg->n_phase, sizeof(double));
     }
     if (root && (st || rv || hm) && !rc) rc = open_output(dg, s, out_dir, m_first);
-    par_bcast_int(&rc);
+    rc = par_agree_status(rc);
     timers_stop(&s->tm, TIMER_DIAGNOSTICS);
     if (rc) {
         dg->failed = 1;
@@ -411,7 +411,7 @@ int diag_run_sample(diag_run *dg, simulation *s, timeseries_writer *tw, int64_t 
         free(y);
         free(rec);
     }
-    par_bcast_int(&rc);
+    rc = par_agree_status(rc);
     timers_stop(&s->tm, TIMER_DIAGNOSTICS);
     return rc;
 }
@@ -449,7 +449,7 @@ int diag_run_snapshot(diag_run *dg, simulation *s, int64_t index)
         if (!rc && H5Fflush(dg->file, H5F_SCOPE_GLOBAL) < 0) rc = EXIT_RUNTIME;
         free(rec);
     }
-    par_bcast_int(&rc);
+    rc = par_agree_status(rc);
     timers_stop(&s->tm, TIMER_DIAGNOSTICS);
     return rc;
 }
@@ -498,7 +498,7 @@ int diag_run_finish(diag_run *dg, simulation *s)
     free(dg->h_sigma);
     free(dg->ref_x);
     free(dg->ref_y);
-    par_bcast_int(&rc);
+    rc = par_agree_status(rc);
     timers_stop(&s->tm, TIMER_DIAGNOSTICS);
     free(dg);
     return rc;

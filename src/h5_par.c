@@ -329,6 +329,5 @@ int h5par_close_commit(hid_t file, const char *tmp_path, const char *path, int t
         }
         if (rc) fprintf(stderr, "shearcell: cannot complete %s: %s\n", path, strerror(errno));
     }
-    par_bcast_int(&rc);
-    return rc;
+    return par_agree_status(rc ? 1 : 0) ? -1 : 0;
 }

@@ -260,9 +260,8 @@ int snapshot_write(simulation *s, const char *dir, int64_t index, snapshot_catal
     if (write_snapshot_file(s, path, tmp, index, NULL, bytes, &nc_total)) return EXIT_RUNTIME;
     cat->n_total = s->cfg.n_discs + s->wl.n[0] + s->wl.n[1];
     snapshot_catalog_add(cat, index, (double)s->step * s->sched.dt, nc_total);
-    int xrc = par_rank() == 0 ? snapshot_write_xdmf(dir, cat) : 0;
-    par_bcast_int(&xrc);
-    return xrc ? EXIT_RUNTIME : 0;
+    const int xrc = par_rank() == 0 && snapshot_write_xdmf(dir, cat) ? EXIT_RUNTIME : 0;
+    return par_agree_status(xrc);
 }
 
 static void xdmf_item(FILE *f, const char *file, const char *dataset, long long rows, int cols,
