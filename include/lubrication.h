@@ -2,10 +2,17 @@
  *
  * Pair law (docs/lubrication.md derives every coefficient): for a surface
  * gap 0 < h < h_max, with h_e = max(h, h_min), R = a_i a_j/(a_i + a_j),
+ * n from i to j, t = (-n_y, n_x), the leading-order 2D (Reynolds) result:
  *   normal     F on i = +A (v_j - v_i).n n,      A = 3 sqrt(2) pi eta_f (R/h_e)^(3/2)
- *   tangential F on i = -B s t, torques -a_i B s on i and -a_j B s on j,
- *              s = (v_i - v_j).t + a_i w_i + a_j w_j (surface slip, as in the
- *              contact law),                     B = 2 sqrt(2) pi eta_f (R/h_e)^(1/2)
+ *   tangential two modes, dissipation B s^2 + C G^2:
+ *              slip    s = (v_i - v_j).t + a_i w_i + a_j w_j,
+ *                                                B = sqrt(2) pi eta_f (R/h_e)^(1/2)
+ *              rolling G = [(v_i - v_j).t (1/a_i - 1/a_j) + (a_j w_j - a_i w_i)/R]/2,
+ *                                                C = 4 sqrt(2) pi eta_f R^2 (R/h_e)^(1/2)
+ *              F on i = -[B s + C G (1/a_i - 1/a_j)/2] t, F on j = -F on i,
+ *              T on i = -a_i B s + C G a_i/(2R), T on j = -a_j B s - C G a_j/(2R)
+ *   (a wall disc is a disc of its radius with w = 0; the plane limit a_j -> inf
+ *   gives Jeffrey & Onishi's 2 sqrt(2) pi eta_f (a/h)^(1/2) for translation).
  *
  * Time step (integrate_lubrication): backward Euler on the velocities with
  * the drag and the whole lubrication resistance implicit (a sparse SPD
@@ -26,10 +33,11 @@
 #include "measure.h"
 #include "neighbor.h"
 
-/* Coefficients of one pair at centre distance r; returns 0 when the pair
- * has no lubrication (h <= 0: a contact; or h >= h_max). */
+/* Coefficients A (normal), B (slip) and C (rolling) of one pair at centre
+ * distance r; returns 0 when the pair has no lubrication (h <= 0: a contact;
+ * or h >= h_max). */
 int lub_pair_coeffs(double r, double ai, double aj, double hmin, double hmax, double *A,
-                    double *B);
+                    double *B, double *C);
 
 typedef struct {
     double dt;
@@ -54,7 +62,7 @@ typedef struct {
 
 typedef struct {
     int n_cap, e_cap;
-    double *A, *B, *nx, *ny, *h;        /* per list entry */
+    double *A, *B, *C, *nx, *ny, *h;    /* per list entry */
     double *x, *r, *z, *p, *q, *b, *m;  /* 3 per owned disc */
     double *terms;                      /* scratch for exact sums */
     int terms_cap;

@@ -45,6 +45,7 @@ static void reserve(lub_workspace *w, int n, int n_entries)
         int c = n_entries + n_entries / 2 + 64;
         w->A = grow(w->A, NULL, c, sizeof(double));
         w->B = grow(w->B, NULL, c, sizeof(double));
+        w->C = grow(w->C, NULL, c, sizeof(double));
         w->nx = grow(w->nx, NULL, c, sizeof(double));
         w->ny = grow(w->ny, NULL, c, sizeof(double));
         w->h = grow(w->h, NULL, c, sizeof(double));
@@ -83,14 +84,34 @@ static inline int wall_of(const lub_params *p, int64_t gid)
     return gid >= p->first_top_gid ? 1 : 0;
 }
 
-/* The force of a lubricated pair on i from the relative motion of i against
- * j: normal rate vn = (u_i - u_j).n and slip s along t = (-n_y, n_x) give
- * A vn n + B s t (the resistance; the force on i is minus this). */
-static inline void pair_resistance(double A, double B, double nx, double ny, double vn, double s,
-                                   double *gx, double *gy)
+/* Pair (i, j)'s geometric factors of the rolling mode (docs/lubrication.md, "Tangential
+ * lubrication"): ci = (1/a_i - 1/a_j)/2, the translation's weight in G, and hr = 1/(2R). */
+static inline void rolling_factors(double ai, double aj, double *ci, double *hr)
 {
-    *gx = A * vn * nx - B * s * ny;
-    *gy = A * vn * ny + B * s * nx;
+    const double inv = 1.0 / (ai * aj);
+    *ci = 0.5 * (aj - ai) * inv;
+    *hr = 0.5 * (ai + aj) * inv;
+}
+
+/* The resistance of a lubricated pair felt by i from the relative motion of i against j
+ * (e = u_i - u_j, spins wi, wj): with vn = e.n, t = (-n_y, n_x), the slip
+ * s = e.t + a_i w_i + a_j w_j and the rolling rate G = ci e.t + hr (a_j w_j - a_i w_i),
+ *   (gx, gy) = A vn n + (B s + C ci G) t,   gw = a_i (B s - C hr G);
+ * the force and torque on i are minus these, the force of i on j is +(gx, gy).  The same
+ * call from j's side (e, n, t negated, radii swapped) gives j's torque and -(gx, gy). */
+static inline void pair_resistance(double A, double B, double C, double ai, double aj, double nx,
+                                   double ny, double ex, double ey, double wi, double wj,
+                                   double *gx, double *gy, double *gw)
+{
+    double ci, hr;
+    rolling_factors(ai, aj, &ci, &hr);
+    const double vn = ex * nx + ey * ny, et = -ex * ny + ey * nx;
+    const double s = et + ai * wi + aj * wj;
+    const double G = ci * et + hr * (aj * wj - ai * wi);
+    const double ft = B * s + C * ci * G;
+    *gx = A * vn * nx - ft * ny;
+    *gy = A * vn * ny + ft * nx;
+    *gw = ai * (B * s - C * hr * G);
 }
 
 /* Velocity (x, y, spin) of partner j: a wall disc moves with its wall at
@@ -149,15 +170,12 @@ static void matvec(lub_ctx *c, const double *v, double *out)
             const int wall = wall_of(p, d->gid[j]);
             double pxj, pyj, pwj; /* a wall's x-velocity is known: not part of K */
             partner_velocity(d, j, wall, NO_WALL_VX, PW, &pxj, &pyj, &pwj);
-            const double nx = w->nx[k], ny = w->ny[k], B = w->B[k];
-            const double ex = pxi - pxj, ey = pyi - pyj;
-            const double vn = ex * nx + ey * ny;
-            const double s = -ex * ny + ey * nx + a * pwi + d->rad[j] * pwj;
-            double gx, gy;
-            pair_resistance(A, B, nx, ny, vn, s, &gx, &gy);
+            double gx, gy, gw;
+            pair_resistance(A, w->B[k], w->C[k], a, d->rad[j], w->nx[k], w->ny[k], pxi - pxj,
+                            pyi - pyj, pwi, pwj, &gx, &gy, &gw);
             fx += gx;
             fy += gy;
-            tq += a * B * s;
+            tq += gw;
             if (wall >= 0 && c->free_walls) wt[wall][nwt[wall]++] = -gy;
         }
         out[3 * i] = fx;
@@ -221,35 +239,42 @@ static void assemble_pairs(lub_ctx *c, int i, disc_row *row, wall_terms *wt, lub
         const int j = nl->idx[k];
         const double dx = periodic_dx(d->x[j] - xi, p->length_x), dy = d->y[j] - yi;
         const double rr = sqrt(dx * dx + dy * dy);
-        double A, B;
-        if (!lub_pair_coeffs(rr, a, d->rad[j], p->hmin, p->hmax, &A, &B)) {
+        double A, B, C;
+        if (!lub_pair_coeffs(rr, a, d->rad[j], p->hmin, p->hmax, &A, &B, &C)) {
             w->A[k] = 0.0; /* beyond lub_hmax: the solve and the forces skip it */
             continue;
         }
         const double nx = dx / rr, ny = dy / rr, h = rr - (a + d->rad[j]);
         w->A[k] = A;
         w->B[k] = B;
+        w->C[k] = C;
         w->nx[k] = nx;
         w->ny[k] = ny;
         w->h[k] = h;
         res->n_pairs++;
         if (h < res->min_gap) res->min_gap = h;
-        row->kxx += A * nx * nx + B * ny * ny;
-        row->kyy += A * ny * ny + B * nx * nx;
-        row->kxy += (A - B) * nx * ny;
-        row->kww += B * a * a;
+        /* the pair's self block: slip and rolling along t t^T, B + C ci^2; spin a^2 (B + C hr^2) */
+        double ci, hr;
+        rolling_factors(a, d->rad[j], &ci, &hr);
+        const double Bt = B + C * ci * ci;
+        row->kxx += A * nx * nx + Bt * ny * ny;
+        row->kyy += A * ny * ny + Bt * nx * nx;
+        row->kxy += (A - Bt) * nx * ny;
+        row->kww += (B + C * hr * hr) * a * a;
         const int wall = wall_of(p, d->gid[j]);
         if (wall < 0) continue;
+        /* a wall disc (no spin) at its wall's known velocity: minus the resistance at
+         * e = u_i - u_j = -u_j goes to the right-hand side; the same with the other sign is the
+         * known part of the force of i on the wall (free walls) */
         const double vjx = p->wall_vx[wall], vjy = c->free_walls ? 0.0 : p->wall_vy[wall];
-        const double vn = vjx * nx + vjy * ny, vt = -vjx * ny + vjy * nx;
-        double gx, gy;
-        pair_resistance(A, B, nx, ny, vn, vt, &gx, &gy);
-        row->bx += gx;
-        row->by += gy;
-        row->bw += a * B * vt;
+        double gx, gy, gw;
+        pair_resistance(A, B, C, a, d->rad[j], nx, ny, -vjx, -vjy, 0.0, 0.0, &gx, &gy, &gw);
+        row->bx -= gx;
+        row->by -= gy;
+        row->bw -= gw;
         if (c->free_walls) {
-            wt->force[wall][wt->n[wall]] = -gy;
-            wt->diag[wall][wt->n[wall]++] = A * ny * ny + B * nx * nx;
+            wt->force[wall][wt->n[wall]] = gy;
+            wt->diag[wall][wt->n[wall]++] = A * ny * ny + Bt * nx * nx;
         }
     }
 }
@@ -405,12 +430,10 @@ static int apply_solution(lub_ctx *c, sample_accum *sample, lub_result *res)
             if (wall < 0 && !sample) continue;
             double vjx, vjy, wj;
             partner_velocity(d, j, wall, p->wall_vx, VW, &vjx, &vjy, &wj);
-            const double nx = w->nx[k], ny = w->ny[k], B = w->B[k];
-            const double ex = d->vx[i] - vjx, ey = d->vy[i] - vjy;
-            const double vn = ex * nx + ey * ny;
-            const double s = -ex * ny + ey * nx + a * d->w[i] + d->rad[j] * wj;
-            double gx, gy; /* force exerted by i on j */
-            pair_resistance(A, B, nx, ny, vn, s, &gx, &gy);
+            const double nx = w->nx[k], ny = w->ny[k];
+            double gx, gy, gw; /* (gx, gy): force exerted by i on j */
+            pair_resistance(A, w->B[k], w->C[k], a, d->rad[j], nx, ny, d->vx[i] - vjx, d->vy[i] - vjy,
+                            d->w[i], wj, &gx, &gy, &gw);
             if (wall >= 0) {
                 res->wall_force[2 * wall] += fixed_from_double(gx, &overflow);
                 res->wall_force[2 * wall + 1] += fixed_from_double(gy, &overflow);

@@ -3,7 +3,15 @@
  *   lubrication law h(t) = (h0^-1/2 + F t/(2 c R^3/2))^-2, c = 3 sqrt(2) pi,
  *   then approach at the constant rate F/A(h_min) below h_min until contact;
  *   the error is first order in dt (measured order printed and checked);
- * - two discs sliding past each other feel -B s t and torques -a B s;
+ * - the pair law, one test per mode, against the formulas of docs/lubrication.md
+ *   ("Tangential lubrication") written out here, at the velocities the step
+ *   solved for (backward Euler: m (u^1 - u^0)/dt is the force at u^1):
+ *   squeeze (normal), shear (relative tangential translation, equal and
+ *   unequal radii), counter-rotation (rolling: s = 0, torques +-C G, no
+ *   force), co-rotation (pure slip), the plane limit a_j -> inf (Jeffrey and
+ *   Onishi 1981: translation 2 sqrt(2) pi (a/h)^1/2, rotation no force,
+ *   torque 2 sqrt(2) pi a^2 (a/h)^1/2) and the dissipated power
+ *   -(A v_n^2 + B s^2 + C G^2) <= 0 for a general oblique pair;
  * - hard cases (the four corners St 1e-3 / 0.4, J 1e-4 / 0.1) run 10^5
  *   steps with bounded overlap and velocity. */
 #include "test_support.h"
@@ -110,36 +118,217 @@ static void test_two_disc_approach(void **state)
     }
 }
 
-static void test_sliding_pair(void **state)
+/* ---- The pair law by modes: the expected loads from docs/lubrication.md's formulas. ---- */
+
+/* Velocities (vx, vy, w) of discs i and j, and the loads (fx, fy, torque) on them. */
+typedef struct {
+    double u[2][3];
+} pair_state;
+
+typedef struct {
+    double A, B, C, s, G, vn;
+    double f[2][3];
+} pair_law;
+
+/* The leading-order 2D pair law at gap h > h_min (so h_e = h), n from i to j, t = (-n_y, n_x). */
+static pair_law expected_law(double ai, double aj, double h, double nx, double ny, const pair_state *v)
+{
+    pair_law L;
+    const double R = ai * aj / (ai + aj), tx = -ny, ty = nx;
+    L.A = 3.0 * M_SQRT2 * M_PI * pow(R / h, 1.5);
+    L.B = M_SQRT2 * M_PI * sqrt(R / h);
+    L.C = 4.0 * M_SQRT2 * M_PI * R * R * sqrt(R / h);
+    const double dx = v->u[0][0] - v->u[1][0], dy = v->u[0][1] - v->u[1][1];
+    const double wi = v->u[0][2], wj = v->u[1][2];
+    L.vn = dx * nx + dy * ny;
+    const double ut = dx * tx + dy * ty;
+    L.s = ut + ai * wi + aj * wj;
+    L.G = 0.5 * (ut * (1.0 / ai - 1.0 / aj) + (aj * wj - ai * wi) / R);
+    const double ft = -(L.B * L.s + 0.5 * L.C * (1.0 / ai - 1.0 / aj) * L.G); /* t-force on i */
+    L.f[0][0] = -L.A * L.vn * nx + ft * tx;
+    L.f[0][1] = -L.A * L.vn * ny + ft * ty;
+    L.f[1][0] = -L.f[0][0];
+    L.f[1][1] = -L.f[0][1];
+    L.f[0][2] = -ai * L.B * L.s + L.C * L.G * ai / (2.0 * R);
+    L.f[1][2] = -aj * L.B * L.s - L.C * L.G * aj / (2.0 * R);
+    return L;
+}
+
+/* One implicit step (no drag, no contacts) of discs i (radius ai) and j (aj) at gap h along
+ * the direction theta, from the velocities v0; returns the solved velocities in *v1 and the
+ * loads on both discs, m (u^1 - u^0)/dt and I (w^1 - w^0)/dt, in *f. */
+static void pair_step(double ai, double aj, double h, double theta, const pair_state *v0,
+                      pair_state *v1, double f[2][3], double *nx, double *ny)
+{
+    const double rho = 1.0, dt = 1e-2, r = ai + aj + h;
+    disc_arrays d;
+    discs_init(&d);
+    *nx = cos(theta);
+    *ny = sin(theta);
+    ts_push_disc(&d, 0, 10.0, 5.0, ai, 0, 0);
+    ts_push_disc(&d, 1, 10.0 + r * *nx, 5.0 + r * *ny, aj, 1, 0);
+    d.n_owned = 2;
+    int start[3] = {0, 1, 2}, idx[2] = {1, 0};
+    neighbor_list nl = {.n_owned = 2, .start = start, .idx = idx};
+    for (int k = 0; k < 2; k++) {
+        d.vx[k] = v0->u[k][0];
+        d.vy[k] = v0->u[k][1];
+        d.w[k] = v0->u[k][2];
+    }
+    /* the direction the code sees (positions rounded), before the step moves the discs */
+    const double ex = d.x[1] - d.x[0], ey = d.y[1] - d.y[0], rr = hypot(ex, ey);
+    *nx = ex / rr;
+    *ny = ey / rr;
+    lub_workspace w;
+    memset(&w, 0, sizeof w);
+    lub_params lp = pair_params(dt, rho);
+    lp.length_x = 1e12; /* no periodic image in the way, even for the plane limit */
+    lp.tol = 1e-14;
+    lp.max_iter = 1000;
+    lub_result res;
+    integrate_lubrication(&d, &nl, &lp, &w, NULL, &res);
+    assert_true(res.converged);
+    assert_int_equal(res.n_pairs, 2);
+    const double rad[2] = {ai, aj};
+    for (int k = 0; k < 2; k++) {
+        const double m = rho * M_PI * rad[k] * rad[k], I = 0.5 * m * rad[k] * rad[k];
+        v1->u[k][0] = d.vx[k];
+        v1->u[k][1] = d.vy[k];
+        v1->u[k][2] = d.w[k];
+        f[k][0] = m * (d.vx[k] - v0->u[k][0]) / dt;
+        f[k][1] = m * (d.vy[k] - v0->u[k][1]) / dt;
+        f[k][2] = I * (d.w[k] - v0->u[k][2]) / dt;
+    }
+    discs_free(&d);
+    lub_workspace_free(&w);
+}
+
+/* Runs the step and checks all six loads against the formulas at the solved velocities;
+ * returns the law there (s, G, coefficients) and the measured loads. */
+static pair_law check_mode(const char *name, double ai, double aj, double h, double theta,
+                           const pair_state *v0, double f[2][3], pair_state *v1)
+{
+    double nx, ny;
+    pair_step(ai, aj, h, theta, v0, v1, f, &nx, &ny);
+    pair_law L = expected_law(ai, aj, h, nx, ny, v1);
+    double scale = 0;
+    for (int k = 0; k < 2; k++)
+        for (int c = 0; c < 3; c++) scale = fmax(scale, fabs(L.f[k][c]));
+    fprintf(stderr, "%s: a_i %g a_j %g h %g: s %.6g G %.6g; F_i (%.9g, %.9g) T_i %.9g, "
+                    "F_j (%.9g, %.9g) T_j %.9g\n", name, ai, aj, h, L.s, L.G, f[0][0], f[0][1],
+            f[0][2], f[1][0], f[1][1], f[1][2]);
+    for (int k = 0; k < 2; k++)
+        for (int c = 0; c < 3; c++) TS_ASSERT_CLOSE(f[k][c], L.f[k][c], 1e-8 * scale);
+    return L;
+}
+
+static void test_pair_squeeze(void **state)
 {
     (void)state;
-    const double a = 0.5, h = 0.01, V = 0.3, dt = 1e-4, rho = 1e3;
-    pair_scene p;
-    pair_init(&p, a, h);
-    p.d.vy[0] = V; /* disc 0 slides along +y past disc 1: n = +x, t = +y, s = V */
-    lub_params lp = pair_params(dt, rho);
-    lub_result res;
-    integrate_lubrication(&p.d, &p.nl, &lp, &p.w, NULL, &res);
-    const double m = rho * M_PI * a * a, I = 0.5 * m * a * a;
-    const double B = 2.0 * M_SQRT2 * M_PI * sqrt(0.25 / h);
-    /* force on 0 is -B V t (opposes the slip), on 1 +B V t; both torques -a B V */
-    const double dv0 = p.d.vy[0] - V, dv1 = p.d.vy[1];
-    fprintf(stderr, "sliding: dv0 %.6e (expect %.6e), dv1 %.6e, w0 %.6e w1 %.6e (expect %.6e)\n",
-            dv0, -dt * B * V / m, dv1, p.d.w[0], p.d.w[1], -dt * a * B * V / I);
-    TS_ASSERT_CLOSE(dv0 / (-dt * B * V / m), 1.0, 1e-3);
-    TS_ASSERT_CLOSE(dv1 / (dt * B * V / m), 1.0, 1e-3);
-    TS_ASSERT_CLOSE(p.d.w[0] / (-dt * a * B * V / I), 1.0, 1e-3);
-    TS_ASSERT_CLOSE(p.d.w[1] / (-dt * a * B * V / I), 1.0, 1e-3);
-    TS_ASSERT_CLOSE(p.d.vx[0], 0.0, 1e-15); /* no normal motion: no normal force */
-    pair_free(&p);
-    /* normal: approach at speed U feels A U against it */
-    pair_init(&p, a, h);
-    p.d.vx[0] = V;
-    integrate_lubrication(&p.d, &p.nl, &lp, &p.w, NULL, &res);
-    const double A = C_N * pow(0.25 / h, 1.5);
-    TS_ASSERT_CLOSE((p.d.vx[0] - V) / (-dt * A * V / m), 1.0, 1e-2);
-    TS_ASSERT_CLOSE(p.d.vx[1] / (dt * A * V / m), 1.0, 1e-2);
-    pair_free(&p);
+    const double a = 0.5, h = 0.01, V = 0.3;
+    pair_state v0 = {{{V, 0, 0}, {0, 0, 0}}}, v1;
+    double f[2][3];
+    /* approach along n = +x at V: F on i = -A V n with A = 3 sqrt(2) pi (R/h)^3/2, no torque */
+    pair_law L = check_mode("squeeze", a, a, h, 0.0, &v0, f, &v1);
+    TS_ASSERT_CLOSE(L.A, 3.0 * M_SQRT2 * M_PI * pow(0.25 / h, 1.5), 1e-12 * L.A);
+    TS_ASSERT_CLOSE(f[0][0] / (-L.A * (v1.u[0][0] - v1.u[1][0])), 1.0, 1e-8);
+    TS_ASSERT_CLOSE(f[0][1], 0.0, 1e-9 * L.A);
+    TS_ASSERT_CLOSE(f[0][2], 0.0, 1e-9 * L.A);
+    TS_ASSERT_CLOSE(f[1][2], 0.0, 1e-9 * L.A);
+}
+
+static void test_pair_shear(void **state)
+{
+    (void)state;
+    const double h = 0.01, V = 0.3;
+    /* equal radii: i slides along t past j, no spin: G = 0 (to the solve's spin-up), F = -B s t */
+    pair_state v0 = {{{0, V, 0}, {0, 0, 0}}}, v1; /* n = +x, t = +y */
+    double f[2][3];
+    pair_law L = check_mode("shear, equal radii", 0.5, 0.5, h, 0.0, &v0, f, &v1);
+    TS_ASSERT_CLOSE(L.B, M_SQRT2 * M_PI * sqrt(0.25 / h), 1e-12 * L.B);
+    TS_ASSERT_CLOSE(f[0][1] / (-L.B * L.s), 1.0, 1e-8);
+    TS_ASSERT_CLOSE(f[0][2] / (-0.5 * L.B * L.s + L.C * L.G), 1.0, 1e-8);
+    assert_true(f[0][1] < 0 && f[1][1] > 0 && f[0][2] < 0 && f[1][2] < 0);
+    /* unequal radii along an oblique line: both modes, G = (1/a_i - 1/a_j) ut/2 + ... */
+    pair_state v2 = {{{0.2, -0.1, 0}, {-0.05, 0.1, 0}}};
+    L = check_mode("shear, unequal radii", 0.6, 0.25, 0.02, 0.7, &v2, f, &v1);
+    assert_true(fabs(L.C * L.G * L.G) > 1e-3 * L.B * L.s * L.s); /* the rolling mode is there */
+}
+
+static void test_pair_counter_rotation(void **state)
+{
+    (void)state;
+    const double a = 0.5, h = 0.01, W = 0.4;
+    /* w_j = -w_i: the surfaces move together (s = 0), G = w_j - w_i; torques +-C G, no force */
+    pair_state v0 = {{{0, 0, W}, {0, 0, -W}}}, v1;
+    double f[2][3];
+    pair_law L = check_mode("counter-rotation", a, a, h, 0.3, &v0, f, &v1);
+    const double Cx = 4.0 * M_SQRT2 * M_PI * 0.0625 * sqrt(0.25 / h);
+    TS_ASSERT_CLOSE(L.C, Cx, 1e-12 * Cx);
+    TS_ASSERT_CLOSE(L.s, 0.0, 1e-12);
+    TS_ASSERT_CLOSE(L.G, v1.u[1][2] - v1.u[0][2], 1e-12);
+    TS_ASSERT_CLOSE(f[0][2], Cx * L.G, 1e-8 * fabs(Cx * L.G));
+    TS_ASSERT_CLOSE(f[1][2], -Cx * L.G, 1e-8 * fabs(Cx * L.G));
+    for (int k = 0; k < 2; k++)
+        for (int c = 0; c < 2; c++) TS_ASSERT_CLOSE(f[k][c], 0.0, 1e-9 * fabs(Cx * L.G));
+    assert_true(f[0][2] < 0 && f[1][2] > 0); /* it opposes the counter-rotation */
+}
+
+static void test_pair_co_rotation(void **state)
+{
+    (void)state;
+    const double a = 0.5, h = 0.01, W = 0.4;
+    /* w_i = w_j: G = 0, pure slip s = 2 a w: F_i = -B s t, T_i = T_j = -a B s */
+    pair_state v0 = {{{0, 0, W}, {0, 0, W}}}, v1;
+    double f[2][3];
+    pair_law L = check_mode("co-rotation", a, a, h, 1.1, &v0, f, &v1);
+    TS_ASSERT_CLOSE(L.G, 0.0, 1e-12);
+    const double nx = cos(1.1), ny = sin(1.1);
+    TS_ASSERT_CLOSE(f[0][0], L.B * L.s * ny, 1e-7 * L.B * fabs(L.s));
+    TS_ASSERT_CLOSE(f[0][1], -L.B * L.s * nx, 1e-7 * L.B * fabs(L.s));
+    TS_ASSERT_CLOSE(f[0][2], -a * L.B * L.s, 1e-8 * L.B * fabs(L.s));
+    TS_ASSERT_CLOSE(f[1][2], -a * L.B * L.s, 1e-8 * L.B * fabs(L.s));
+}
+
+static void test_pair_plane_limit(void **state)
+{
+    (void)state;
+    /* a_j = 1e6: a plane (it barely moves).  Jeffrey and Onishi (1981): a cylinder translating
+     * along a plane feels 2 sqrt(2) pi (a/h)^1/2 U and no torque; rotating, no force and the
+     * torque 2 sqrt(2) pi a^2 (a/h)^1/2 w (translation and rotation decouple at this order) */
+    const double a = 0.5, aj = 1e6, h = 0.01;
+    const double Kt = 2.0 * M_SQRT2 * M_PI * sqrt(a / h), Kr = Kt * a * a;
+    pair_state v0 = {{{0, 0.3, 0}, {0, 0, 0}}}, v1;
+    double f[2][3];
+    check_mode("plane, translation", a, aj, h, 0.0, &v0, f, &v1);
+    const double U = v1.u[0][1] - v1.u[1][1];
+    TS_ASSERT_CLOSE(f[0][1] / (-Kt * U), 1.0, 1e-5);
+    TS_ASSERT_CLOSE(f[0][2], 0.0, 1e-5 * Kt * fabs(U) * a);
+    pair_state v2 = {{{0, 0, 0.4}, {0, 0, 0}}};
+    check_mode("plane, rotation", a, aj, h, 0.0, &v2, f, &v1);
+    const double w = v1.u[0][2];
+    TS_ASSERT_CLOSE(f[0][2] / (-Kr * w), 1.0, 1e-5);
+    TS_ASSERT_CLOSE(f[0][1], 0.0, 1e-5 * Kt * fabs(w) * a);
+    TS_ASSERT_CLOSE(f[0][0], 0.0, 1e-5 * Kt * fabs(w) * a);
+}
+
+static void test_pair_power(void **state)
+{
+    (void)state;
+    /* a general oblique pair of unequal discs: the loads' power at the solved velocities is
+     * -(A v_n^2 + B s^2 + C G^2) <= 0, and the force pair conserves momentum */
+    pair_state v0 = {{{0.3, -0.2, 0.7}, {-0.1, 0.25, -0.4}}}, v1;
+    double f[2][3];
+    pair_law L = check_mode("general", 0.55, 0.35, 0.015, 2.3, &v0, f, &v1);
+    double P = 0;
+    for (int k = 0; k < 2; k++)
+        for (int c = 0; c < 3; c++) P += f[k][c] * v1.u[k][c];
+    const double D = L.A * L.vn * L.vn + L.B * L.s * L.s + L.C * L.G * L.G;
+    fprintf(stderr, "power %.12g, -(A vn^2 + B s^2 + C G^2) = %.12g\n", P, -D);
+    TS_ASSERT_CLOSE(P, -D, 1e-8 * D);
+    assert_true(P < 0);
+    TS_ASSERT_CLOSE(f[0][0] + f[1][0], 0.0, 1e-9 * L.A);
+    TS_ASSERT_CLOSE(f[0][1] + f[1][1], 0.0, 1e-9 * L.A);
 }
 
 /* A small sheared channel on scheme 2; returns the largest overlap and the
@@ -186,16 +375,17 @@ static void hard_case(double J, double St, double phi, long n_steps, double max_
  * zeta_w V = (lubrication force of the disc on the wall)_y + rhs, with the
  * force evaluated from the pair law at the solved velocities.  The pair is
  * oblique (n_x n_y != 0), so the wall's known x-velocity pushes it in y:
- * a sign error in that known part (fixed 2026-12-13) breaks the balance. */
-static void test_wall_balance_oblique(void **state)
+ * a sign error in that known part (fixed 2026-12-13) breaks the balance.
+ * A wall disc of another radius (aj != a) brings in the rolling mode (the
+ * wall disc a disc of radius aj without spin). */
+static void wall_balance(double aj)
 {
-    (void)state;
     const double a = 0.5, h = 0.02, dt = 1e-3, rho = 1e-2, zeta_w = 40.0;
     disc_arrays d;
     discs_init(&d);
-    const double c = (2 * a + h) / M_SQRT2; /* centres along the diagonal */
+    const double c = (a + aj + h) / M_SQRT2; /* centres along the diagonal */
     ts_push_disc(&d, 0, 10.0 + c, 5.0 + c, a, 0, 0); /* the flowing disc */
-    ts_push_disc(&d, 1, 10.0, 5.0, a, 1, 0);         /* a bottom-wall disc */
+    ts_push_disc(&d, 1, 10.0, 5.0, aj, 1, 0);        /* a bottom-wall disc */
     d.n_owned = 1;
     d.n_wall = 1;
     d.vx[0] = 0.2;
@@ -215,15 +405,20 @@ static void test_wall_balance_oblique(void **state)
     lub_result res;
     integrate_lubrication(&d, &nl, &lp, &w, NULL, &res);
     assert_true(res.converged);
-    double A, B;
-    assert_true(lub_pair_coeffs(2 * a + h, a, a, lp.hmin, lp.hmax, &A, &B));
+    double A, B, C;
+    assert_true(lub_pair_coeffs(a + aj + h, a, aj, lp.hmin, lp.hmax, &A, &B, &C));
+    const double R = a * aj / (a + aj);
+    TS_ASSERT_CLOSE(B, M_SQRT2 * M_PI * sqrt(R / h), 1e-12 * B);
+    TS_ASSERT_CLOSE(C, 4.0 * M_SQRT2 * M_PI * R * R * sqrt(R / h), 1e-12 * C);
     /* n from i (the disc) to j (the wall disc) points down-left; t = (-n_y, n_x) */
     const double n_x = -M_SQRT1_2, n_y = -M_SQRT1_2, t_x = -n_y, t_y = n_x;
     const double V = res.wall_vy[0];
     const double ex = d.vx[0] - lp.wall_vx[0], ey = d.vy[0] - V; /* u_i - u_j */
     const double vn = -(ex * n_x + ey * n_y);                      /* (u_j - u_i).n */
-    const double sl = ex * t_x + ey * t_y + a * d.w[0];
-    const double fi_y = A * vn * n_y - B * sl * t_y; /* lubrication force on the disc */
+    const double ut = ex * t_x + ey * t_y, sl = ut + a * d.w[0];    /* w_j = 0 */
+    const double G = 0.5 * (ut * (1.0 / a - 1.0 / aj) - a * d.w[0] / R);
+    const double ft = B * sl + 0.5 * C * (1.0 / a - 1.0 / aj) * G;
+    const double fi_y = A * vn * n_y - ft * t_y; /* lubrication force on the disc */
     fprintf(stderr, "wall balance: zeta_w V %.10g, F_lub,wall + rhs %.10g, wall_force %.10g\n",
             zeta_w * V, -fi_y + lp.wall_rhs[0], fixed_to_double(res.wall_force[1]));
     /* CG to 1e-12 of the preconditioned residual: 1e-8 of the terms (A ~ 1e2) */
@@ -232,6 +427,13 @@ static void test_wall_balance_oblique(void **state)
     assert_true(fabs(V) > 1e-3); /* the known x-velocity does push the wall */
     discs_free(&d);
     lub_workspace_free(&w);
+}
+
+static void test_wall_balance_oblique(void **state)
+{
+    (void)state;
+    wall_balance(0.5);
+    wall_balance(0.4);
 }
 
 static void test_hard_inertial_fast(void **state)
@@ -269,7 +471,12 @@ int main(int argc, char **argv)
     ts_mpi_init(&argc, &argv);
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_two_disc_approach),
-        cmocka_unit_test(test_sliding_pair),
+        cmocka_unit_test(test_pair_squeeze),
+        cmocka_unit_test(test_pair_shear),
+        cmocka_unit_test(test_pair_counter_rotation),
+        cmocka_unit_test(test_pair_co_rotation),
+        cmocka_unit_test(test_pair_plane_limit),
+        cmocka_unit_test(test_pair_power),
         cmocka_unit_test(test_wall_balance_oblique),
         cmocka_unit_test(test_hard_inertial_fast),
         cmocka_unit_test(test_hard_jammed),
