@@ -425,6 +425,16 @@ static void wall_balance(double aj)
     TS_ASSERT_CLOSE(zeta_w * V, -fi_y + lp.wall_rhs[0], 1e-8 * (A + zeta_w));
     TS_ASSERT_CLOSE(fixed_to_double(res.wall_force[1]), -fi_y, 1e-8 * A);
     assert_true(fabs(V) > 1e-3); /* the known x-velocity does push the wall */
+    /* and the disc's own equations, with the wall disc's known x-velocity on the right:
+     * m (u^1 - u^0)/dt = F_lub - zeta u^1 (no flow), I w^1/dt = T_lub (no rotational drag) */
+    const double fi_x = A * vn * n_x - ft * t_x;
+    const double Ti = -a * B * sl + C * G * a / (2.0 * R);
+    const double m = rho * M_PI * a * a, I = 0.5 * m * a * a, tol = 1e-8 * (A + lp.zeta + m / dt);
+    TS_ASSERT_CLOSE(m * (d.vx[0] - 0.2) / dt, fi_x - lp.zeta * d.vx[0], tol);
+    TS_ASSERT_CLOSE(m * (d.vy[0] + 0.1) / dt, fi_y - lp.zeta * d.vy[0], tol);
+    TS_ASSERT_CLOSE(I * d.w[0] / dt, Ti, tol * a);
+    TS_ASSERT_CLOSE(fixed_to_double(res.wall_force[0]), -fi_x, 1e-8 * A);
+    assert_true(fabs(d.w[0]) > 1e-3); /* the sliding wall spins the disc */
     discs_free(&d);
     lub_workspace_free(&w);
 }
