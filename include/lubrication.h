@@ -63,6 +63,7 @@ typedef struct {
 typedef struct {
     int n_cap, e_cap;
     double *A, *B, *C, *nx, *ny, *h;    /* per list entry */
+    double *ci, *hr;                    /* per list entry: the rolling mode's weights */
     double *x, *r, *z, *p, *q, *b, *m;  /* 3 per owned disc */
     double *terms;                      /* scratch for exact sums */
     int terms_cap;

@@ -46,6 +46,8 @@ static void reserve(lub_workspace *w, int n, int n_entries)
         w->A = grow(w->A, NULL, c, sizeof(double));
         w->B = grow(w->B, NULL, c, sizeof(double));
         w->C = grow(w->C, NULL, c, sizeof(double));
+        w->ci = grow(w->ci, NULL, c, sizeof(double));
+        w->hr = grow(w->hr, NULL, c, sizeof(double));
         w->nx = grow(w->nx, NULL, c, sizeof(double));
         w->ny = grow(w->ny, NULL, c, sizeof(double));
         w->h = grow(w->h, NULL, c, sizeof(double));
@@ -94,17 +96,16 @@ static inline void rolling_factors(double ai, double aj, double *ci, double *hr)
 }
 
 /* The resistance of a lubricated pair felt by i from the relative motion of i against j
- * (e = u_i - u_j, spins wi, wj): with vn = e.n, t = (-n_y, n_x), the slip
+ * (e = u_i - u_j, spins wi, wj; ci, hr from rolling_factors, kept per list entry so that the
+ * solver's matvec does no division): with vn = e.n, t = (-n_y, n_x), the slip
  * s = e.t + a_i w_i + a_j w_j and the rolling rate G = ci e.t + hr (a_j w_j - a_i w_i),
  *   (gx, gy) = A vn n + (B s + C ci G) t,   gw = a_i (B s - C hr G);
  * the force and torque on i are minus these, the force of i on j is +(gx, gy).  The same
  * call from j's side (e, n, t negated, radii swapped) gives j's torque and -(gx, gy). */
-static inline void pair_resistance(double A, double B, double C, double ai, double aj, double nx,
-                                   double ny, double ex, double ey, double wi, double wj,
+static inline void pair_resistance(double A, double B, double C, double ci, double hr, double ai, double aj,
+                                   double nx, double ny, double ex, double ey, double wi, double wj,
                                    double *gx, double *gy, double *gw)
 {
-    double ci, hr;
-    rolling_factors(ai, aj, &ci, &hr);
     const double vn = ex * nx + ey * ny, et = -ex * ny + ey * nx;
     const double s = et + ai * wi + aj * wj;
     const double G = ci * et + hr * (aj * wj - ai * wi);
@@ -171,8 +172,8 @@ static void matvec(lub_ctx *c, const double *v, double *out)
             double pxj, pyj, pwj; /* a wall's x-velocity is known: not part of K */
             partner_velocity(d, j, wall, NO_WALL_VX, PW, &pxj, &pyj, &pwj);
             double gx, gy, gw;
-            pair_resistance(A, w->B[k], w->C[k], a, d->rad[j], w->nx[k], w->ny[k], pxi - pxj,
-                            pyi - pyj, pwi, pwj, &gx, &gy, &gw);
+            pair_resistance(A, w->B[k], w->C[k], w->ci[k], w->hr[k], a, d->rad[j], w->nx[k], w->ny[k],
+                            pxi - pxj, pyi - pyj, pwi, pwj, &gx, &gy, &gw);
             fx += gx;
             fy += gy;
             tq += gw;
@@ -256,6 +257,8 @@ static void assemble_pairs(lub_ctx *c, int i, disc_row *row, wall_terms *wt, lub
         /* the pair's self block: slip and rolling along t t^T, B + C ci^2; spin a^2 (B + C hr^2) */
         double ci, hr;
         rolling_factors(a, d->rad[j], &ci, &hr);
+        w->ci[k] = ci;
+        w->hr[k] = hr;
         const double Bt = B + C * ci * ci;
         row->kxx += A * nx * nx + Bt * ny * ny;
         row->kyy += A * ny * ny + Bt * nx * nx;
@@ -268,7 +271,7 @@ static void assemble_pairs(lub_ctx *c, int i, disc_row *row, wall_terms *wt, lub
          * known part of the force of i on the wall (free walls) */
         const double vjx = p->wall_vx[wall], vjy = c->free_walls ? 0.0 : p->wall_vy[wall];
         double gx, gy, gw;
-        pair_resistance(A, B, C, a, d->rad[j], nx, ny, -vjx, -vjy, 0.0, 0.0, &gx, &gy, &gw);
+        pair_resistance(A, B, C, ci, hr, a, d->rad[j], nx, ny, -vjx, -vjy, 0.0, 0.0, &gx, &gy, &gw);
         row->bx -= gx;
         row->by -= gy;
         row->bw -= gw;
@@ -432,8 +435,8 @@ static int apply_solution(lub_ctx *c, sample_accum *sample, lub_result *res)
             partner_velocity(d, j, wall, p->wall_vx, VW, &vjx, &vjy, &wj);
             const double nx = w->nx[k], ny = w->ny[k];
             double gx, gy, gw; /* (gx, gy): force exerted by i on j */
-            pair_resistance(A, w->B[k], w->C[k], a, d->rad[j], nx, ny, d->vx[i] - vjx, d->vy[i] - vjy,
-                            d->w[i], wj, &gx, &gy, &gw);
+            pair_resistance(A, w->B[k], w->C[k], w->ci[k], w->hr[k], a, d->rad[j], nx, ny, d->vx[i] - vjx,
+                            d->vy[i] - vjy, d->w[i], wj, &gx, &gy, &gw);
             if (wall >= 0) {
                 res->wall_force[2 * wall] += fixed_from_double(gx, &overflow);
                 res->wall_force[2 * wall + 1] += fixed_from_double(gy, &overflow);

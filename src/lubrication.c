@@ -25,7 +25,7 @@ int lub_pair_coeffs(double r, double ai, double aj, double hmin, double hmax, do
 
 void lub_workspace_free(lub_workspace *w)
 {
-    free(w->A); free(w->B); free(w->C); free(w->nx); free(w->ny); free(w->h);
+    free(w->A); free(w->B); free(w->C); free(w->ci); free(w->hr); free(w->nx); free(w->ny); free(w->h);
     free(w->x); free(w->r); free(w->z); free(w->p); free(w->q); free(w->b); free(w->m);
     free(w->terms);
     memset(w, 0, sizeof *w);
