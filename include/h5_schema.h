@@ -103,6 +103,9 @@ typedef struct {
 extern const h5_column DISC_COLUMNS[], CONTACT_COLUMNS[], SPRING_COLUMNS[];
 extern const int N_DISC_COLUMNS, N_CONTACT_COLUMNS, N_SPRING_COLUMNS;
 
+/* Bytes one row of a table takes in a file of that kind (the writers' payload reports). */
+size_t h5_row_bytes(const h5_column *columns, int n_columns, h5_file_kind kind);
+
 /* timeseries.h5: the scalar columns, one row a sample, in this order
  * (X(name, units, description)); timeseries_row (timeseries_io.h) has one
  * member each. */

@@ -178,7 +178,8 @@ int checkpoint_write(simulation *s, const char *dir, int64_t n_rows, const snaps
     free(order);
     free(cr.spring_gid);
     free(cr.spring_xi);
-    *bytes = (double)N * 56 + (double)nh_total * 24;
+    *bytes = (double)N * (double)h5_row_bytes(DISC_COLUMNS, N_DISC_COLUMNS, H5_CHECKPOINT) +
+             (double)nh_total * (double)h5_row_bytes(SPRING_COLUMNS, N_SPRING_COLUMNS, H5_CHECKPOINT);
     if (rc) {
         if (root) fprintf(stderr, "shearcell: writing the checkpoint %s failed\n", path);
         return EXIT_RUNTIME;

@@ -52,6 +52,15 @@ const int N_DISC_COLUMNS = sizeof DISC_COLUMNS / sizeof DISC_COLUMNS[0];
 const int N_CONTACT_COLUMNS = sizeof CONTACT_COLUMNS / sizeof CONTACT_COLUMNS[0];
 const int N_SPRING_COLUMNS = sizeof SPRING_COLUMNS / sizeof SPRING_COLUMNS[0];
 
+size_t h5_row_bytes(const h5_column *columns, int n_columns, h5_file_kind kind)
+{
+    size_t bytes = 0;
+    for (int k = 0; k < n_columns; k++)
+        if (columns[k].files >> kind & 1u)
+            bytes += (size_t)(columns[k].cols > 0 ? columns[k].cols : 1) * (columns[k].type == H5_I8 ? 1 : 8);
+    return bytes;
+}
+
 #define TS (1u << H5_TIMESERIES)
 #define CK H5_IN_CHECKPOINT
 #define DG (1u << H5_DIAGNOSTICS)

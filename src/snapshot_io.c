@@ -241,7 +241,8 @@ static int write_snapshot_file(simulation *s, const char *path, const char *tmp,
         rc |= h5par_close_commit(f, tmp, path, 0);
     }
     free(sr.first); free(sr.order); free(sr.scratch);
-    *bytes = (double)n_total * (8 + 16 + 16 + 8 + 8 + 1) + (nc_total > 0 ? (double)nc_total * (16 + 8 + 8 + 1) : 0);
+    *bytes = (double)n_total * (double)h5_row_bytes(DISC_COLUMNS, N_DISC_COLUMNS, H5_SNAPSHOT) +
+             (nc_total > 0 ? (double)nc_total * (double)h5_row_bytes(CONTACT_COLUMNS, N_CONTACT_COLUMNS, H5_SNAPSHOT) : 0);
     *n_contacts = nc_total;
     if (rc) {
         if (root) fprintf(stderr, "shearcell: writing snapshot %s failed\n", path);
