@@ -23,7 +23,7 @@ MPI_BIN  := $(MPI_SRC:tests/mpi/%.c=$(BUILD)/tests/%)
 TEST_BIN := $(UNIT_BIN) $(MPI_BIN)
 LAUNCHERS := bin/shearcell-post bin/shearcell-sweep
 
-.PHONY: all deps run test test-bin test-unit test-mpi test-python bench clean
+.PHONY: all deps run test test-bin test-unit test-mpi test-python bench bench-lub clean
 all: bin/shearcell $(LAUNCHERS) post/shearcell_post/schema.json
 
 # everything make test runs: the binary, the launchers, the C unit tests and MPI drivers
@@ -94,6 +94,11 @@ test-python: all
 bench: all
 	@command -v lmp >/dev/null || bash run/install-deps.sh --bench
 	@bash tests/bench/bench.sh
+
+# Scheme 2 against scheme 1 per particle-step (not part of make test): JS, N, STEPS, REPS, SET
+# as in tests/bench/bench_lub.sh.
+bench-lub: all
+	@bash tests/bench/bench_lub.sh
 
 clean:
 	rm -rf $(BUILD) bin

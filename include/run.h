@@ -14,6 +14,8 @@ typedef struct {
     /* output written by the loop (rank 0's wall time of the collective writes) */
     int n_snapshots, n_checkpoints;
     double snapshot_bytes, snapshot_seconds, checkpoint_bytes, checkpoint_seconds;
+    long long lub_iterations; /* scheme 2: CG iterations of the loop's velocity solves, summed */
+    int lub_max_iterations;   /* and the most in one step */
 } run_stats;
 
 /* Shears from step s->step (0, or a checkpoint's step) to the last sample;

@@ -28,7 +28,14 @@ static double exact_sum(const double *t, int n)
     if (mx == 0) return 0.0;
     int e = ilogb(mx);
     int64_t s = 0;
-    for (int k = 0; k < n; k++) s += (int64_t)llrint(ldexp(t[k], 40 - e));
+    if (40 - e <= 1000) {
+        /* t * 2^(40-e) is what ldexp gives (a power of two, in range); |it| < 2^41, so adding and
+         * removing 1.5 * 2^52 rounds it to the nearest integer (ties to even) as llrint does */
+        const double scale = ldexp(1.0, 40 - e), magic = 6755399441055744.0;
+        for (int k = 0; k < n; k++) s += (int64_t)((t[k] * scale + magic) - magic);
+    } else {
+        for (int k = 0; k < n; k++) s += (int64_t)llrint(ldexp(t[k], 40 - e));
+    }
     par_sum_i64(&s, 1);
     return ldexp((double)s, e - 40);
 }

@@ -581,6 +581,9 @@ static void report_run(const run_setup *r, const run_stats *st)
                 st->loop_seconds, (long long)sim->n_rebuilds);
         fprintf(stderr, "shearcell: largest overlap during shear: %.6g d (last step %.6g d; safety.max_overlap %g)\n",
                 sim->max_overlap_run, sim->max_overlap, r->cfg.max_overlap);
+        if (r->cfg.scheme == SCHEME_LUBRICATION && st->steps > 0)
+            fprintf(stderr, "shearcell: lubrication solver: %.2f CG iterations per step (mean), %d at most\n",
+                    (double)st->lub_iterations / (double)st->steps, st->lub_max_iterations);
         report_output("snapshots", st->n_snapshots, st->snapshot_bytes, st->snapshot_seconds, st->loop_seconds);
         report_output("checkpoints", st->n_checkpoints, st->checkpoint_bytes, st->checkpoint_seconds,
                       st->loop_seconds);

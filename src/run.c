@@ -216,6 +216,10 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
         rc = sim_step(s, &ctl);
         if (rc) break;
         s->step = n + 1;
+        if (s->cfg.scheme == SCHEME_LUBRICATION) {
+            stats->lub_iterations += s->lub_last.iterations;
+            if (s->lub_last.iterations > stats->lub_max_iterations) stats->lub_max_iterations = s->lub_last.iterations;
+        }
         if (is_sample) {
             timers_start(&s->tm, TIMER_SAMPLE);
             par_sum_i64(s->sample.v, s->sample.n_values);
