@@ -53,7 +53,7 @@ typedef struct {
     double wall_zeta[2];          /* zeta_w */
     double wall_rhs[2];           /* contact force on the wall in y (all ranks) +/- P_ext L_x */
     double y_min, y_max, max_step;
-    double tol;                   /* relative residual (preconditioned norm) */
+    double tol;                   /* root mean square residual of the force and torque balances */
     int max_iter;
     /* refreshes ghost copies of vx, vy, w from their owners (NULL: no ghosts) */
     void (*refresh)(void *ctx, disc_arrays *d);
@@ -62,9 +62,18 @@ typedef struct {
 
 typedef struct {
     int n_cap, e_cap;
-    double *A, *B, *C, *nx, *ny, *h;    /* per list entry */
-    double *ci, *hr;                    /* per list entry: the rolling mode's weights */
-    double *x, *r, *z, *p, *q, *b, *m;  /* 3 per owned disc */
+    /* the lubricated pairs of this step, per owned disc i from pair_start[i], in list (partner-id)
+     * order: partner, its wall (-1: none), coefficients, normal and gap */
+    int *pair_start, *pair_j;           /* n + 1; per pair */
+    int *pair_walls;                    /* n: where i's wall pairs begin (they come last) */
+    int8_t *pair_wall;
+    double *A, *B, *C, *nx, *ny, *h;
+    double *ci, *hr;                    /* the rolling mode's weights */
+    /* the matrix of the solve: each owned disc's 3x3 diagonal block (6 numbers, symmetric) and,
+     * per pair, the 3x3 block of the partner's velocity (9 numbers) */
+    double *diag, *offdiag;
+    double *x, *r, *z, *p, *q, *b;      /* 3 per owned disc (+ 2 with free walls) */
+    double *m;                          /* the preconditioner: 6 per owned disc, + 2 */
     double *terms;                      /* scratch for exact sums */
     int terms_cap;
 } lub_workspace;

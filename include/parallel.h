@@ -27,6 +27,7 @@ void par_sum_i64(int64_t *values, int n);
 void par_step_reduce_start(const int64_t *sums, int n_sum, const double *max_values, int n_max);
 void par_step_reduce_finish(int64_t *sums, int n_sum, double *max_values, int n_max);
 double par_max_double(double v);
+void par_max_doubles(double *v, int n); /* in place, element by element */
 double par_min_double(double v);
 double par_sum_double(double v); /* diagnostics only (timers): order-dependent */
 int64_t par_max_i64(int64_t v);

@@ -12,32 +12,63 @@
 #include "geometry.h"
 #include "parallel.h"
 
-/* Sum over all ranks of the terms t[0..n), exactly: each term is quantised
- * at 2^-40 of the largest term anywhere (a global max, order-free), then
- * summed as integers.  NaN or inf anywhere gives NaN on every rank. */
+/* Sums over all ranks of m term arrays t[q][0..n), exactly: each term is quantised at 2^-40 of
+ * the largest term of its array anywhere (a global max, order-free), then summed as integers;
+ * one reduction of each kind for all m sums.  NaN or inf anywhere gives NaN on every rank. */
+enum { MAX_SUMS = 2 };
+/* x + 1.5 * 2^52 for |x| < 2^51 is a double whose ulp is 1: its bits minus those of 1.5 * 2^52
+ * are x rounded to the nearest integer (ties to even), as llrint gives it, in integer
+ * arithmetic that vectorises (sums in uint64_t: wrap-around, exact for a true sum below 2^63) */
+static const double ROUND_MAGIC = 6755399441055744.0;
+static inline uint64_t double_bits(double v)
+{
+    uint64_t u;
+    memcpy(&u, &v, sizeof u);
+    return u;
+}
+
+static void exact_sums(const double *const *t, int n, int m, double *out)
+{
+    double mx[MAX_SUMS];
+    for (int q = 0; q < m; q++) {
+        /* the largest |t| by its bits (ordered like the values for |t|; inf and NaN above all) */
+        int64_t top = 0;
+        for (int k = 0; k < n; k++) {
+            const int64_t b = (int64_t)(double_bits(t[q][k]) & 0x7fffffffffffffffULL);
+            top = b > top ? b : top;
+        }
+        mx[q] = top >= (int64_t)0x7ff0000000000000LL ? HUGE_VAL : 0.0;
+        if (top < (int64_t)0x7ff0000000000000LL) memcpy(&mx[q], &top, sizeof top);
+    }
+    par_max_doubles(mx, m);
+    int64_t s[MAX_SUMS];
+    int e[MAX_SUMS];
+    for (int q = 0; q < m; q++) {
+        s[q] = 0;
+        e[q] = 0;
+        if (!isfinite(mx[q]) || mx[q] == 0) continue;
+        e[q] = ilogb(mx[q]);
+        if (40 - e[q] <= 1000) {
+            /* t * 2^(40-e) is what ldexp gives (a power of two, in range) and |it| < 2^41 */
+            const double scale = ldexp(1.0, 40 - e[q]);
+            const uint64_t magic = double_bits(ROUND_MAGIC);
+            uint64_t u = 0;
+            for (int k = 0; k < n; k++) u += double_bits(t[q][k] * scale + ROUND_MAGIC) - magic;
+            s[q] = (int64_t)u;
+        } else {
+            for (int k = 0; k < n; k++) s[q] += (int64_t)llrint(ldexp(t[q][k], 40 - e[q]));
+        }
+    }
+    par_sum_i64(s, m);
+    for (int q = 0; q < m; q++)
+        out[q] = !isfinite(mx[q]) ? NAN : mx[q] == 0 ? 0.0 : ldexp((double)s[q], e[q] - 40);
+}
+
 static double exact_sum(const double *t, int n)
 {
-    double mx = 0;
-    for (int k = 0; k < n; k++) {
-        double a = fabs(t[k]);
-        if (!isfinite(a)) mx = HUGE_VAL;
-        else if (a > mx) mx = a;
-    }
-    mx = par_max_double(mx);
-    if (!isfinite(mx)) return NAN;
-    if (mx == 0) return 0.0;
-    int e = ilogb(mx);
-    int64_t s = 0;
-    if (40 - e <= 1000) {
-        /* t * 2^(40-e) is what ldexp gives (a power of two, in range); |it| < 2^41, so adding and
-         * removing 1.5 * 2^52 rounds it to the nearest integer (ties to even) as llrint does */
-        const double scale = ldexp(1.0, 40 - e), magic = 6755399441055744.0;
-        for (int k = 0; k < n; k++) s += (int64_t)((t[k] * scale + magic) - magic);
-    } else {
-        for (int k = 0; k < n; k++) s += (int64_t)llrint(ldexp(t[k], 40 - e));
-    }
-    par_sum_i64(&s, 1);
-    return ldexp((double)s, e - 40);
+    double s;
+    exact_sums(&t, n, 1, &s);
+    return s;
 }
 
 static void *grow(void *ptr, int *cap, int need, size_t elem)
@@ -58,6 +89,9 @@ static void reserve(lub_workspace *w, int n, int n_entries)
         w->nx = grow(w->nx, NULL, c, sizeof(double));
         w->ny = grow(w->ny, NULL, c, sizeof(double));
         w->h = grow(w->h, NULL, c, sizeof(double));
+        w->pair_j = grow(w->pair_j, NULL, c, sizeof(int));
+        w->pair_wall = grow(w->pair_wall, NULL, c, sizeof(int8_t));
+        w->offdiag = grow(w->offdiag, NULL, 9 * c, sizeof(double));
         w->e_cap = c;
     }
     if (n > w->n_cap) {
@@ -68,7 +102,10 @@ static void reserve(lub_workspace *w, int n, int n_entries)
         w->p = grow(w->p, NULL, v, sizeof(double));
         w->q = grow(w->q, NULL, v, sizeof(double));
         w->b = grow(w->b, NULL, v, sizeof(double));
-        w->m = grow(w->m, NULL, 5 * c + 2, sizeof(double));
+        w->m = grow(w->m, NULL, 6 * c + 2, sizeof(double));
+        w->diag = grow(w->diag, NULL, 6 * c, sizeof(double));
+        w->pair_start = grow(w->pair_start, NULL, c + 1, sizeof(int));
+        w->pair_walls = grow(w->pair_walls, NULL, c, sizeof(int));
         w->n_cap = c;
     }
     int t = 3 * n + 4 * n_entries + 16;
@@ -138,7 +175,6 @@ static inline void partner_velocity(const disc_arrays *d, int j, int wall, const
     }
 }
 
-static const double NO_WALL_VX[2] = {0.0, 0.0};
 
 /* Puts owned values v (3 per disc) into the velocity arrays and refreshes
  * the ghosts' copies. */
@@ -155,76 +191,112 @@ static void publish(lub_ctx *c, const double *v)
 
 static inline double disc_mass(const lub_params *p, double a) { return p->rho * M_PI * a * a; }
 
-/* out = K v (v's owned part already published to the velocity arrays). */
-static void matvec(lub_ctx *c, const double *v, double *out)
+/* out = K v (v's owned part already published to the velocity arrays): each disc's diagonal
+ * block, then its lubricated partners' blocks in list (partner-id) order, so that every rank
+ * sums alike.  Returns <v, K v> (exact, over all ranks). */
+static double matvec(lub_ctx *c, const double *v, double *out)
 {
-    disc_arrays *d = c->d;
-    const neighbor_list *nl = c->nl;
-    const lub_params *p = c->p;
-    lub_workspace *w = c->w;
-    const double inv_dt = 1.0 / p->dt;
-    double *wt[2] = {w->terms, w->terms + nl->start[c->n]};
+    const disc_arrays *d = c->d;
+    const lub_workspace *w = c->w;
+    const int n_pairs = w->pair_start[c->n];
+    double *wt[2] = {w->terms, w->terms + n_pairs}, *vkv = w->terms + 2 * n_pairs;
     int nwt[2] = {0, 0};
     const double PW[2] = {c->free_walls ? v[3 * c->n] : 0.0, c->free_walls ? v[3 * c->n + 1] : 0.0};
     for (int i = 0; i < c->n; i++) {
-        const double a = d->rad[i], m = disc_mass(p, a);
+        const double *k = w->diag + 6 * i;
         const double pxi = v[3 * i], pyi = v[3 * i + 1], pwi = v[3 * i + 2];
-        double fx = (m * inv_dt + p->zeta) * pxi, fy = (m * inv_dt + p->zeta) * pyi;
-        double tq = (0.5 * m * a * a * inv_dt + p->zeta_r_coeff * a * a) * pwi;
-        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
-            const double A = w->A[k];
-            if (A == 0.0) continue;
-            const int j = nl->idx[k];
-            const int wall = wall_of(p, d->gid[j]);
-            double pxj, pyj, pwj; /* a wall's x-velocity is known: not part of K */
-            partner_velocity(d, j, wall, NO_WALL_VX, PW, &pxj, &pyj, &pwj);
-            double gx, gy, gw;
-            pair_resistance(A, w->B[k], w->C[k], w->ci[k], w->hr[k], a, d->rad[j], w->nx[k], w->ny[k],
-                            pxi - pxj, pyi - pyj, pwi, pwj, &gx, &gy, &gw);
-            fx += gx;
-            fy += gy;
-            tq += gw;
-            if (wall >= 0 && c->free_walls) wt[wall][nwt[wall]++] = -gy;
+        double fx = k[0] * pxi + k[1] * pyi + k[2] * pwi;
+        double fy = k[1] * pxi + k[3] * pyi + k[4] * pwi;
+        double tq = k[2] * pxi + k[4] * pyi + k[5] * pwi;
+        const int e_walls = w->pair_walls[i];
+        for (int e = w->pair_start[i]; e < e_walls; e++) {
+            const double *o = w->offdiag + 9 * e;
+            const int j = w->pair_j[e];
+            const double vx = d->vx[j], vy = d->vy[j], vw = d->w[j];
+            fx += o[0] * vx + o[1] * vy + o[2] * vw;
+            fy += o[3] * vx + o[4] * vy + o[5] * vw;
+            tq += o[6] * vx + o[7] * vy + o[8] * vw;
         }
+        if (c->free_walls)
+            for (int e = e_walls; e < w->pair_start[i + 1]; e++) {
+                /* a wall disc moves with its wall: known x-velocity (right-hand side), unknown
+                 * y-velocity PW, no spin; the wall feels -gy, gy = the pair's y-row times
+                 * (u_i - u_wall) (its self part is minus the partner part, spin: -o[7]) */
+                const double *o = w->offdiag + 9 * e;
+                const int wall = w->pair_wall[e];
+                const double py = PW[wall];
+                fx += o[1] * py;
+                fy += o[4] * py;
+                tq += o[7] * py;
+                wt[wall][nwt[wall]++] = o[3] * pxi + o[4] * (pyi - py) + o[7] * pwi;
+            }
         out[3 * i] = fx;
         out[3 * i + 1] = fy;
         out[3 * i + 2] = tq;
+        vkv[i] = pxi * fx + pyi * fy + pwi * tq;
     }
+    double sum = exact_sum(vkv, c->n);
     if (c->free_walls)
-        for (int ww = 0; ww < 2; ww++)
-            out[3 * c->n + ww] = p->wall_zeta[ww] * PW[ww] + exact_sum(wt[ww], nwt[ww]);
+        for (int ww = 0; ww < 2; ww++) {
+            const int k = 3 * c->n + ww;
+            out[k] = c->p->wall_zeta[ww] * PW[ww] + exact_sum(wt[ww], nwt[ww]);
+            sum += v[k] * out[k];
+        }
+    return sum;
 }
 
-/* <u, v> over all ranks, exactly; wall entries (the same on every rank) once. */
-static double dot(lub_ctx *c, const double *u, const double *v)
+/* x += alpha p and r -= alpha q (alpha = 0: neither), then z = M^-1 r, and <r, z>, <r, r> over
+ * all ranks, exactly, in one pair of reductions; wall entries (the same on every rank) once. */
+static void update_residual(lub_ctx *c, double alpha, double *rz, double *rr)
 {
-    double *t = c->w->terms;
-    for (int i = 0; i < c->n; i++)
-        t[i] = u[3 * i] * v[3 * i] + u[3 * i + 1] * v[3 * i + 1] + u[3 * i + 2] * v[3 * i + 2];
-    double s = exact_sum(t, c->n);
-    if (c->free_walls) s += u[3 * c->n] * v[3 * c->n] + u[3 * c->n + 1] * v[3 * c->n + 1];
-    return s;
-}
-
-static void precondition(lub_ctx *c, const double *r, double *z)
-{
-    const double *m = c->w->m;
+    lub_workspace *w = c->w;
+    double *x = w->x, *r = w->r, *z = w->z;
+    const double *pp = w->p, *q = w->q, *m = w->m;
+    double *t[2] = {w->terms, w->terms + c->n}, s[2];
+    if (alpha != 0.0)
+        for (int k = 0; k < c->nv; k++) {
+            x[k] += alpha * pp[k];
+            r[k] -= alpha * q[k];
+        }
     for (int i = 0; i < c->n; i++) {
-        const double *q = m + 5 * i;
-        z[3 * i] = q[0] * r[3 * i] + q[1] * r[3 * i + 1];
-        z[3 * i + 1] = q[2] * r[3 * i] + q[3] * r[3 * i + 1];
-        z[3 * i + 2] = q[4] * r[3 * i + 2];
+        const double *ri = r + 3 * i;
+        /* block Jacobi: the inverse of the disc's symmetric 3x3 diagonal block */
+        const double *b = m + 6 * i, rx = ri[0], ry = ri[1], rw = ri[2];
+        const double zx = b[0] * rx + b[1] * ry + b[2] * rw;
+        const double zy = b[1] * rx + b[3] * ry + b[4] * rw;
+        const double zw = b[2] * rx + b[4] * ry + b[5] * rw;
+        z[3 * i] = zx, z[3 * i + 1] = zy, z[3 * i + 2] = zw;
+        t[0][i] = rx * zx + ry * zy + rw * zw;
+        t[1][i] = rx * rx + ry * ry + rw * rw;
     }
-    if (c->free_walls)
-        for (int ww = 0; ww < 2; ww++) z[3 * c->n + ww] = m[5 * c->n + ww] * r[3 * c->n + ww];
+    exact_sums((const double *const *)t, c->n, 2, s);
+    for (int k = 3 * c->n; k < c->nv; k++) {
+        z[k] = m[6 * c->n + (k - 3 * c->n)] * r[k];
+        s[0] += r[k] * z[k];
+        s[1] += r[k] * r[k];
+    }
+    *rz = s[0];
+    *rr = s[1];
 }
 
-/* One disc's row of M/dt + Z + R (docs/lubrication.md): the right-hand side and the disc's own
- * diagonal block, which its pairs add to and the preconditioner inverts. */
-typedef struct {
-    double bx, by, bw;         /* right-hand side */
-    double kxx, kyy, kxy, kww; /* 2x2 translational block, rotational diagonal */
-} disc_row;
+/* p = z + beta p (beta = 0: p = z), published to the velocity arrays and the ghosts. */
+static void set_direction(lub_ctx *c, double beta)
+{
+    lub_workspace *w = c->w;
+    disc_arrays *d = c->d;
+    double *pp = w->p;
+    const double *z = w->z;
+    if (beta != 0.0)
+        for (int k = 0; k < c->nv; k++) pp[k] = z[k] + beta * pp[k];
+    else
+        memcpy(pp, z, (size_t)c->nv * sizeof *pp);
+    for (int i = 0; i < c->n; i++) {
+        d->vx[i] = pp[3 * i];
+        d->vy[i] = pp[3 * i + 1];
+        d->w[i] = pp[3 * i + 2];
+    }
+    if (c->p->refresh) c->p->refresh(c->p->refresh_ctx, d);
+}
 
 /* Free walls: per wall pair, the known part of the lubrication force on the wall and the
  * pair's term of the wall's diagonal; summed exactly (collective) once every disc is done. */
@@ -233,77 +305,88 @@ typedef struct {
     int n[2];
 } wall_terms;
 
-/* Disc i's pairs at r^n: coefficients, normal and gap kept per list entry for the solve and the
- * forces after it; their resistance on the diagonal block; a wall disc's known velocity moves to
- * the right-hand side. */
-static void assemble_pairs(lub_ctx *c, int i, disc_row *row, wall_terms *wt, lub_result *res)
+/* Pair (i, j)'s blocks (docs/lubrication.md, "Tangential lubrication"), from pair_resistance's
+ * law written out per velocity: with Bt = B + C ci^2, P = a_i (B - C ci hr) and
+ * Q = a_j (B + C ci hr), the resistance felt by i is S (u_i, u_y,i, w_i) + O (u_x,j, u_y,j, w_j)
+ * with O = [-(A n n + Bt t t), Q t; P t^T... ] as below and S's translational part -O's, so that
+ * K is symmetric (O of (j, i) is O of (i, j) transposed). */
+static void pair_blocks(double A, double B, double C, double ci, double hr, double ai, double aj,
+                        double nx, double ny, double self[6], double o[9])
+{
+    const double Bt = B + C * ci * ci, P = ai * (B - C * ci * hr), Q = aj * (B + C * ci * hr);
+    const double kxx = A * nx * nx + Bt * ny * ny, kyy = A * ny * ny + Bt * nx * nx, kxy = (A - Bt) * nx * ny;
+    o[0] = -kxx, o[1] = -kxy, o[2] = -Q * ny;
+    o[3] = -kxy, o[4] = -kyy, o[5] = Q * nx;
+    o[6] = P * ny, o[7] = -P * nx, o[8] = ai * aj * (B - C * hr * hr);
+    self[0] = kxx, self[1] = kxy, self[2] = -P * ny;
+    self[3] = kyy, self[4] = P * nx, self[5] = ai * ai * (B + C * hr * hr);
+}
+
+/* Disc i's pairs at r^n: coefficients, normal and gap kept per list entry for the forces after
+ * the solve; the lubricated entries' blocks for the solve; their self parts on the diagonal
+ * block k (xx, xy, xw, yy, yw, ww); a wall disc's known velocity moves to the right-hand side b. */
+static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_terms *wt, int *n_lub,
+                           lub_result *res)
 {
     const disc_arrays *d = c->d;
     const neighbor_list *nl = c->nl;
     const lub_params *p = c->p;
     lub_workspace *w = c->w;
     const double xi = d->x[i], yi = d->y[i], a = d->rad[i];
-    for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
-        const int j = nl->idx[k];
+    for (int kk = nl->start[i]; kk < nl->start[i + 1]; kk++) {
+        const int j = nl->idx[kk];
         const double dx = periodic_dx(d->x[j] - xi, p->length_x), dy = d->y[j] - yi;
         const double rr = sqrt(dx * dx + dy * dy);
         double A, B, C;
-        if (!lub_pair_coeffs(rr, a, d->rad[j], p->hmin, p->hmax, &A, &B, &C)) {
-            w->A[k] = 0.0; /* beyond lub_hmax: the solve and the forces skip it */
-            continue;
-        }
+        if (!lub_pair_coeffs(rr, a, d->rad[j], p->hmin, p->hmax, &A, &B, &C)) continue; /* beyond lub_hmax */
         const double nx = dx / rr, ny = dy / rr, h = rr - (a + d->rad[j]);
-        w->A[k] = A;
-        w->B[k] = B;
-        w->C[k] = C;
-        w->nx[k] = nx;
-        w->ny[k] = ny;
-        w->h[k] = h;
-        res->n_pairs++;
-        if (h < res->min_gap) res->min_gap = h;
-        /* the pair's self block: slip and rolling along t t^T, B + C ci^2; spin a^2 (B + C hr^2) */
         double ci, hr;
         rolling_factors(a, d->rad[j], &ci, &hr);
-        w->ci[k] = ci;
-        w->hr[k] = hr;
-        const double Bt = B + C * ci * ci;
-        row->kxx += A * nx * nx + Bt * ny * ny;
-        row->kyy += A * ny * ny + Bt * nx * nx;
-        row->kxy += (A - Bt) * nx * ny;
-        row->kww += (B + C * hr * hr) * a * a;
-        const int wall = wall_of(p, d->gid[j]);
+        const int e = (*n_lub)++, wall = wall_of(p, d->gid[j]);
+        w->A[e] = A, w->B[e] = B, w->C[e] = C, w->ci[e] = ci, w->hr[e] = hr;
+        w->nx[e] = nx, w->ny[e] = ny, w->h[e] = h;
+        w->pair_j[e] = j;
+        w->pair_wall[e] = (int8_t)wall;
+        /* the list is in partner-id order and wall discs have the largest ids: a disc's wall
+         * pairs come after its other pairs */
+        if (wall < 0) w->pair_walls[i] = e + 1;
+        res->n_pairs++;
+        if (h < res->min_gap) res->min_gap = h;
+        double self[6], *o = w->offdiag + 9 * e;
+        pair_blocks(A, B, C, ci, hr, a, d->rad[j], nx, ny, self, o);
+        for (int q = 0; q < 6; q++) k[q] += self[q];
         if (wall < 0) continue;
-        /* a wall disc (no spin) at its wall's known velocity: minus the resistance at
-         * e = u_i - u_j = -u_j goes to the right-hand side; the same with the other sign is the
-         * known part of the force of i on the wall (free walls) */
+        /* a wall disc (no spin) at its wall's known velocity: O times it goes to the right-hand
+         * side with a minus; with a plus it is the known part of the force of i on the wall */
         const double vjx = p->wall_vx[wall], vjy = c->free_walls ? 0.0 : p->wall_vy[wall];
-        double gx, gy, gw;
-        pair_resistance(A, B, C, ci, hr, a, d->rad[j], nx, ny, -vjx, -vjy, 0.0, 0.0, &gx, &gy, &gw);
-        row->bx -= gx;
-        row->by -= gy;
-        row->bw -= gw;
+        b[0] -= o[0] * vjx + o[1] * vjy;
+        b[1] -= o[3] * vjx + o[4] * vjy;
+        b[2] -= o[6] * vjx + o[7] * vjy;
         if (c->free_walls) {
-            wt->force[wall][wt->n[wall]] = gy;
-            wt->diag[wall][wt->n[wall]++] = A * ny * ny + Bt * nx * nx;
+            wt->force[wall][wt->n[wall]] = o[3] * vjx;
+            wt->diag[wall][wt->n[wall]++] = -o[4];
         }
     }
 }
 
-/* Block Jacobi (docs/lubrication.md, "Solver"): the inverse of the disc's 2x2 translational
- * block and of its rotational diagonal, 5 numbers a disc. */
-static void set_preconditioner_block(double *pc, const disc_row *row)
+/* Block Jacobi (docs/lubrication.md, "Solver"): the inverse of the disc's symmetric 3x3
+ * diagonal block (translation and spin together), 6 numbers a disc. */
+static void set_preconditioner_block(double *pc, const double k[6])
 {
-    const double det = row->kxx * row->kyy - row->kxy * row->kxy;
-    pc[0] = row->kyy / det;
-    pc[1] = -row->kxy / det;
-    pc[2] = -row->kxy / det;
-    pc[3] = row->kxx / det;
-    pc[4] = 1.0 / row->kww;
+    const double xx = k[0], xy = k[1], xw = k[2], yy = k[3], yw = k[4], ww = k[5];
+    const double c00 = yy * ww - yw * yw, c01 = xw * yw - xy * ww, c02 = xy * yw - xw * yy;
+    const double inv = 1.0 / (xx * c00 + xy * c01 + xw * c02);
+    pc[0] = c00 * inv;
+    pc[1] = c01 * inv;
+    pc[2] = c02 * inv;
+    pc[3] = (xx * ww - xw * xw) * inv;
+    pc[4] = (xy * xw - xx * yw) * inv;
+    pc[5] = (xx * yy - xy * xy) * inv;
 }
 
 /* Disc i's row: inertia and drag on the diagonal; the last velocity, the contact force and the
  * fluid's flow on the right; then its pairs.  The solve starts from the last velocity. */
-static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, lub_result *res)
+static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, int *n_lub, lub_result *res)
 {
     const disc_arrays *d = c->d;
     const lub_params *p = c->p;
@@ -314,17 +397,16 @@ static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, lub_result *res)
     const double zr = p->zeta_r_coeff * a * a;
     const double ufx = p->gdot * (yi - p->y_mid);
     const double ufy = p->compaction_v0 + p->compaction_rate * (yi - p->compaction_y0);
-    disc_row row = {
-        .bx = mass * inv_dt * d->vx[i] + d->fx[i] + p->zeta * ufx,
-        .by = mass * inv_dt * d->vy[i] + d->fy[i] + p->zeta * ufy,
-        .bw = inertia * inv_dt * d->w[i] + d->tq[i] + zr * omega_f,
-        .kxx = mass * inv_dt + p->zeta, .kyy = mass * inv_dt + p->zeta, .kxy = 0, .kww = inertia * inv_dt + zr,
-    };
-    assemble_pairs(c, i, &row, wt, res);
-    w->b[3 * i] = row.bx;
-    w->b[3 * i + 1] = row.by;
-    w->b[3 * i + 2] = row.bw;
-    set_preconditioner_block(w->m + 5 * i, &row);
+    double *b = w->b + 3 * i, *k = w->diag + 6 * i;
+    b[0] = mass * inv_dt * d->vx[i] + d->fx[i] + p->zeta * ufx;
+    b[1] = mass * inv_dt * d->vy[i] + d->fy[i] + p->zeta * ufy;
+    b[2] = inertia * inv_dt * d->w[i] + d->tq[i] + zr * omega_f;
+    k[0] = k[3] = mass * inv_dt + p->zeta;
+    k[1] = k[2] = k[4] = 0.0;
+    k[5] = inertia * inv_dt + zr;
+    w->pair_start[i] = w->pair_walls[i] = *n_lub;
+    assemble_pairs(c, i, k, b, wt, n_lub, res);
+    set_preconditioner_block(w->m + 6 * i, k);
     w->x[3 * i] = d->vx[i];
     w->x[3 * i + 1] = d->vy[i];
     w->x[3 * i + 2] = d->w[i];
@@ -340,12 +422,12 @@ static void assemble_walls(lub_ctx *c, const wall_terms *wt)
     for (int ww = 0; ww < 2; ww++) {
         /* sign: zeta_w V - F_lub,y(unknowns) = F_c,y -/+ P L + F_lub,y(known) */
         w->b[3 * n + ww] = p->wall_rhs[ww] + exact_sum(wt->force[ww], wt->n[ww]);
-        w->m[5 * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wt->diag[ww], wt->n[ww]));
+        w->m[6 * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wt->diag[ww], wt->n[ww]));
         w->x[3 * n + ww] = p->wall_vy[ww];
     }
 }
 
-/* The system at r^n: pair geometry and coefficients, right-hand side, preconditioner, start. */
+/* The system at r^n: pair geometry and blocks, right-hand side, preconditioner, start. */
 static void assemble(lub_ctx *c, lub_result *res)
 {
     lub_workspace *w = c->w;
@@ -353,47 +435,44 @@ static void assemble(lub_ctx *c, lub_result *res)
     wall_terms wt = {.force = {w->terms, w->terms + n_entries},
                      .diag = {w->terms + 2 * n_entries, w->terms + 3 * n_entries}};
     res->min_gap = HUGE_VAL;
-    for (int i = 0; i < c->n; i++) assemble_disc(c, i, &wt, res);
+    int n_lub = 0;
+    for (int i = 0; i < c->n; i++) assemble_disc(c, i, &wt, &n_lub, res);
+    w->pair_start[c->n] = n_lub;
     if (c->free_walls) assemble_walls(c, &wt);
 }
 
 /* Preconditioned conjugate gradients (the matrix is symmetric positive definite) from the last
- * step's velocities; every dot product is an exact sum, so every rank iterates alike.  Returns
- * whether it converged. */
+ * step's velocities, until the root mean square residual of the force and torque balances,
+ * over every unknown of every rank, is at most p->tol (docs/lubrication.md, "Solver"); every
+ * dot product is an exact sum, so every rank iterates alike.  Returns whether it converged. */
 static int solve(lub_ctx *c, lub_result *res)
 {
     lub_workspace *w = c->w;
-    double *b = w->b, *x = w->x, *r = w->r, *z = w->z, *pp = w->p, *q = w->q;
-    precondition(c, b, z);
-    const double bpb = dot(c, b, z);
-    const double tol2 = c->p->tol * c->p->tol * bpb;
+    double *b = w->b, *x = w->x, *r = w->r, *q = w->q;
+    int64_t n_unknowns = 3 * c->n;
+    par_sum_i64(&n_unknowns, 1);
+    n_unknowns += c->nv - 3 * c->n;
+    const double tol2 = c->p->tol * c->p->tol * (double)n_unknowns;
     publish(c, x);
     matvec(c, x, q);
     for (int k = 0; k < c->nv; k++) r[k] = b[k] - q[k];
-    precondition(c, r, z);
-    double rz = dot(c, r, z);
-    memcpy(pp, z, (size_t)c->nv * sizeof *pp);
-    int it = 0, ok = isfinite(rz) && rz <= tol2;
+    double rz, rr;
+    update_residual(c, 0.0, &rz, &rr);
+    int it = 0, ok = isfinite(rz) && rr <= tol2;
+    double beta = 0.0;
     while (!ok && it < c->p->max_iter && isfinite(rz)) {
-        publish(c, pp);
-        matvec(c, pp, q);
-        const double pq = dot(c, pp, q);
+        set_direction(c, beta);
+        const double pq = matvec(c, w->p, q);
         if (!(pq > 0)) break;
-        const double alpha = rz / pq;
-        for (int k = 0; k < c->nv; k++) {
-            x[k] += alpha * pp[k];
-            r[k] -= alpha * q[k];
-        }
-        precondition(c, r, z);
-        const double rz_new = dot(c, r, z);
+        double rz_new;
+        update_residual(c, rz / pq, &rz_new, &rr);
         it++;
-        if (rz_new <= tol2) {
+        if (rr <= tol2) {
             ok = 1;
             break;
         }
-        const double beta = rz_new / rz;
+        beta = rz_new / rz;
         rz = rz_new;
-        for (int k = 0; k < c->nv; k++) pp[k] = z[k] + beta * pp[k];
     }
     res->iterations = it;
     res->converged = ok;
@@ -419,7 +498,6 @@ static void add_pair_stress(sample_accum *sample, double yi, double a, double aj
 static int apply_solution(lub_ctx *c, sample_accum *sample, lub_result *res)
 {
     disc_arrays *d = c->d;
-    const neighbor_list *nl = c->nl;
     const lub_params *p = c->p;
     const lub_workspace *w = c->w;
     publish(c, w->x);
@@ -431,25 +509,21 @@ static int apply_solution(lub_ctx *c, sample_accum *sample, lub_result *res)
     for (int i = 0; i < c->n; i++) {
         const double a = d->rad[i];
         const int64_t gi = d->gid[i];
-        for (int k = nl->start[i]; k < nl->start[i + 1]; k++) {
-            const double A = w->A[k];
-            if (A == 0.0) continue;
-            const int j = nl->idx[k];
-            const int wall = wall_of(p, d->gid[j]);
-            const int64_t gj = d->gid[j];
+        for (int e = w->pair_start[i]; e < w->pair_start[i + 1]; e++) {
+            const int j = w->pair_j[e], wall = w->pair_wall[e];
             if (wall < 0 && !sample) continue;
             double vjx, vjy, wj;
             partner_velocity(d, j, wall, p->wall_vx, VW, &vjx, &vjy, &wj);
-            const double nx = w->nx[k], ny = w->ny[k];
+            const double nx = w->nx[e], ny = w->ny[e];
             double gx, gy, gw; /* (gx, gy): force exerted by i on j */
-            pair_resistance(A, w->B[k], w->C[k], w->ci[k], w->hr[k], a, d->rad[j], nx, ny, d->vx[i] - vjx,
+            pair_resistance(w->A[e], w->B[e], w->C[e], w->ci[e], w->hr[e], a, d->rad[j], nx, ny, d->vx[i] - vjx,
                             d->vy[i] - vjy, d->w[i], wj, &gx, &gy, &gw);
             if (wall >= 0) {
                 res->wall_force[2 * wall] += fixed_from_double(gx, &overflow);
                 res->wall_force[2 * wall + 1] += fixed_from_double(gy, &overflow);
             }
-            if (sample && gi < gj) /* each pair once; walls are never owners */
-                add_pair_stress(sample, d->y[i], a, d->rad[j], w->h[k], nx, ny, gx, gy);
+            if (sample && gi < d->gid[j]) /* each pair once; walls are never owners */
+                add_pair_stress(sample, d->y[i], a, d->rad[j], w->h[e], nx, ny, gx, gy);
         }
     }
     return overflow;

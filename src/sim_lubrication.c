@@ -7,7 +7,6 @@
 #include "parallel.h"
 #include "sim.h"
 
-#define LUB_CG_TOL 1e-6    /* relative residual of the velocity solve (preconditioned norm) */
 #define LUB_CG_MAX_ITER 2000
 
 static void refresh_ghosts(void *ctx, disc_arrays *d) { halo_update((halo_state *)ctx, d); }
@@ -38,7 +37,7 @@ void sim_lubrication_step(simulation *s, const step_controls *ctl, const overdam
         .y_min = op->y_min,
         .y_max = op->y_max,
         .max_step = op->max_step,
-        .tol = LUB_CG_TOL,
+        .tol = s->cfg.lub_tol * s->p_ext, /* in P_ext d (torques P_ext d^2) */
         .max_iter = LUB_CG_MAX_ITER,
         .refresh = refresh_ghosts,
         .refresh_ctx = &s->halo,
