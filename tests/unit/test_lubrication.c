@@ -476,6 +476,86 @@ static void test_hard_jammed_light(void **state)
     hard_case(1e-4, 1e-3, 0.78, 100000, 0.05, 0.5);
 }
 
+/* The limit St -> 0 with the lubrication cut off (h_max 1e-9 d: no pair is ever that close
+ * without touching): scheme 2 is then inertia + drag, and must tend to scheme 1 (overdamped).
+ * Both start from the same packing (the preparation is scheme 1's in both) and shear for
+ * n_steps; the largest distance between a disc's two positions is the lag of the velocity
+ * relaxation, O(m / zeta) = O(St): it must fall 10-fold per decade of St (measured order
+ * within 0.8..1.2) and be, at the smallest St, far below the distance each disc moved.  500
+ * steps: over 4000 the packing rearranges and the difference of the two trajectories is no
+ * longer linear in St (order 0.39 between 1e-2 and 1e-3, docs/lubrication.md). */
+static double distance_to_overdamped(double St, long n_steps, double *moved)
+{
+    simulation s[2];
+    for (int k = 0; k < 2; k++) {
+        sc_config c = ts_default_config();
+        c.n_discs = 50;
+        c.length_x = 6;
+        c.mode = SHEAR_STEADY;
+        c.J = 1e-2;
+        c.phi_start = 0.78;
+        c.lub_hmin = 1e-10;
+        c.lub_hmax = 1e-9;
+        c.lub_tol = 1e-12;
+        c.stokes = St;
+        c.scheme = k ? SCHEME_LUBRICATION : SCHEME_OVERDAMPED;
+        assert_int_equal(sim_create(&s[k], &c), 0);
+    }
+    assert_int_equal(s[0].d.n_owned, s[1].d.n_owned);
+    const int n = s[0].d.n_owned;
+    double *x0 = calloc((size_t)n, sizeof(double)), *y0 = calloc((size_t)n, sizeof(double));
+    for (int i = 0; i < n; i++) {
+        assert_true(s[0].d.gid[i] >= 0 && s[0].d.gid[i] < n);
+        x0[s[0].d.gid[i]] = s[0].d.x[i];
+        y0[s[0].d.gid[i]] = s[0].d.y[i];
+    }
+    for (int i = 0; i < n; i++) { /* the same packing to start from */
+        assert_true(x0[s[1].d.gid[i]] == s[1].d.x[i]);
+        assert_true(y0[s[1].d.gid[i]] == s[1].d.y[i]);
+    }
+    for (long t = 0; t < n_steps; t++)
+        for (int k = 0; k < 2; k++) {
+            step_controls ctl = {.gdot = s[k].sched.gdot0, .walls_follow_pressure = 1, .friction = 1};
+            if (sim_step(&s[k], &ctl)) fail_msg("St %g, step %ld: %s", St, t, s[k].fault_text);
+        }
+    double *x1 = calloc((size_t)n, sizeof(double)), *y1 = calloc((size_t)n, sizeof(double));
+    for (int i = 0; i < n; i++) {
+        x1[s[0].d.gid[i]] = s[0].d.x[i];
+        y1[s[0].d.gid[i]] = s[0].d.y[i];
+    }
+    double dmax = 0;
+    *moved = 0;
+    for (int i = 0; i < n; i++) {
+        const int64_t g = s[1].d.gid[i];
+        const double dd = hypot(s[1].d.x[i] - x1[g], s[1].d.y[i] - y1[g]);
+        const double mv = hypot(x1[g] - x0[g], y1[g] - y0[g]);
+        if (dd > dmax) dmax = dd;
+        if (mv > *moved) *moved = mv;
+    }
+    free(x0), free(y0), free(x1), free(y1);
+    sim_free(&s[0]);
+    sim_free(&s[1]);
+    return dmax;
+}
+
+static void test_small_stokes_limit(void **state)
+{
+    (void)state;
+    const double St[4] = {1e-2, 1e-3, 1e-4, 1e-5};
+    double D[4], moved = 0;
+    for (int k = 0; k < 4; k++) {
+        D[k] = distance_to_overdamped(St[k], 500, &moved);
+        fprintf(stderr, "St %g: largest distance to scheme 1 after 500 steps %.4g d (discs moved up to %.4g d)\n",
+                St[k], D[k], moved);
+    }
+    for (int k = 0; k < 3; k++) {
+        const double order = log10(D[k] / D[k + 1]);
+        fprintf(stderr, "order between St %g and %g: %.3f\n", St[k], St[k + 1], order);
+        assert_true(order > 0.8 && order < 1.2);
+    }
+    assert_true(D[3] < 1e-3 * moved);
+}
+
 int main(int argc, char **argv)
 {
     ts_mpi_init(&argc, &argv);
@@ -492,6 +572,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_hard_jammed),
         cmocka_unit_test(test_hard_stiff_lubrication),
         cmocka_unit_test(test_hard_jammed_light),
+        cmocka_unit_test(test_small_stokes_limit),
     };
     int rc = cmocka_run_group_tests(tests, NULL, NULL);
     par_finalize();
