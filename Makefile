@@ -4,7 +4,7 @@ CC       := mpicc
 PKGS     := hdf5-openmpi fftw3 gsl inih
 REVISION := $(shell git describe --always --dirty 2>/dev/null || echo unknown)
 OPTFLAGS ?= -O3 -march=native
-CFLAGS   := -std=c11 -D_DEFAULT_SOURCE $(OPTFLAGS) -g -Wall -Wextra -Werror -Iinclude $(EXTRA_CFLAGS)
+CFLAGS   := -std=c11 -D_DEFAULT_SOURCE $(OPTFLAGS) -fno-math-errno -g -Wall -Wextra -Werror -Iinclude $(EXTRA_CFLAGS)
 PKG_CFLAGS = $(shell pkg-config --cflags $(PKGS) 2>/dev/null)
 PKG_LIBS   = $(shell pkg-config --libs $(PKGS) 2>/dev/null) -lm
 BUILD    ?= build

@@ -33,9 +33,22 @@
 #include "measure.h"
 #include "neighbor.h"
 
-/* Coefficients A (normal), B (slip) and C (rolling) of one pair at centre
- * distance r; returns 0 when the pair has no lubrication (h <= 0: a contact;
- * or h >= h_max). */
+#include <math.h>
+
+/* The pair law (docs/lubrication.md): A (normal), B (slip) and C (rolling) at the regularised
+ * gap he = max(h, h_min) of a pair with hr = (1/a_i + 1/a_j)/2 = 1/(2R), so no division by the
+ * radii (and the same bits from both sides):
+ *   A = 3 sqrt(2) pi (R/h_e)^(3/2),  B = sqrt(2) pi (R/h_e)^(1/2),  C = 4 sqrt(2) pi R^2 (R/h_e)^(1/2). */
+static inline void lub_resistances(double he, double hr, double *A, double *B, double *C)
+{
+    const double q = 0.5 / (hr * he), sq = sqrt(q), R = q * he; /* q = R/h_e */
+    *A = 3.0 * M_SQRT2 * M_PI * q * sq;
+    *B = M_SQRT2 * M_PI * sq;
+    *C = 4.0 * M_SQRT2 * M_PI * R * R * sq;
+}
+
+/* The same from the centre distance r and the radii; returns 0 when the pair has no
+ * lubrication (h <= 0: a contact; or h >= h_max). */
 int lub_pair_coeffs(double r, double ai, double aj, double hmin, double hmax, double *A,
                     double *B, double *C);
 
@@ -69,6 +82,8 @@ typedef struct {
     int8_t *pair_wall;
     double *A, *B, *C, *nx, *ny, *h;
     double *ci, *hr;                    /* the rolling mode's weights */
+    double *inv_rad;                    /* 1/a of every local disc (owned, ghosts, walls) */
+    int local_cap;
     /* the matrix of the solve: each owned disc's 3x3 diagonal block (6 numbers, symmetric) and,
      * per pair, the 3x3 block of the partner's velocity (9 numbers) */
     double *diag, *offdiag;

@@ -71,6 +71,36 @@ static double exact_sum(const double *t, int n)
     return s;
 }
 
+/* A 3x3 block of the solve's matrix is stored by columns, each padded to 4 doubles, so that a
+ * block times a velocity (u_x, u_y, w) is three 4-wide multiply-adds (the padding is 0).  The
+ * sums are the scalar ones, term for term (no fused multiply-add under -std=c11). */
+enum { BLOCK = 12 };
+typedef double v4d __attribute__((vector_size(4 * sizeof(double))));
+static inline v4d load4(const double *p)
+{
+    v4d v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+static inline v4d block_times(const double *b, double x, double y, double w)
+{
+    return load4(b) * x + load4(b + 4) * y + load4(b + 8) * w;
+}
+/* Row-major 3x3 m into the padded column layout. */
+static inline void store_block(double *b, const double m[9])
+{
+    for (int c = 0; c < 3; c++) {
+        for (int r = 0; r < 3; r++) b[4 * c + r] = m[3 * r + c];
+        b[4 * c + 3] = 0.0;
+    }
+}
+/* A symmetric 3x3 (xx, xy, xw, yy, yw, ww) into the padded column layout. */
+static inline void store_symmetric_block(double *b, const double k[6])
+{
+    const double m[9] = {k[0], k[1], k[2], k[1], k[3], k[4], k[2], k[4], k[5]};
+    store_block(b, m);
+}
+
 static void *grow(void *ptr, int *cap, int need, size_t elem)
 {
     (void)cap;
@@ -91,7 +121,7 @@ static void reserve(lub_workspace *w, int n, int n_entries)
         w->h = grow(w->h, NULL, c, sizeof(double));
         w->pair_j = grow(w->pair_j, NULL, c, sizeof(int));
         w->pair_wall = grow(w->pair_wall, NULL, c, sizeof(int8_t));
-        w->offdiag = grow(w->offdiag, NULL, 9 * c, sizeof(double));
+        w->offdiag = grow(w->offdiag, NULL, BLOCK * c, sizeof(double));
         w->e_cap = c;
     }
     if (n > w->n_cap) {
@@ -102,8 +132,8 @@ static void reserve(lub_workspace *w, int n, int n_entries)
         w->p = grow(w->p, NULL, v, sizeof(double));
         w->q = grow(w->q, NULL, v, sizeof(double));
         w->b = grow(w->b, NULL, v, sizeof(double));
-        w->m = grow(w->m, NULL, 6 * c + 2, sizeof(double));
-        w->diag = grow(w->diag, NULL, 6 * c, sizeof(double));
+        w->m = grow(w->m, NULL, BLOCK * c + 2, sizeof(double));
+        w->diag = grow(w->diag, NULL, BLOCK * c, sizeof(double));
         w->pair_start = grow(w->pair_start, NULL, c + 1, sizeof(int));
         w->pair_walls = grow(w->pair_walls, NULL, c, sizeof(int));
         w->n_cap = c;
@@ -130,17 +160,8 @@ static inline int wall_of(const lub_params *p, int64_t gid)
     return gid >= p->first_top_gid ? 1 : 0;
 }
 
-/* Pair (i, j)'s geometric factors of the rolling mode (docs/lubrication.md, "Tangential
- * lubrication"): ci = (1/a_i - 1/a_j)/2, the translation's weight in G, and hr = 1/(2R). */
-static inline void rolling_factors(double ai, double aj, double *ci, double *hr)
-{
-    const double inv = 1.0 / (ai * aj);
-    *ci = 0.5 * (aj - ai) * inv;
-    *hr = 0.5 * (ai + aj) * inv;
-}
-
 /* The resistance of a lubricated pair felt by i from the relative motion of i against j
- * (e = u_i - u_j, spins wi, wj; ci, hr from rolling_factors, kept per list entry so that the
+ * (e = u_i - u_j, spins wi, wj; ci = (1/a_i - 1/a_j)/2 and hr = 1/(2R), kept per pair so that the
  * solver's matvec does no division): with vn = e.n, t = (-n_y, n_x), the slip
  * s = e.t + a_i w_i + a_j w_j and the rolling rate G = ci e.t + hr (a_j w_j - a_i w_i),
  *   (gx, gy) = A vn n + (B s + C ci G) t,   gw = a_i (B s - C hr G);
@@ -203,37 +224,28 @@ static double matvec(lub_ctx *c, const double *v, double *out)
     int nwt[2] = {0, 0};
     const double PW[2] = {c->free_walls ? v[3 * c->n] : 0.0, c->free_walls ? v[3 * c->n + 1] : 0.0};
     for (int i = 0; i < c->n; i++) {
-        const double *k = w->diag + 6 * i;
         const double pxi = v[3 * i], pyi = v[3 * i + 1], pwi = v[3 * i + 2];
-        double fx = k[0] * pxi + k[1] * pyi + k[2] * pwi;
-        double fy = k[1] * pxi + k[3] * pyi + k[4] * pwi;
-        double tq = k[2] * pxi + k[4] * pyi + k[5] * pwi;
+        v4d f = block_times(w->diag + BLOCK * i, pxi, pyi, pwi);
         const int e_walls = w->pair_walls[i];
         for (int e = w->pair_start[i]; e < e_walls; e++) {
-            const double *o = w->offdiag + 9 * e;
             const int j = w->pair_j[e];
-            const double vx = d->vx[j], vy = d->vy[j], vw = d->w[j];
-            fx += o[0] * vx + o[1] * vy + o[2] * vw;
-            fy += o[3] * vx + o[4] * vy + o[5] * vw;
-            tq += o[6] * vx + o[7] * vy + o[8] * vw;
+            f += block_times(w->offdiag + BLOCK * e, d->vx[j], d->vy[j], d->w[j]);
         }
         if (c->free_walls)
             for (int e = e_walls; e < w->pair_start[i + 1]; e++) {
                 /* a wall disc moves with its wall: known x-velocity (right-hand side), unknown
                  * y-velocity PW, no spin; the wall feels -gy, gy = the pair's y-row times
-                 * (u_i - u_wall) (its self part is minus the partner part, spin: -o[7]) */
-                const double *o = w->offdiag + 9 * e;
+                 * (u_i - u_wall) (its self part is minus the partner part: o_yx, o_yy, o_wy) */
+                const double *o = w->offdiag + BLOCK * e;
                 const int wall = w->pair_wall[e];
                 const double py = PW[wall];
-                fx += o[1] * py;
-                fy += o[4] * py;
-                tq += o[7] * py;
-                wt[wall][nwt[wall]++] = o[3] * pxi + o[4] * (pyi - py) + o[7] * pwi;
+                f += load4(o + 4) * py;
+                wt[wall][nwt[wall]++] = o[1] * pxi + o[5] * (pyi - py) + o[6] * pwi;
             }
-        out[3 * i] = fx;
-        out[3 * i + 1] = fy;
-        out[3 * i + 2] = tq;
-        vkv[i] = pxi * fx + pyi * fy + pwi * tq;
+        out[3 * i] = f[0];
+        out[3 * i + 1] = f[1];
+        out[3 * i + 2] = f[2];
+        vkv[i] = pxi * f[0] + pyi * f[1] + pwi * f[2];
     }
     double sum = exact_sum(vkv, c->n);
     if (c->free_walls)
@@ -261,17 +273,16 @@ static void update_residual(lub_ctx *c, double alpha, double *rz, double *rr)
     for (int i = 0; i < c->n; i++) {
         const double *ri = r + 3 * i;
         /* block Jacobi: the inverse of the disc's symmetric 3x3 diagonal block */
-        const double *b = m + 6 * i, rx = ri[0], ry = ri[1], rw = ri[2];
-        const double zx = b[0] * rx + b[1] * ry + b[2] * rw;
-        const double zy = b[1] * rx + b[3] * ry + b[4] * rw;
-        const double zw = b[2] * rx + b[4] * ry + b[5] * rw;
+        const double rx = ri[0], ry = ri[1], rw = ri[2];
+        const v4d zi = block_times(m + BLOCK * i, rx, ry, rw);
+        const double zx = zi[0], zy = zi[1], zw = zi[2];
         z[3 * i] = zx, z[3 * i + 1] = zy, z[3 * i + 2] = zw;
         t[0][i] = rx * zx + ry * zy + rw * zw;
         t[1][i] = rx * rx + ry * ry + rw * rw;
     }
     exact_sums((const double *const *)t, c->n, 2, s);
     for (int k = 3 * c->n; k < c->nv; k++) {
-        z[k] = m[6 * c->n + (k - 3 * c->n)] * r[k];
+        z[k] = m[BLOCK * c->n + (k - 3 * c->n)] * r[k];
         s[0] += r[k] * z[k];
         s[1] += r[k] * r[k];
     }
@@ -322,9 +333,12 @@ static void pair_blocks(double A, double B, double C, double ci, double hr, doub
     self[3] = kyy, self[4] = P * nx, self[5] = ai * ai * (B + C * hr * hr);
 }
 
-/* Disc i's pairs at r^n: coefficients, normal and gap kept per list entry for the forces after
- * the solve; the lubricated entries' blocks for the solve; their self parts on the diagonal
- * block k (xx, xy, xw, yy, yw, ww); a wall disc's known velocity moves to the right-hand side b. */
+/* Disc i's pairs at r^n, in three passes so that the square roots and divisions of many pairs
+ * overlap (one pass a pair was bound by their latency): the candidates within reach; their gap,
+ * normal and coefficients (a loop that vectorises); then, for those with 0 < h < h_max (the test
+ * again on h itself), the blocks for the solve (kept compactly, with the coefficients, normal and
+ * gap for the forces after it), their self parts on the diagonal block k (xx, xy, xw, yy, yw,
+ * ww), and a wall disc's known velocity moved to the right-hand side b. */
 static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_terms *wt, int *n_lub,
                            lub_result *res)
 {
@@ -332,29 +346,51 @@ static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_ter
     const neighbor_list *nl = c->nl;
     const lub_params *p = c->p;
     lub_workspace *w = c->w;
-    const double xi = d->x[i], yi = d->y[i], a = d->rad[i];
+    const double xi = d->x[i], yi = d->y[i], a = d->rad[i], inv_a = w->inv_rad[i];
+    const double hmin = p->hmin, hmax = p->hmax;
+    double *restrict nx = w->nx, *restrict ny = w->ny, *restrict h = w->h, *restrict A = w->A;
+    double *restrict B = w->B, *restrict C = w->C, *restrict ci = w->ci, *restrict hr = w->hr;
+    const int e0 = *n_lub;
+    int e1 = e0;
+    /* MODEL.md: lubrication for 0 < h < h_max only; in contact the spring acts.  Pass 1 keeps
+     * dx, dy, r^2, a_i + a_j and 1/a_j in nx, ny, h, A and hr. */
     for (int kk = nl->start[i]; kk < nl->start[i + 1]; kk++) {
         const int j = nl->idx[kk];
         const double dx = periodic_dx(d->x[j] - xi, p->length_x), dy = d->y[j] - yi;
-        const double rr = sqrt(dx * dx + dy * dy);
-        double A, B, C;
-        if (!lub_pair_coeffs(rr, a, d->rad[j], p->hmin, p->hmax, &A, &B, &C)) continue; /* beyond lub_hmax */
-        const double nx = dx / rr, ny = dy / rr, h = rr - (a + d->rad[j]);
-        double ci, hr;
-        rolling_factors(a, d->rad[j], &ci, &hr);
-        const int e = (*n_lub)++, wall = wall_of(p, d->gid[j]);
-        w->A[e] = A, w->B[e] = B, w->C[e] = C, w->ci[e] = ci, w->hr[e] = hr;
-        w->nx[e] = nx, w->ny[e] = ny, w->h[e] = h;
-        w->pair_j[e] = j;
-        w->pair_wall[e] = (int8_t)wall;
+        const double rr2 = dx * dx + dy * dy, touch = a + d->rad[j], reach = touch + hmax;
+        if (!(rr2 > touch * touch && rr2 < reach * reach)) continue;
+        w->pair_j[e1] = j;
+        nx[e1] = dx, ny[e1] = dy, h[e1] = rr2, A[e1] = touch, hr[e1] = w->inv_rad[j];
+        e1++;
+    }
+    for (int e = e0; e < e1; e++) {
+        const double rr = sqrt(h[e]), gap = rr - A[e], inv_r = 1.0 / rr;
+        /* the rolling mode's weights ci = (1/a_i - 1/a_j)/2, hr = (1/a_i + 1/a_j)/2 = 1/(2R) */
+        const double inv_aj = hr[e], hre = 0.5 * (inv_a + inv_aj);
+        nx[e] *= inv_r, ny[e] *= inv_r, h[e] = gap;
+        ci[e] = 0.5 * (inv_a - inv_aj), hr[e] = hre;
+        lub_resistances(gap > hmin ? gap : hmin, hre, &A[e], &B[e], &C[e]);
+    }
+    int n = e0;
+    for (int e = e0; e < e1; e++) {
+        if (!(h[e] > 0 && h[e] < hmax)) continue; /* at the reach by rounding */
+        const int j = w->pair_j[e];
+        if (n != e) {
+            w->pair_j[n] = j;
+            nx[n] = nx[e], ny[n] = ny[e], h[n] = h[e], A[n] = A[e], B[n] = B[e], C[n] = C[e];
+            ci[n] = ci[e], hr[n] = hr[e];
+        }
+        const int wall = wall_of(p, d->gid[j]);
+        w->pair_wall[n] = (int8_t)wall;
         /* the list is in partner-id order and wall discs have the largest ids: a disc's wall
          * pairs come after its other pairs */
-        if (wall < 0) w->pair_walls[i] = e + 1;
-        res->n_pairs++;
-        if (h < res->min_gap) res->min_gap = h;
-        double self[6], *o = w->offdiag + 9 * e;
-        pair_blocks(A, B, C, ci, hr, a, d->rad[j], nx, ny, self, o);
+        if (wall < 0) w->pair_walls[i] = n + 1;
+        if (h[n] < res->min_gap) res->min_gap = h[n];
+        double self[6], o[9];
+        pair_blocks(A[n], B[n], C[n], ci[n], hr[n], a, d->rad[j], nx[n], ny[n], self, o);
+        store_block(w->offdiag + BLOCK * n, o);
         for (int q = 0; q < 6; q++) k[q] += self[q];
+        n++;
         if (wall < 0) continue;
         /* a wall disc (no spin) at its wall's known velocity: O times it goes to the right-hand
          * side with a minus; with a plus it is the known part of the force of i on the wall */
@@ -367,6 +403,8 @@ static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_ter
             wt->diag[wall][wt->n[wall]++] = -o[4];
         }
     }
+    res->n_pairs += n - e0;
+    *n_lub = n;
 }
 
 /* Block Jacobi (docs/lubrication.md, "Solver"): the inverse of the disc's symmetric 3x3
@@ -376,12 +414,9 @@ static void set_preconditioner_block(double *pc, const double k[6])
     const double xx = k[0], xy = k[1], xw = k[2], yy = k[3], yw = k[4], ww = k[5];
     const double c00 = yy * ww - yw * yw, c01 = xw * yw - xy * ww, c02 = xy * yw - xw * yy;
     const double inv = 1.0 / (xx * c00 + xy * c01 + xw * c02);
-    pc[0] = c00 * inv;
-    pc[1] = c01 * inv;
-    pc[2] = c02 * inv;
-    pc[3] = (xx * ww - xw * xw) * inv;
-    pc[4] = (xy * xw - xx * yw) * inv;
-    pc[5] = (xx * yy - xy * xy) * inv;
+    const double m[6] = {c00 * inv, c01 * inv, c02 * inv, (xx * ww - xw * xw) * inv, (xy * xw - xx * yw) * inv,
+                         (xx * yy - xy * xy) * inv};
+    store_symmetric_block(pc, m);
 }
 
 /* Disc i's row: inertia and drag on the diagonal; the last velocity, the contact force and the
@@ -397,7 +432,7 @@ static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, int *n_lub, lub_res
     const double zr = p->zeta_r_coeff * a * a;
     const double ufx = p->gdot * (yi - p->y_mid);
     const double ufy = p->compaction_v0 + p->compaction_rate * (yi - p->compaction_y0);
-    double *b = w->b + 3 * i, *k = w->diag + 6 * i;
+    double *b = w->b + 3 * i, k[6];
     b[0] = mass * inv_dt * d->vx[i] + d->fx[i] + p->zeta * ufx;
     b[1] = mass * inv_dt * d->vy[i] + d->fy[i] + p->zeta * ufy;
     b[2] = inertia * inv_dt * d->w[i] + d->tq[i] + zr * omega_f;
@@ -406,7 +441,8 @@ static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, int *n_lub, lub_res
     k[5] = inertia * inv_dt + zr;
     w->pair_start[i] = w->pair_walls[i] = *n_lub;
     assemble_pairs(c, i, k, b, wt, n_lub, res);
-    set_preconditioner_block(w->m + 6 * i, k);
+    store_symmetric_block(w->diag + BLOCK * i, k);
+    set_preconditioner_block(w->m + BLOCK * i, k);
     w->x[3 * i] = d->vx[i];
     w->x[3 * i + 1] = d->vy[i];
     w->x[3 * i + 2] = d->w[i];
@@ -422,7 +458,7 @@ static void assemble_walls(lub_ctx *c, const wall_terms *wt)
     for (int ww = 0; ww < 2; ww++) {
         /* sign: zeta_w V - F_lub,y(unknowns) = F_c,y -/+ P L + F_lub,y(known) */
         w->b[3 * n + ww] = p->wall_rhs[ww] + exact_sum(wt->force[ww], wt->n[ww]);
-        w->m[6 * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wt->diag[ww], wt->n[ww]));
+        w->m[BLOCK * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wt->diag[ww], wt->n[ww]));
         w->x[3 * n + ww] = p->wall_vy[ww];
     }
 }
@@ -435,6 +471,12 @@ static void assemble(lub_ctx *c, lub_result *res)
     wall_terms wt = {.force = {w->terms, w->terms + n_entries},
                      .diag = {w->terms + 2 * n_entries, w->terms + 3 * n_entries}};
     res->min_gap = HUGE_VAL;
+    const int n_local = discs_n_local(c->d);
+    if (n_local > w->local_cap) {
+        w->local_cap = n_local + n_local / 2 + 16;
+        w->inv_rad = sc_realloc(w->inv_rad, (size_t)w->local_cap * sizeof(double));
+    }
+    for (int k = 0; k < n_local; k++) w->inv_rad[k] = 1.0 / c->d->rad[k];
     int n_lub = 0;
     for (int i = 0; i < c->n; i++) assemble_disc(c, i, &wt, &n_lub, res);
     w->pair_start[c->n] = n_lub;
