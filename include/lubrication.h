@@ -106,8 +106,10 @@ void lub_workspace_free(lub_workspace *w);
 
 /* One step of scheme 2 for the owned discs: d->fx, fy, tq hold the contact
  * forces, d->vx, vy, w the velocities of the last step (ghosts refreshed);
- * on return the velocities are u^{n+1} and the positions moved.  Adds the
- * lubrication pairs' stress to sample when it is not NULL. */
+ * on return the owned discs' velocities are u^{n+1} and their positions moved
+ * (the ghosts' copies are refreshed only on a sample step: the caller
+ * refreshes them with the positions).  Adds the lubrication pairs' stress to
+ * sample when it is not NULL. */
 void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_params *p,
                            lub_workspace *w, sample_accum *sample, lub_result *res);
 

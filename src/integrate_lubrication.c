@@ -197,9 +197,9 @@ static inline void partner_velocity(const disc_arrays *d, int j, int wall, const
 }
 
 
-/* Puts owned values v (3 per disc) into the velocity arrays and refreshes
- * the ghosts' copies. */
-static void publish(lub_ctx *c, const double *v)
+/* Puts owned values v (3 per disc) into the velocity arrays and, if refresh, refreshes the
+ * ghosts' copies. */
+static void publish(lub_ctx *c, const double *v, int refresh)
 {
     disc_arrays *d = c->d;
     for (int i = 0; i < c->n; i++) {
@@ -207,7 +207,7 @@ static void publish(lub_ctx *c, const double *v)
         d->vy[i] = v[3 * i + 1];
         d->w[i] = v[3 * i + 2];
     }
-    if (c->p->refresh) c->p->refresh(c->p->refresh_ctx, d);
+    if (refresh && c->p->refresh) c->p->refresh(c->p->refresh_ctx, d);
 }
 
 static inline double disc_mass(const lub_params *p, double a) { return p->rho * M_PI * a * a; }
@@ -495,8 +495,7 @@ static int solve(lub_ctx *c, lub_result *res)
     par_sum_i64(&n_unknowns, 1);
     n_unknowns += c->nv - 3 * c->n;
     const double tol2 = c->p->tol * c->p->tol * (double)n_unknowns;
-    publish(c, x);
-    matvec(c, x, q);
+    matvec(c, x, q); /* x = U^n is what the velocity arrays hold, ghosts included */
     for (int k = 0; k < c->nv; k++) r[k] = b[k] - q[k];
     double rz, rr;
     update_residual(c, 0.0, &rz, &rr);
@@ -542,7 +541,9 @@ static int apply_solution(lub_ctx *c, sample_accum *sample, lub_result *res)
     disc_arrays *d = c->d;
     const lub_params *p = c->p;
     const lub_workspace *w = c->w;
-    publish(c, w->x);
+    /* the ghosts' copies are needed now only for the sample's stress; sim_step refreshes them
+     * after the move */
+    publish(c, w->x, sample != NULL);
     double VW[2];
     for (int ww = 0; ww < 2; ww++) VW[ww] = c->free_walls ? w->x[3 * c->n + ww] : p->wall_vy[ww];
     res->wall_vy[0] = VW[0];
