@@ -76,19 +76,20 @@ typedef struct {
 typedef struct {
     int n_cap, e_cap;
     /* the lubricated pairs of this step, per owned disc i from pair_start[i], in list (partner-id)
-     * order: partner, its wall (-1: none), coefficients, normal and gap */
+     * order: partner and its wall (-1: none) */
     int *pair_start, *pair_j;           /* n + 1; per pair */
     int *pair_walls;                    /* n: where i's wall pairs begin (they come last) */
     int8_t *pair_wall;
-    double *A, *B, *C, *nx, *ny, *h;
-    double *ci, *hr;                    /* the rolling mode's weights */
+    /* one disc's candidates while it is assembled: coefficients, normal, gap, rolling weights */
+    int scratch_cap, *scratch_j;
+    double *A, *B, *C, *nx, *ny, *h, *ci, *hr;
     double *inv_rad;                    /* 1/a of every local disc (owned, ghosts, walls) */
     int local_cap;
-    /* the matrix of the solve: each owned disc's 3x3 diagonal block (6 numbers, symmetric) and,
-     * per pair, the 3x3 block of the partner's velocity (9 numbers) */
+    /* the matrix of the solve: each owned disc's 3x3 diagonal block and, per pair, the 3x3
+     * block of the partner's velocity (12 numbers each: padded columns) */
     double *diag, *offdiag;
     double *x, *r, *z, *p, *q, *b;      /* 3 per owned disc (+ 2 with free walls) */
-    double *m;                          /* the preconditioner: 6 per owned disc, + 2 */
+    double *m;                          /* the preconditioner: 12 per owned disc, + 2 */
     double *terms;                      /* scratch for exact sums */
     int terms_cap;
 } lub_workspace;

@@ -107,18 +107,11 @@ static void *grow(void *ptr, int *cap, int need, size_t elem)
     return sc_realloc(ptr, (size_t)need * elem);
 }
 
-static void reserve(lub_workspace *w, int n, int n_entries)
+static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
 {
+    const int n_entries = nl->start[n];
     if (n_entries > w->e_cap) {
         int c = n_entries + n_entries / 2 + 64;
-        w->A = grow(w->A, NULL, c, sizeof(double));
-        w->B = grow(w->B, NULL, c, sizeof(double));
-        w->C = grow(w->C, NULL, c, sizeof(double));
-        w->ci = grow(w->ci, NULL, c, sizeof(double));
-        w->hr = grow(w->hr, NULL, c, sizeof(double));
-        w->nx = grow(w->nx, NULL, c, sizeof(double));
-        w->ny = grow(w->ny, NULL, c, sizeof(double));
-        w->h = grow(w->h, NULL, c, sizeof(double));
         w->pair_j = grow(w->pair_j, NULL, c, sizeof(int));
         w->pair_wall = grow(w->pair_wall, NULL, c, sizeof(int8_t));
         w->offdiag = grow(w->offdiag, NULL, BLOCK * c, sizeof(double));
@@ -137,6 +130,16 @@ static void reserve(lub_workspace *w, int n, int n_entries)
         w->pair_start = grow(w->pair_start, NULL, c + 1, sizeof(int));
         w->pair_walls = grow(w->pair_walls, NULL, c, sizeof(int));
         w->n_cap = c;
+    }
+    int longest = 0; /* the most list entries of one disc: the size of the per-disc scratch */
+    for (int i = 0; i < n; i++)
+        if (nl->start[i + 1] - nl->start[i] > longest) longest = nl->start[i + 1] - nl->start[i];
+    if (longest > w->scratch_cap) {
+        int c = longest + 16;
+        double **a[8] = {&w->A, &w->B, &w->C, &w->ci, &w->hr, &w->nx, &w->ny, &w->h};
+        for (int k = 0; k < 8; k++) *a[k] = grow(*a[k], NULL, c, sizeof(double));
+        w->scratch_j = grow(w->scratch_j, NULL, c, sizeof(int));
+        w->scratch_cap = c;
     }
     int t = 3 * n + 4 * n_entries + 16;
     if (t > w->terms_cap) {
@@ -333,6 +336,20 @@ static void pair_blocks(double A, double B, double C, double ci, double hr, doub
     self[3] = kyy, self[4] = P * nx, self[5] = ai * ai * (B + C * hr * hr);
 }
 
+/* A lubricated pair's unit normal n (from i to j), gap h, rolling weights ci = (1/a_i - 1/a_j)/2
+ * and hr = (1/a_i + 1/a_j)/2 = 1/(2R), and coefficients A, B, C, from its separation (dx, dy),
+ * r^2, a_i + a_j and the inverse radii: the one place these are computed, for the assembly and
+ * again for the forces after the solve (the same bits). */
+static inline void pair_geometry(double dx, double dy, double rr2, double touch, double inv_a, double inv_aj,
+                                 double hmin, double *nx, double *ny, double *h, double *ci, double *hr,
+                                 double *A, double *B, double *C)
+{
+    const double rr = sqrt(rr2), gap = rr - touch, inv_r = 1.0 / rr, hre = 0.5 * (inv_a + inv_aj);
+    *nx = dx * inv_r, *ny = dy * inv_r, *h = gap;
+    *ci = 0.5 * (inv_a - inv_aj), *hr = hre;
+    lub_resistances(gap > hmin ? gap : hmin, hre, A, B, C);
+}
+
 /* Disc i's pairs at r^n, in three passes so that the square roots and divisions of many pairs
  * overlap (one pass a pair was bound by their latency): the candidates within reach; their gap,
  * normal and coefficients (a loop that vectorises); then, for those with 0 < h < h_max (the test
@@ -348,46 +365,37 @@ static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_ter
     lub_workspace *w = c->w;
     const double xi = d->x[i], yi = d->y[i], a = d->rad[i], inv_a = w->inv_rad[i];
     const double hmin = p->hmin, hmax = p->hmax;
+    /* per-disc scratch: pass 1 keeps dx, dy, r^2, a_i + a_j and 1/a_j in nx, ny, h, A, hr */
     double *restrict nx = w->nx, *restrict ny = w->ny, *restrict h = w->h, *restrict A = w->A;
     double *restrict B = w->B, *restrict C = w->C, *restrict ci = w->ci, *restrict hr = w->hr;
-    const int e0 = *n_lub;
-    int e1 = e0;
-    /* MODEL.md: lubrication for 0 < h < h_max only; in contact the spring acts.  Pass 1 keeps
-     * dx, dy, r^2, a_i + a_j and 1/a_j in nx, ny, h, A and hr. */
+    int m = 0;
+    /* MODEL.md: lubrication for 0 < h < h_max only; in contact the spring acts */
     for (int kk = nl->start[i]; kk < nl->start[i + 1]; kk++) {
         const int j = nl->idx[kk];
         const double dx = periodic_dx(d->x[j] - xi, p->length_x), dy = d->y[j] - yi;
         const double rr2 = dx * dx + dy * dy, touch = a + d->rad[j], reach = touch + hmax;
         if (!(rr2 > touch * touch && rr2 < reach * reach)) continue;
-        w->pair_j[e1] = j;
-        nx[e1] = dx, ny[e1] = dy, h[e1] = rr2, A[e1] = touch, hr[e1] = w->inv_rad[j];
-        e1++;
+        w->scratch_j[m] = j;
+        nx[m] = dx, ny[m] = dy, h[m] = rr2, A[m] = touch, hr[m] = w->inv_rad[j];
+        m++;
     }
-    for (int e = e0; e < e1; e++) {
-        const double rr = sqrt(h[e]), gap = rr - A[e], inv_r = 1.0 / rr;
-        /* the rolling mode's weights ci = (1/a_i - 1/a_j)/2, hr = (1/a_i + 1/a_j)/2 = 1/(2R) */
-        const double inv_aj = hr[e], hre = 0.5 * (inv_a + inv_aj);
-        nx[e] *= inv_r, ny[e] *= inv_r, h[e] = gap;
-        ci[e] = 0.5 * (inv_a - inv_aj), hr[e] = hre;
-        lub_resistances(gap > hmin ? gap : hmin, hre, &A[e], &B[e], &C[e]);
-    }
+    for (int e = 0; e < m; e++)
+        pair_geometry(nx[e], ny[e], h[e], A[e], inv_a, hr[e], hmin, &nx[e], &ny[e], &h[e], &ci[e], &hr[e], &A[e],
+                      &B[e], &C[e]);
+    const int e0 = *n_lub;
     int n = e0;
-    for (int e = e0; e < e1; e++) {
+    for (int e = 0; e < m; e++) {
         if (!(h[e] > 0 && h[e] < hmax)) continue; /* at the reach by rounding */
-        const int j = w->pair_j[e];
-        if (n != e) {
-            w->pair_j[n] = j;
-            nx[n] = nx[e], ny[n] = ny[e], h[n] = h[e], A[n] = A[e], B[n] = B[e], C[n] = C[e];
-            ci[n] = ci[e], hr[n] = hr[e];
-        }
+        const int j = w->scratch_j[e];
         const int wall = wall_of(p, d->gid[j]);
+        w->pair_j[n] = j;
         w->pair_wall[n] = (int8_t)wall;
         /* the list is in partner-id order and wall discs have the largest ids: a disc's wall
          * pairs come after its other pairs */
         if (wall < 0) w->pair_walls[i] = n + 1;
-        if (h[n] < res->min_gap) res->min_gap = h[n];
+        if (h[e] < res->min_gap) res->min_gap = h[e];
         double self[6], o[9];
-        pair_blocks(A[n], B[n], C[n], ci[n], hr[n], a, d->rad[j], nx[n], ny[n], self, o);
+        pair_blocks(A[e], B[e], C[e], ci[e], hr[e], a, d->rad[j], nx[e], ny[e], self, o);
         store_block(w->offdiag + BLOCK * n, o);
         for (int q = 0; q < 6; q++) k[q] += self[q];
         n++;
@@ -552,21 +560,23 @@ static int apply_solution(lub_ctx *c, sample_accum *sample, lub_result *res)
     for (int i = 0; i < c->n; i++) {
         const double a = d->rad[i];
         const int64_t gi = d->gid[i];
-        for (int e = w->pair_start[i]; e < w->pair_start[i + 1]; e++) {
+        for (int e = sample ? w->pair_start[i] : w->pair_walls[i]; e < w->pair_start[i + 1]; e++) {
             const int j = w->pair_j[e], wall = w->pair_wall[e];
-            if (wall < 0 && !sample) continue;
             double vjx, vjy, wj;
             partner_velocity(d, j, wall, p->wall_vx, VW, &vjx, &vjy, &wj);
-            const double nx = w->nx[e], ny = w->ny[e];
+            const double dx = periodic_dx(d->x[j] - d->x[i], p->length_x), dy = d->y[j] - d->y[i];
+            double nx, ny, h, ci, hr, A, B, C;
+            pair_geometry(dx, dy, dx * dx + dy * dy, a + d->rad[j], w->inv_rad[i], w->inv_rad[j], p->hmin, &nx,
+                          &ny, &h, &ci, &hr, &A, &B, &C);
             double gx, gy, gw; /* (gx, gy): force exerted by i on j */
-            pair_resistance(w->A[e], w->B[e], w->C[e], w->ci[e], w->hr[e], a, d->rad[j], nx, ny, d->vx[i] - vjx,
-                            d->vy[i] - vjy, d->w[i], wj, &gx, &gy, &gw);
+            pair_resistance(A, B, C, ci, hr, a, d->rad[j], nx, ny, d->vx[i] - vjx, d->vy[i] - vjy, d->w[i], wj,
+                            &gx, &gy, &gw);
             if (wall >= 0) {
                 res->wall_force[2 * wall] += fixed_from_double(gx, &overflow);
                 res->wall_force[2 * wall + 1] += fixed_from_double(gy, &overflow);
             }
             if (sample && gi < d->gid[j]) /* each pair once; walls are never owners */
-                add_pair_stress(sample, d->y[i], a, d->rad[j], w->h[e], nx, ny, gx, gy);
+                add_pair_stress(sample, d->y[i], a, d->rad[j], h, nx, ny, gx, gy);
         }
     }
     return overflow;
@@ -599,7 +609,7 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
 {
     memset(res, 0, sizeof *res);
     const int n = d->n_owned;
-    reserve(w, n, nl->start[n]);
+    reserve(w, nl, n);
     lub_ctx c = {.d = d, .nl = nl, .p = p, .w = w, .n = n, .free_walls = p->walls_free};
     c.nv = 3 * n + (c.free_walls ? 2 : 0);
     assemble(&c, res);
