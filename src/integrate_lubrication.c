@@ -71,10 +71,12 @@ static double exact_sum(const double *t, int n)
     return s;
 }
 
-/* A 3x3 block of the solve's matrix is stored by columns, each padded to 4 doubles, so that a
- * block times a velocity (u_x, u_y, w) is three 4-wide multiply-adds (the padding is 0).  The
- * sums are the scalar ones, term for term (no fused multiply-add under -std=c11). */
-enum { BLOCK = 12 };
+/* A 3x3 block of the solve's matrix is stored by columns (9 numbers), and a block times a
+ * velocity (u_x, u_y, w) is three 4-wide multiply-adds of its columns, each load reaching one
+ * number past its column (into the next column, or the padding after the last block): lane 3
+ * of the result is never read.  The sums are the scalar ones, term for term (no fused
+ * multiply-add under -std=c11). */
+enum { BLOCK = 9, BLOCK_PAD = 1 };
 typedef double v4d __attribute__((vector_size(4 * sizeof(double))));
 static inline v4d load4(const double *p)
 {
@@ -84,17 +86,15 @@ static inline v4d load4(const double *p)
 }
 static inline v4d block_times(const double *b, double x, double y, double w)
 {
-    return load4(b) * x + load4(b + 4) * y + load4(b + 8) * w;
+    return load4(b) * x + load4(b + 3) * y + load4(b + 6) * w;
 }
-/* Row-major 3x3 m into the padded column layout. */
+/* Row-major 3x3 m into the column layout. */
 static inline void store_block(double *b, const double m[9])
 {
-    for (int c = 0; c < 3; c++) {
-        for (int r = 0; r < 3; r++) b[4 * c + r] = m[3 * r + c];
-        b[4 * c + 3] = 0.0;
-    }
+    for (int c = 0; c < 3; c++)
+        for (int r = 0; r < 3; r++) b[3 * c + r] = m[3 * r + c];
 }
-/* A symmetric 3x3 (xx, xy, xw, yy, yw, ww) into the padded column layout. */
+/* A symmetric 3x3 (xx, xy, xw, yy, yw, ww) into the column layout. */
 static inline void store_symmetric_block(double *b, const double k[6])
 {
     const double m[9] = {k[0], k[1], k[2], k[1], k[3], k[4], k[2], k[4], k[5]};
@@ -114,7 +114,7 @@ static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
         int c = n_entries + n_entries / 2 + 64;
         w->pair_j = grow(w->pair_j, NULL, c, sizeof(int));
         w->pair_wall = grow(w->pair_wall, NULL, c, sizeof(int8_t));
-        w->offdiag = grow(w->offdiag, NULL, BLOCK * c, sizeof(double));
+        w->offdiag = grow(w->offdiag, NULL, BLOCK * c + BLOCK_PAD, sizeof(double));
         w->e_cap = c;
     }
     if (n > w->n_cap) {
@@ -125,8 +125,8 @@ static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
         w->p = grow(w->p, NULL, v, sizeof(double));
         w->q = grow(w->q, NULL, v, sizeof(double));
         w->b = grow(w->b, NULL, v, sizeof(double));
-        w->m = grow(w->m, NULL, BLOCK * c + 2, sizeof(double));
-        w->diag = grow(w->diag, NULL, BLOCK * c, sizeof(double));
+        w->m = grow(w->m, NULL, BLOCK * c + 2 + BLOCK_PAD, sizeof(double));
+        w->diag = grow(w->diag, NULL, BLOCK * c + BLOCK_PAD, sizeof(double));
         w->pair_start = grow(w->pair_start, NULL, c + 1, sizeof(int));
         w->pair_walls = grow(w->pair_walls, NULL, c, sizeof(int));
         w->n_cap = c;
@@ -242,8 +242,8 @@ static double matvec(lub_ctx *c, const double *v, double *out)
                 const double *o = w->offdiag + BLOCK * e;
                 const int wall = w->pair_wall[e];
                 const double py = PW[wall];
-                f += load4(o + 4) * py;
-                wt[wall][nwt[wall]++] = o[1] * pxi + o[5] * (pyi - py) + o[6] * pwi;
+                f += load4(o + 3) * py;
+                wt[wall][nwt[wall]++] = o[1] * pxi + o[4] * (pyi - py) + o[5] * pwi;
             }
         out[3 * i] = f[0];
         out[3 * i + 1] = f[1];
@@ -488,6 +488,8 @@ static void assemble(lub_ctx *c, lub_result *res)
     int n_lub = 0;
     for (int i = 0; i < c->n; i++) assemble_disc(c, i, &wt, &n_lub, res);
     w->pair_start[c->n] = n_lub;
+    /* the number past the last block that its last column's 4-wide load reaches */
+    w->offdiag[BLOCK * n_lub] = w->diag[BLOCK * c->n] = w->m[BLOCK * c->n] = 0.0;
     if (c->free_walls) assemble_walls(c, &wt);
 }
 
