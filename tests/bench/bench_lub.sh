@@ -8,13 +8,13 @@
 # steps, alternating, REPS times.  Prints a markdown table: medians of
 # particle-steps/s, their ratio, and scheme 2's mean CG iterations per step.
 #   JS (default "1e-3 1e-2"), N (1000), LX (32), KN (3e4), ST (0.01),
-#   STEPS (2000), REPS (3), PREP_STRAIN (0.02), PREP_DIR (keep packings),
+#   STEPS (2000), REPS (3), PREP_STRAIN (0.5), PREP_DIR (keep packings),
 #   BIN (bin/shearcell), SET (extra --set KEY=VALUE words for scheme 2 runs)
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 BIN=${BIN:-$ROOT/bin/shearcell}
 JS=${JS:-"1e-3 1e-2"}; N=${N:-1000}; LX=${LX:-32}; KN=${KN:-3e4}; ST=${ST:-0.01}
-STEPS=${STEPS:-2000}; REPS=${REPS:-3}; PREP_STRAIN=${PREP_STRAIN:-0.02}
+STEPS=${STEPS:-2000}; REPS=${REPS:-3}; PREP_STRAIN=${PREP_STRAIN:-0.5}
 export OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
 MPIRUN=(mpirun --oversubscribe); [[ $(id -u) -eq 0 ]] && MPIRUN+=(--allow-run-as-root)
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
@@ -32,7 +32,7 @@ echo
 echo "| J | scheme 1 p-s/s | scheme 2 p-s/s | ratio (1/2) | CG its/step (mean) | CG its (max) |"
 echo "| --- | --- | --- | --- | --- | --- |"
 for J in $JS; do
-    prep="${PREP_DIR:-$tmp}/prep-$N-$LX-$KN-$J"; mkdir -p "${PREP_DIR:-$tmp}"
+    prep="${PREP_DIR:-$tmp}/prep-$N-$LX-$KN-$J-$PREP_STRAIN"; mkdir -p "${PREP_DIR:-$tmp}"
     if [[ ! -f $prep/checkpoint.h5 ]]; then
         "${MPIRUN[@]}" -np 2 "$BIN" "${common[@]}" --set shear.J="$J" --set run.pre_strain=0 \
             --set run.strain="$PREP_STRAIN" --set run.sample_strain="$PREP_STRAIN" \

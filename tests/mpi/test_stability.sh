@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Hard cases run stably (docs/stability.md): J = 1e-5, gamma_0 = 1e-3,
-# mu_p = 0 and 1, a jammed overlapping start (phi_start = 0.9) and a step of
+# Hard cases run stably (docs/stability.md): J = 1e-5, gamma_0 = 1e-3 (on
+# both schemes), mu_p = 0 and 1, a jammed overlapping start (phi_start = 0.9) and a step of
 # the imposed pressure.  Each run must end normally (a NaN, an overlap beyond
 # safety.max_overlap or a disc leaving the channel would stop it with exit
 # code 3), its walls must settle (wall force per length -> P_ext, H steady)
@@ -51,6 +51,13 @@ assert np.allclose(gam, g0 * np.sin(2 * np.pi * np.arange(len(t)) / spp), rtol=0
 assert abs(np.abs(gam).max() - g0) < 1e-15                                 # samples hit the peaks
 print(f"gamma_0 = 1e-3: {len(t)} rows, {meas.sum()} measured, T = {T:.6g}, 4 gamma_0 per period, peaks sampled")
 PY
+
+# --- the same gamma_0 = 1e-3 case on scheme 2 (lubrication, St = 0.01): the
+# implicit solve must keep it as stable; the same checks and tolerances.
+run_case osc-lub "${BASE[@]}" --set shear.mode=oscillatory --set shear.J=1e-2 --set shear.gamma0=1e-3 \
+    --set system.phi_start=0.78 --set run.pre_strain=0.02 --set run.strain=0.012 \
+    --set integrator.scheme=lubrication --set integrator.stokes=0.01
+"${CHECK[@]}" "$TMP/osc-lub" "$TMP/osc-lub.log" --window 60 --force-tol 0.10 --h-tol 5e-4
 
 # --- mu_p = 0 (frictionless, no tangential spring) and mu_p = 1, steady J = 1e-3.
 # phi_start near each one's flowing packing fraction (the default estimate is
