@@ -6,7 +6,8 @@ L_x = 16, seed 1, k_n/P = 3e4, skin 0.15) every run starts from the same
 packing and differs only by the setting scanned; mu, phi and Z are compared
 with the tightest run (lub_tol = 1e-6, dt/t_0 = 0.1), each deviation in units
 of the two runs' combined error (their noise is independent: the dynamics
-decorrelates within a fraction of a strain).  docs/lubrication.md,
+decorrelates within a fraction of a strain); the dt scan runs at
+lub_tol = 1e-2 against dt/t_0 = 0.05 at that tolerance.  docs/lubrication.md,
 "Tolerance and dt: speed against error", describes the results.
 
     .venv/bin/python tests/validation/lub_accuracy.py run [--only NAME,...] [--jobs K] [--sim BIN]
@@ -38,15 +39,18 @@ BASE = {"system.n_discs": "250", "system.length_x": "16", "system.seed": "1",
         "run.sample_strain": "0.01", "run.pre_strain": "1", "run.strain": "3",
         "output.snapshot_strain": "0", "run.progress_seconds": "0", "output.checkpoint_minutes": "0"}
 REFERENCE = "tol-1e-6"
+DT_REFERENCE = "dt-0.05"
 
 
 def runs():
     out = []
     for tol in ("1e-6", "1e-4", "1e-3", "1e-2", "3e-2", "1e-1"):
         out.append(("tol-" + tol, "lub_tol", tol, {"integrator.lub_tol": tol}))
+    # dt at lub_tol = 1e-2 (the tolerance scan's choice), against dt/t_0 = 0.05
     for dt in ("0.05", "0.2", "0.3"):
-        out.append(("dt-" + dt, "dt_over_t0", dt, {"integrator.lub_tol": "1e-6", "integrator.dt_over_t0": dt}))
+        out.append(("dt-" + dt, "dt_over_t0", dt, {"integrator.lub_tol": "1e-2", "integrator.dt_over_t0": dt}))
     return out
+
 
 
 def run_one(name, over):
@@ -88,26 +92,29 @@ def report():
         p = os.path.join(OUT, name, "result.json")
         if os.path.exists(p):
             res[name] = json.load(open(p))
-    ref = res.get(REFERENCE, {}).get("summary")
-    print("| run | %s | CPU s | CG its/step (mean, max) | mu | phi | Z | steady |" % "setting")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
-    for name, scan, value, _ in runs():
+    print("| run | setting | CPU s | CG its/step (mean, max) | mu | phi | Z | steady | against |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    rows = [(n, sc, v) for n, sc, v, _ in runs()]
+    rows.insert(len(rows) - 2, ("tol-1e-2", "dt_over_t0", "0.1 (tol-1e-2)"))  # the dt scan's base point
+    for name, scan, value in rows:
+        refname = DT_REFERENCE if scan == "dt_over_t0" else REFERENCE
+        ref = res.get(refname, {}).get("summary")
         r = res.get(name)
         if not r or not r.get("summary"):
-            print("| %s | %s = %s | not run | | | | | |" % (name, scan, value))
+            print("| %s | %s = %s | not run | | | | | | |" % (name, scan, value))
             continue
         s = r["summary"]
         cells = []
         for k, fmt in (("mu", "%.4f"), ("phi", "%.4f"), ("Z", "%.3f")):
             v, e = s[k], s[k + "_err"]
             c = (fmt + " +- " + fmt) % (v, e)
-            if ref and name != REFERENCE:
+            if ref and name != refname:
                 dev, err = v - ref[k], math.hypot(e, ref[k + "_err"])
                 c += " (%+.1f %%, %+.1f err)" % (100 * dev / ref[k], dev / err if err > 0 else float("nan"))
             cells.append(c)
-        print("| %s | %s = %s | %.0f | %.2f, %d | %s | %s |" % (
+        print("| %s | %s = %s | %.0f | %.2f, %d | %s | %s | %s |" % (
             name, scan, value, r["cpu_s"], r["cg_mean"], r["cg_max"], " | ".join(cells),
-            "yes" if s.get("steady_state") else "no"))
+            "yes" if s.get("steady_state") else "no", refname if name != refname else "reference"))
 
 
 def main():
