@@ -354,8 +354,11 @@ int sim_step(simulation *s, const step_controls *ctl)
      * Measured (docs/performance.md): branch-free is faster in the dense
      * phi 0.8 packing, slower in the default scene (phi ~ 0.70); half the
      * entries in contact is a threshold between the two, not a measured
-     * crossover.  Both give the same bits, so the choice may follow the packing. */
-    s->cp.branch_free = 2 * cres.n_contacts > (int64_t)s->nl.start[d->n_owned];
+     * crossover.  Both give the same bits, so the choice may follow the packing.
+     * Scheme 2 always takes the branch-free kernel: its lists reach h_max
+     * further, so few entries are contacts, yet the kernel was twice as fast
+     * there (docs/lubrication.md, "Cost": 53 -> 27 ns per disc-step at J = 1e-2). */
+    s->cp.branch_free = s->cfg.scheme == SCHEME_LUBRICATION || 2 * cres.n_contacts > (int64_t)s->nl.start[d->n_owned];
 
     /* one exact reduction: wall forces, fault count, largest displacement;
      * the ghost refresh (this step's positions) runs while it is in flight */
