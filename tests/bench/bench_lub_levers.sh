@@ -23,5 +23,5 @@ done
 echo "| commit | J | scheme 1 p-s/s | scheme 2 p-s/s | ratio (1/2) | CG its/step (mean) | CG its (max) |"
 echo "| --- | --- | --- | --- | --- | --- | --- |"
 for c in $COMMITS; do
-    BIN="$BIN_DIR/lever-$c" bash "$ROOT/tests/bench/bench_lub.sh" | sed -n "s/^| \([0-9e.-]*\) |/| $c | \1 |/p"
+    BIN="$BIN_DIR/lever-$c" bash "$ROOT/tests/bench/bench_lub.sh" | sed -n "s/^| \([0-9][0-9e.-]*\) |/| $c | \1 |/p"
 done

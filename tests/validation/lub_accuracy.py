@@ -14,7 +14,10 @@ lub_tol = 1e-2 against dt/t_0 = 0.05 at that tolerance.  docs/lubrication.md,
     .venv/bin/python tests/validation/lub_accuracy.py report   # markdown table on stdout
 
 Resumable: a run whose directory holds result.json is skipped.  Every run is
-one rank under `nice -n 10`; outputs go to lub-accuracy-runs/ (gitignored).
+one rank under `nice -n 10`; outputs go to lub-accuracy-runs/ (gitignored);
+each run's result.json (the summary, CPU time, CG iterations) is kept in
+tests/validation/lub-accuracy-results/ (`report --from` that folder redraws
+the table without the runs).
 """
 import argparse
 import concurrent.futures
@@ -86,10 +89,10 @@ def run_one(name, over):
     return "%s: rc %d, cpu %.0f s, CG %s per step" % (name, rc, res["cpu_s"], res["cg_mean"])
 
 
-def report():
+def report(src=None):
     res = {}
     for name, scan, value, _ in runs():
-        p = os.path.join(OUT, name, "result.json")
+        p = os.path.join(src, name + ".json") if src else os.path.join(OUT, name, "result.json")
         if os.path.exists(p):
             res[name] = json.load(open(p))
     print("| run | setting | CPU s | CG its/step (mean, max) | mu | phi | Z | steady | against |")
@@ -123,10 +126,11 @@ def main():
     ap.add_argument("--only", default="")
     ap.add_argument("--jobs", type=int, default=1)
     ap.add_argument("--sim", default=SIM, help="the shearcell binary (default bin/shearcell)")
+    ap.add_argument("--from", dest="src", default=None, help="report: a folder of NAME.json results")
     a = ap.parse_args()
     globals()["SIM"] = a.sim
     if a.what == "report":
-        return report()
+        return report(a.src)
     only = set(filter(None, a.only.split(",")))
     todo = [(n, o) for n, _, _, o in runs() if not only or n in only]
     with concurrent.futures.ThreadPoolExecutor(a.jobs) as ex:
