@@ -77,6 +77,9 @@ static double exact_sum(const double *t, int n)
  * of the result is never read.  The sums are the scalar ones, term for term (no fused
  * multiply-add under -std=c11). */
 enum { BLOCK = 9, BLOCK_PAD = 1 };
+/* Built without AVX (the sanitizer build), GCC notes that returning a 32-byte vector has
+ * another ABI there; these helpers are static and inlined, so no ABI is crossed. */
+#pragma GCC diagnostic ignored "-Wpsabi"
 typedef double v4d __attribute__((vector_size(4 * sizeof(double))));
 static inline v4d load4(const double *p)
 {
