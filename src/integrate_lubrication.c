@@ -300,19 +300,13 @@ static void update_residual(lub_ctx *c, double alpha, double *rz, double *rr)
 static void set_direction(lub_ctx *c, double beta)
 {
     lub_workspace *w = c->w;
-    disc_arrays *d = c->d;
     double *pp = w->p;
     const double *z = w->z;
     if (beta != 0.0)
         for (int k = 0; k < c->nv; k++) pp[k] = z[k] + beta * pp[k];
     else
         memcpy(pp, z, (size_t)c->nv * sizeof *pp);
-    for (int i = 0; i < c->n; i++) {
-        d->vx[i] = pp[3 * i];
-        d->vy[i] = pp[3 * i + 1];
-        d->w[i] = pp[3 * i + 2];
-    }
-    if (c->p->refresh) c->p->refresh(c->p->refresh_ctx, d);
+    publish(c, pp, 1);
 }
 
 /* Free walls: per wall pair, the known part of the lubrication force on the wall and the
