@@ -132,9 +132,9 @@ def main():
     if a.what == "report":
         return report(a.src)
     only = set(filter(None, a.only.split(",")))
-    todo = [(n, o) for n, _, _, o in runs() if not only or n in only]
+    queue = [(n, o) for n, _, _, o in runs() if not only or n in only]
     with concurrent.futures.ThreadPoolExecutor(a.jobs) as ex:
-        for msg in ex.map(lambda t: run_one(*t), todo):
+        for msg in ex.map(lambda t: run_one(*t), queue):
             print(msg, flush=True)
 
 
