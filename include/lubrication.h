@@ -80,7 +80,11 @@ typedef struct {
     int *pair_start, *pair_j;           /* n + 1; per pair */
     int *pair_walls;                    /* n: where i's wall pairs begin (they come last) */
     int8_t *pair_wall;
-    /* one disc's candidates while it is assembled: coefficients, normal, gap, rolling weights */
+    /* the half list's lubricated disc-disc pairs, each once: the numbers of its blocks, and per
+     * list entry the pair (index << 1 | 1 on the partner's side; -1: none) */
+    int half_cap, *entry_lub;
+    double *pair_nums;
+    /* a chunk of pair candidates while they are assembled: coefficients, normal, gap, rolling weights */
     int scratch_cap, *scratch_j;
     double *A, *B, *C, *nx, *ny, *h, *ci, *hr;
     double *inv_rad;                    /* 1/a of every local disc (owned, ghosts, walls) */
@@ -105,7 +109,7 @@ typedef struct {
 
 void lub_workspace_free(lub_workspace *w);
 
-/* One step of scheme 2 for the owned discs: d->fx, fy, tq hold the contact
+/* One step of scheme 2 for the owned discs (nl's half list made: neighbor_build_pairs): d->fx, fy, tq hold the contact
  * forces, d->vx, vy, w the velocities of the last step (ghosts refreshed);
  * on return the owned discs' velocities are u^{n+1} and their positions moved
  * (the ghosts' copies are refreshed only on a sample step: the caller

@@ -77,6 +77,8 @@ static double exact_sum(const double *t, int n)
  * of the result is never read.  The sums are the scalar ones, term for term (no fused
  * multiply-add under -std=c11). */
 enum { BLOCK = 9, BLOCK_PAD = 1 };
+/* The numbers a lubricated pair's blocks are made of (pair_numbers). */
+enum { N_KXX, N_KXY, N_KYY, N_PNX, N_PNY, N_QNX, N_QNY, N_OWW, N_SI, N_SJ, PAIR_NUMS };
 /* Built without AVX (the sanitizer build), GCC notes that returning a 32-byte vector has
  * another ABI there; these helpers are static and inlined, so no ABI is crossed. */
 #pragma GCC diagnostic ignored "-Wpsabi"
@@ -110,6 +112,10 @@ static void *grow(void *ptr, int *cap, int need, size_t elem)
     return sc_realloc(ptr, (size_t)need * elem);
 }
 
+/* Half-list pairs whose candidates, geometry and numbers are found together (pair_numbers): the
+ * chunk's scratch stays in L1, and the geometry loop runs over many pairs (it vectorises). */
+enum { PAIR_CHUNK = 256 };
+
 static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
 {
     const int n_entries = nl->start[n];
@@ -117,8 +123,14 @@ static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
         int c = n_entries + n_entries / 2 + 64;
         w->pair_j = grow(w->pair_j, NULL, c, sizeof(int));
         w->pair_wall = grow(w->pair_wall, NULL, c, sizeof(int8_t));
+        w->entry_lub = grow(w->entry_lub, NULL, c, sizeof(int));
         w->offdiag = grow(w->offdiag, NULL, BLOCK * c + BLOCK_PAD, sizeof(double));
         w->e_cap = c;
+    }
+    if (nl->n_pairs > w->half_cap) {
+        int c = nl->n_pairs + nl->n_pairs / 2 + 64;
+        w->pair_nums = grow(w->pair_nums, NULL, PAIR_NUMS * c, sizeof(double));
+        w->half_cap = c;
     }
     if (n > w->n_cap) {
         int c = n + n / 2 + 16, v = 3 * c + 2;
@@ -134,15 +146,11 @@ static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
         w->pair_walls = grow(w->pair_walls, NULL, c, sizeof(int));
         w->n_cap = c;
     }
-    int longest = 0; /* the most list entries of one disc: the size of the per-disc scratch */
-    for (int i = 0; i < n; i++)
-        if (nl->start[i + 1] - nl->start[i] > longest) longest = nl->start[i + 1] - nl->start[i];
-    if (longest > w->scratch_cap) {
-        int c = longest + 16;
+    if (!w->scratch_cap) {
         double **a[8] = {&w->A, &w->B, &w->C, &w->ci, &w->hr, &w->nx, &w->ny, &w->h};
-        for (int k = 0; k < 8; k++) *a[k] = grow(*a[k], NULL, c, sizeof(double));
-        w->scratch_j = grow(w->scratch_j, NULL, c, sizeof(int));
-        w->scratch_cap = c;
+        for (int k = 0; k < 8; k++) *a[k] = grow(*a[k], NULL, PAIR_CHUNK, sizeof(double));
+        w->scratch_j = grow(w->scratch_j, NULL, PAIR_CHUNK, sizeof(int));
+        w->scratch_cap = PAIR_CHUNK;
     }
     int t = 3 * n + 4 * n_entries + 16;
     if (t > w->terms_cap) {
@@ -316,21 +324,43 @@ typedef struct {
     int n[2];
 } wall_terms;
 
-/* Pair (i, j)'s blocks (docs/lubrication.md, "Tangential lubrication"), from pair_resistance's
- * law written out per velocity: with Bt = B + C ci^2, P = a_i (B - C ci hr) and
- * Q = a_j (B + C ci hr), the resistance felt by i is S (u_i, u_y,i, w_i) + O (u_x,j, u_y,j, w_j)
- * with O = [-(A n n + Bt t t), Q t; P t^T... ] as below and S's translational part -O's, so that
- * K is symmetric (O of (j, i) is O of (i, j) transposed). */
-static void pair_blocks(double A, double B, double C, double ci, double hr, double ai, double aj,
-                        double nx, double ny, double self[6], double o[9])
+/* Pair (i, j)'s resistance as the numbers both its blocks are made of (docs/lubrication.md,
+ * "Tangential lubrication"): pair_resistance's law written out per velocity.  With
+ * Bt = B + C ci^2, P = a_i (B - C ci hr), Q = a_j (B + C ci hr) and k = A n n + Bt t t, the
+ * resistance felt by i is S_i (u_x,i, u_y,i, w_i) + O (u_x,j, u_y,j, w_j) with
+ *   O   = [-k_xx, -k_xy, -Q n_y;  -k_xy, -k_yy, Q n_x;  P n_y, -P n_x, a_i a_j (B - C hr^2)],
+ *   S_i = [ k_xx,  k_xy, -P n_y;   k_xy,  k_yy, P n_x; -P n_y,  P n_x, a_i^2 (B + C hr^2)],
+ * and the one felt by j is O^T (u_i) + S_j (u_j), S_j = S_i with -Q for P and a_j for a_i: what
+ * the same law gives from j's side (n and ci negated, the radii swapped), bit for bit (negation
+ * is exact, products commute), so K is symmetric and each pair is worked out once. */
+static inline void pair_numbers(double A, double B, double C, double ci, double hr, double ai, double aj,
+                                double nx, double ny, double *num)
 {
     const double Bt = B + C * ci * ci, P = ai * (B - C * ci * hr), Q = aj * (B + C * ci * hr);
-    const double kxx = A * nx * nx + Bt * ny * ny, kyy = A * ny * ny + Bt * nx * nx, kxy = (A - Bt) * nx * ny;
-    o[0] = -kxx, o[1] = -kxy, o[2] = -Q * ny;
-    o[3] = -kxy, o[4] = -kyy, o[5] = Q * nx;
-    o[6] = P * ny, o[7] = -P * nx, o[8] = ai * aj * (B - C * hr * hr);
-    self[0] = kxx, self[1] = kxy, self[2] = -P * ny;
-    self[3] = kyy, self[4] = P * nx, self[5] = ai * ai * (B + C * hr * hr);
+    num[N_KXX] = A * nx * nx + Bt * ny * ny;
+    num[N_KXY] = (A - Bt) * nx * ny;
+    num[N_KYY] = A * ny * ny + Bt * nx * nx;
+    num[N_PNX] = P * nx, num[N_PNY] = P * ny, num[N_QNX] = Q * nx, num[N_QNY] = Q * ny;
+    num[N_OWW] = ai * aj * (B - C * hr * hr);
+    num[N_SI] = ai * ai * (B + C * hr * hr);
+    num[N_SJ] = aj * aj * (B + C * hr * hr);
+}
+
+/* The pair's partner block for i's row (side 0: O) or j's (side 1: O^T), stored in the column
+ * layout, and the self part of that row (xx, xy, xw, yy, yw, ww). */
+static inline void pair_blocks(const double *num, int side, double self[6], double *o)
+{
+    const double kxx = num[N_KXX], kxy = num[N_KXY], kyy = num[N_KYY];
+    const double pnx = num[N_PNX], pny = num[N_PNY], qnx = num[N_QNX], qny = num[N_QNY];
+    o[0] = -kxx, o[1] = -kxy, o[3] = -kxy, o[4] = -kyy, o[8] = num[N_OWW];
+    self[0] = kxx, self[1] = kxy, self[3] = kyy;
+    if (side == 0) {
+        o[2] = pny, o[5] = -pnx, o[6] = -qny, o[7] = qnx;
+        self[2] = -pny, self[4] = pnx, self[5] = num[N_SI];
+    } else {
+        o[2] = -qny, o[5] = qnx, o[6] = pny, o[7] = -pnx;
+        self[2] = qny, self[4] = -qnx, self[5] = num[N_SJ];
+    }
 }
 
 /* A lubricated pair's unit normal n (from i to j), gap h, rolling weights ci = (1/a_i - 1/a_j)/2
@@ -347,12 +377,56 @@ static inline void pair_geometry(double dx, double dy, double rr2, double touch,
     lub_resistances(gap > hmin ? gap : hmin, hre, A, B, C);
 }
 
-/* Disc i's pairs at r^n, in three passes so that the square roots and divisions of many pairs
- * overlap (one pass a pair was bound by their latency): the candidates within reach; their gap,
- * normal and coefficients (a loop that vectorises); then, for those with 0 < h < h_max (the test
- * again on h itself), the blocks for the solve (kept compactly, with the coefficients, normal and
- * gap for the forces after it), their self parts on the diagonal block k (xx, xy, xw, yy, yw,
- * ww), and a wall disc's known velocity moved to the right-hand side b. */
+/* Every lubricated pair of the half list (disc-disc pairs, each once, from its first disc's
+ * side), a chunk of pairs at a time in three passes, so that the square roots and divisions of
+ * many pairs overlap: the candidates within reach; their gap, normal and coefficients (a loop
+ * that vectorises); then, for those with 0 < h < h_max (the test again on h itself), their
+ * numbers, and each side's list entry marked with the pair (entry_lub: index << 1 | side). */
+static void assemble_disc_pairs(lub_ctx *c, lub_result *res)
+{
+    const disc_arrays *d = c->d;
+    const neighbor_list *nl = c->nl;
+    const lub_params *p = c->p;
+    lub_workspace *w = c->w;
+    const double hmin = p->hmin, hmax = p->hmax;
+    /* pass 1 keeps dx, dy, r^2, a_i + a_j, 1/a_i and 1/a_j in nx, ny, h, A, ci, hr */
+    double *restrict nx = w->nx, *restrict ny = w->ny, *restrict h = w->h, *restrict A = w->A;
+    double *restrict B = w->B, *restrict C = w->C, *restrict ci = w->ci, *restrict hr = w->hr;
+    memset(w->entry_lub, 0xff, (size_t)nl->start[c->n] * sizeof *w->entry_lub); /* -1: none */
+    int n_lub = 0;
+    for (int k0 = 0; k0 < nl->n_pairs; k0 += PAIR_CHUNK) {
+        const int k1 = k0 + PAIR_CHUNK < nl->n_pairs ? k0 + PAIR_CHUNK : nl->n_pairs;
+        int m = 0;
+        /* MODEL.md: lubrication for 0 < h < h_max only; in contact the spring acts */
+        for (int k = k0; k < k1; k++) {
+            const int i = nl->pair_i[k], j = nl->pair_j[k];
+            const double dx = periodic_dx(d->x[j] - d->x[i], p->length_x), dy = d->y[j] - d->y[i];
+            const double rr2 = dx * dx + dy * dy, touch = d->rad[i] + d->rad[j], reach = touch + hmax;
+            if (!(rr2 > touch * touch && rr2 < reach * reach)) continue;
+            w->scratch_j[m] = k;
+            nx[m] = dx, ny[m] = dy, h[m] = rr2, A[m] = touch, ci[m] = w->inv_rad[i], hr[m] = w->inv_rad[j];
+            m++;
+        }
+        for (int e = 0; e < m; e++)
+            pair_geometry(nx[e], ny[e], h[e], A[e], ci[e], hr[e], hmin, &nx[e], &ny[e], &h[e], &ci[e], &hr[e], &A[e],
+                          &B[e], &C[e]);
+        for (int e = 0; e < m; e++) {
+            if (!(h[e] > 0 && h[e] < hmax)) continue; /* at the reach by rounding */
+            const int k = w->scratch_j[e];
+            if (h[e] < res->min_gap) res->min_gap = h[e];
+            pair_numbers(A[e], B[e], C[e], ci[e], hr[e], d->rad[nl->pair_i[k]], d->rad[nl->pair_j[k]], nx[e], ny[e],
+                         w->pair_nums + PAIR_NUMS * n_lub);
+            w->entry_lub[nl->pair_k[k]] = n_lub << 1;
+            if (nl->pair_m[k] >= 0) w->entry_lub[nl->pair_m[k]] = n_lub << 1 | 1;
+            n_lub++;
+        }
+    }
+}
+
+/* Disc i's lubricated pairs, in list (partner-id) order: the blocks for the solve (kept
+ * compactly), their self parts on the diagonal block k (xx, xy, xw, yy, yw, ww); then its wall
+ * pairs (the list's last entries: wall discs have the largest ids), worked out here, with a
+ * wall disc's known velocity moved to the right-hand side b. */
 static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_terms *wt, int *n_lub,
                            lub_result *res)
 {
@@ -360,51 +434,46 @@ static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_ter
     const neighbor_list *nl = c->nl;
     const lub_params *p = c->p;
     lub_workspace *w = c->w;
-    const double xi = d->x[i], yi = d->y[i], a = d->rad[i], inv_a = w->inv_rad[i];
-    const double hmin = p->hmin, hmax = p->hmax;
-    /* per-disc scratch: pass 1 keeps dx, dy, r^2, a_i + a_j and 1/a_j in nx, ny, h, A, hr */
-    double *restrict nx = w->nx, *restrict ny = w->ny, *restrict h = w->h, *restrict A = w->A;
-    double *restrict B = w->B, *restrict C = w->C, *restrict ci = w->ci, *restrict hr = w->hr;
-    int m = 0;
-    /* MODEL.md: lubrication for 0 < h < h_max only; in contact the spring acts */
-    for (int kk = nl->start[i]; kk < nl->start[i + 1]; kk++) {
+    const int e0 = *n_lub;
+    int n = e0;
+    double self[6];
+    for (int kk = nl->start[i]; kk < nl->wall_start[i]; kk++) {
+        const int e = w->entry_lub[kk];
+        if (e < 0) continue;
+        pair_blocks(w->pair_nums + PAIR_NUMS * (e >> 1), e & 1, self, w->offdiag + BLOCK * n);
+        w->pair_j[n] = nl->idx[kk];
+        w->pair_wall[n] = -1;
+        for (int q = 0; q < 6; q++) k[q] += self[q];
+        n++;
+    }
+    w->pair_walls[i] = n;
+    const double xi = d->x[i], yi = d->y[i], a = d->rad[i], hmax = p->hmax;
+    for (int kk = nl->wall_start[i]; kk < nl->start[i + 1]; kk++) {
         const int j = nl->idx[kk];
         const double dx = periodic_dx(d->x[j] - xi, p->length_x), dy = d->y[j] - yi;
         const double rr2 = dx * dx + dy * dy, touch = a + d->rad[j], reach = touch + hmax;
         if (!(rr2 > touch * touch && rr2 < reach * reach)) continue;
-        w->scratch_j[m] = j;
-        nx[m] = dx, ny[m] = dy, h[m] = rr2, A[m] = touch, hr[m] = w->inv_rad[j];
-        m++;
-    }
-    for (int e = 0; e < m; e++)
-        pair_geometry(nx[e], ny[e], h[e], A[e], inv_a, hr[e], hmin, &nx[e], &ny[e], &h[e], &ci[e], &hr[e], &A[e],
-                      &B[e], &C[e]);
-    const int e0 = *n_lub;
-    int n = e0;
-    for (int e = 0; e < m; e++) {
-        if (!(h[e] > 0 && h[e] < hmax)) continue; /* at the reach by rounding */
-        const int j = w->scratch_j[e];
+        double nx, ny, h, ci, hr, A, B, C, num[PAIR_NUMS];
+        pair_geometry(dx, dy, rr2, touch, w->inv_rad[i], w->inv_rad[j], p->hmin, &nx, &ny, &h, &ci, &hr, &A, &B, &C);
+        if (!(h > 0 && h < hmax)) continue;
+        if (h < res->min_gap) res->min_gap = h;
         const int wall = wall_of(p, d->gid[j]);
+        double *o = w->offdiag + BLOCK * n;
+        pair_numbers(A, B, C, ci, hr, a, d->rad[j], nx, ny, num);
+        pair_blocks(num, 0, self, o);
         w->pair_j[n] = j;
         w->pair_wall[n] = (int8_t)wall;
-        /* the list is in partner-id order and wall discs have the largest ids: a disc's wall
-         * pairs come after its other pairs */
-        if (wall < 0) w->pair_walls[i] = n + 1;
-        if (h[e] < res->min_gap) res->min_gap = h[e];
-        double self[6], o[9];
-        pair_blocks(A[e], B[e], C[e], ci[e], hr[e], a, d->rad[j], nx[e], ny[e], self, o);
-        store_block(w->offdiag + BLOCK * n, o);
         for (int q = 0; q < 6; q++) k[q] += self[q];
         n++;
-        if (wall < 0) continue;
         /* a wall disc (no spin) at its wall's known velocity: O times it goes to the right-hand
-         * side with a minus; with a plus it is the known part of the force of i on the wall */
+         * side with a minus; with a plus it is the known part of the force of i on the wall
+         * (o by columns: o[3 c + r] is row r, column c) */
         const double vjx = p->wall_vx[wall], vjy = c->free_walls ? 0.0 : p->wall_vy[wall];
-        b[0] -= o[0] * vjx + o[1] * vjy;
-        b[1] -= o[3] * vjx + o[4] * vjy;
-        b[2] -= o[6] * vjx + o[7] * vjy;
+        b[0] -= o[0] * vjx + o[3] * vjy;
+        b[1] -= o[1] * vjx + o[4] * vjy;
+        b[2] -= o[2] * vjx + o[5] * vjy;
         if (c->free_walls) {
-            wt->force[wall][wt->n[wall]] = o[3] * vjx;
+            wt->force[wall][wt->n[wall]] = o[1] * vjx;
             wt->diag[wall][wt->n[wall]++] = -o[4];
         }
     }
@@ -444,7 +513,7 @@ static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, int *n_lub, lub_res
     k[0] = k[3] = mass * inv_dt + p->zeta;
     k[1] = k[2] = k[4] = 0.0;
     k[5] = inertia * inv_dt + zr;
-    w->pair_start[i] = w->pair_walls[i] = *n_lub;
+    w->pair_start[i] = *n_lub;
     assemble_pairs(c, i, k, b, wt, n_lub, res);
     store_symmetric_block(w->diag + BLOCK * i, k);
     set_preconditioner_block(w->m + BLOCK * i, k);
@@ -482,6 +551,7 @@ static void assemble(lub_ctx *c, lub_result *res)
         w->inv_rad = sc_realloc(w->inv_rad, (size_t)w->local_cap * sizeof(double));
     }
     for (int k = 0; k < n_local; k++) w->inv_rad[k] = 1.0 / c->d->rad[k];
+    assemble_disc_pairs(c, res);
     int n_lub = 0;
     for (int i = 0; i < c->n; i++) assemble_disc(c, i, &wt, &n_lub, res);
     w->pair_start[c->n] = n_lub;
@@ -607,6 +677,7 @@ void integrate_lubrication(disc_arrays *d, const neighbor_list *nl, const lub_pa
                            lub_workspace *w, sample_accum *sample, lub_result *res)
 {
     memset(res, 0, sizeof *res);
+    SC_CHECK(nl->entry_pair != NULL, "integrate_lubrication: the half list is not made (neighbor_build_pairs)");
     const int n = d->n_owned;
     reserve(w, nl, n);
     lub_ctx c = {.d = d, .nl = nl, .p = p, .w = w, .n = n, .free_walls = p->walls_free};

@@ -40,11 +40,13 @@ static void pair_init(pair_scene *p, double a, double h0)
     p->nl.n_owned = 2;
     p->nl.start = p->start;
     p->nl.idx = p->idx;
+    neighbor_build_pairs(&p->nl, 2); /* the solver works the pairs from the half list */
 }
 
 static void pair_free(pair_scene *p)
 {
     discs_free(&p->d);
+    neighbor_release_pairs(&p->nl);
     lub_workspace_free(&p->w);
 }
 
@@ -170,6 +172,7 @@ static void pair_step(double ai, double aj, double h, double theta, const pair_s
     d.n_owned = 2;
     int start[3] = {0, 1, 2}, idx[2] = {1, 0};
     neighbor_list nl = {.n_owned = 2, .start = start, .idx = idx};
+    neighbor_build_pairs(&nl, 2);
     for (int k = 0; k < 2; k++) {
         d.vx[k] = v0->u[k][0];
         d.vy[k] = v0->u[k][1];
@@ -201,6 +204,7 @@ static void pair_step(double ai, double aj, double h, double theta, const pair_s
     }
     discs_free(&d);
     lub_workspace_free(&w);
+    neighbor_release_pairs(&nl);
 }
 
 /* Runs the step and checks all six loads against the formulas at the solved velocities;
@@ -392,6 +396,7 @@ static void wall_balance(double aj)
     d.vy[0] = -0.1;
     int start[2] = {0, 1}, idx[1] = {1};
     neighbor_list nl = {.n_owned = 1, .start = start, .idx = idx};
+    neighbor_build_pairs(&nl, 1); /* local 1 is the wall disc */
     lub_workspace w;
     memset(&w, 0, sizeof w);
     lub_params lp = pair_params(dt, rho);
@@ -437,6 +442,7 @@ static void wall_balance(double aj)
     assert_true(fabs(d.w[0]) > 1e-3); /* the sliding wall spins the disc */
     discs_free(&d);
     lub_workspace_free(&w);
+    neighbor_release_pairs(&nl);
 }
 
 static void test_wall_balance_oblique(void **state)
