@@ -205,6 +205,12 @@ def _safe_ratio(num, den, notes, what):
         return np.where(bad, 0.0, num / np.where(bad, 1.0, den))
 
 
+def structure_weights(gdot, gamma, omega):
+    """MODEL.md's weight of phi, Z and Z_s over a period: |gdot| + |omega gamma| (the
+    reversals count as much as the fastest shearing)."""
+    return np.abs(gdot) + np.abs(omega * gamma)
+
+
 def oscillatory_averages(run: Run, win: Window, notes: list):
     """MODEL.md "Oscillation averages" over whole periods."""
     r = win.rows
@@ -215,7 +221,7 @@ def oscillatory_averages(run: Run, win: Window, notes: list):
     ga = _column(run, "gamma", r)
     sP = _safe_ratio(sig, P, notes, "sigma/P")
     gP = _safe_ratio(gd, P, notes, "gdot/P")
-    w = np.abs(gd) + np.abs(omega * ga)
+    w = structure_weights(gd, ga, omega)
     integ = {
         "sg": sig * gd, "gg": gd * gd, "sy": sig * ga, "yy": ga * ga,
         "mg": sP * gd, "ag": np.abs(gd), "my": sP * ga, "ay": np.abs(ga),

@@ -8,6 +8,15 @@ Published point values (the steady laws at the point's J') apply to mu_p =
 0.4, gamma_0 >= 1 and steady shear, J' < 1e-2 (the range they were fitted
 in); the J' error is not propagated into the law's value.
 
+For an oscillatory point the structure (phi, Z) is also compared with the
+quasi-steady law: the steady law at the instantaneous J(t) = eta_f |gdot|/P(t),
+averaged over the record's last periods with the structure's own weights
+(|gdot| + |omega gamma|, MODEL.md), against the point's average over its
+whole window. phi(t) follows J(t) within a cycle, and those weights count the
+slow reversals as much as the fastest shearing while J' weights by |gdot|, so
+the law at J' is not what a packing following the steady law through the
+cycle would average to (docs/paper.md, "phi at large amplitude").
+
 Files: paper-table.md (readable Markdown, for docs/paper.md),
 paper-table.csv (one row per point), paper-fits.csv (one row per fitted
 parameter).
@@ -19,7 +28,10 @@ import csv
 import math
 import os
 
+import numpy as np
+
 from . import published
+from .averages import ETA_F, structure_weights
 from .io import _fmt as csv_fmt
 from .paper import same
 
@@ -73,6 +85,23 @@ def point_published(r):
     return {k: (float(published.steady_law(k, x)), None) for k in LAW_OF}
 
 
+QUASI_STEADY = ("phi", "Z")
+
+
+def quasi_steady(r):
+    """{kind: the steady law averaged over the record's time series at J(t)} (phi, Z), where
+    it applies (as point_published) and the record has its time series."""
+    ts = r.ts() if r.g0 is not None and point_published(r) else None
+    if ts is None:
+        return {}
+    w = structure_weights(ts["gdot"], ts["gamma"], float(r.rec["omega"]))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        J = ETA_F * np.abs(ts["gdot"]) / ts["P"]
+    if not (np.all(np.isfinite(J)) and np.all(J >= 0) and w.sum() > 0):
+        return {}
+    return {k: float(np.sum(published.steady_law(k, J) * w) / w.sum()) for k in QUASI_STEADY}
+
+
 def point_row(r):
     s = r.rec
     row = {"name": r.name, "mu_p": r.mu_p, "mode": s["mode"], "gamma0": _g0(r.g0)}
@@ -94,13 +123,18 @@ def point_row(r):
         p = pub.get(k)
         row[f"{k}_published"] = p[0] if p else None
         row[f"{k}_dev"] = deviation(row[q], row[q + "_err"], *p) if p else None
+    qs = quasi_steady(r)
+    for k in QUASI_STEADY:
+        row[f"{k}_quasi_steady"] = qs.get(k)
+        row[f"{k}_quasi_steady_dev"] = deviation(row[LAW_OF[k]], row[LAW_OF[k] + "_err"], qs[k]) if k in qs else None
     return row
 
 
 POINT_COLUMNS = (["name", "mu_p", "mode", "gamma0"] + [c for q in OBS for c in (q, q + "_err")]
                  + ["steady_state", "steady_state_reason", "strain_used", "n_periods", "pre_strain",
                     "equilibration_strain", "start_from_strain", "wall_s", "cpu_s"]
-                 + [c for k in LAW_OF for c in (f"{k}_published", f"{k}_dev")])
+                 + [c for k in LAW_OF for c in (f"{k}_published", f"{k}_dev")]
+                 + [c for k in QUASI_STEADY for c in (f"{k}_quasi_steady", f"{k}_quasi_steady_dev")])
 FIT_COLUMNS = ("section", "mu_p", "gamma0", "parameter", "value", "error", "n_points", "chi2_red", "ok",
                "reason", "published", "published_err", "deviation")
 
@@ -218,6 +252,19 @@ def markdown(study, prow, frows):
             L += _md_table(["gamma_0", "J'", "\\|mu*\\|", "law", "dev", "phi", "law", "dev", "Z", "law", "dev"],
                            cmp_rows)
             L.append("")
+            qs_rows = [[_g0(r.g0), fmt_pm(rows[r.name]["J_prime"])]
+                       + [c for k in QUASI_STEADY
+                          for c in (fmt_pm(rows[r.name][LAW_OF[k]], rows[r.name][LAW_OF[k] + "_err"]),
+                                    f"{rows[r.name][k + '_quasi_steady']:.4g}",
+                                    fmt_dev(rows[r.name][k + "_quasi_steady_dev"]))]
+                       for r in recs if rows[r.name]["phi_quasi_steady"] is not None]
+            if qs_rows:
+                L += ["### Structure against the quasi-steady law (oscillatory points of the table above)", "",
+                      "The law at the instantaneous J(t) = eta_f \\|gdot\\|/P(t), averaged over the record's "
+                      "last periods with the structure's weights \\|gdot\\| + \\|omega gamma\\| "
+                      "(dev: against the point's error only).", ""]
+                L += _md_table(["gamma_0", "J'", "phi", "quasi-steady", "dev", "Z", "quasi-steady", "dev"], qs_rows)
+                L.append("")
         fr = [f for f in frows if same(f["mu_p"], mu_p)]
         L += ["### Fits", "",
               "Jamming fits phi = phi_c - a J'^n, \\|mu*\\| = mu_c + a J'^n, Z = Z_c - a J'^n over the "

@@ -211,3 +211,36 @@ def test_paper_without_records_is_bad_input(tmp_path):
     (tmp_path / "empty").mkdir()
     p = cli("paper", tmp_path / "empty", "-o", tmp_path / "o")
     assert p.returncode == 2 and "no extract record" in p.stderr
+
+
+def test_quasi_steady_structure_follows_the_cycle(tmp_path):
+    """A gamma_0 = 10 point whose phi and Z follow the steady laws at the instantaneous
+    J(t) = |gdot|/P(t) through the cycle (P swinging +-40 % with the rate): the table's
+    quasi-steady columns equal its averages (the same weights over periodic data), while
+    the laws at J' miss them by many errors (the reversals, dense and weighted like the
+    fastest shearing, pull the averages above the law at J')."""
+    from shearcell_post import paper, paper_table
+    g0, J = 10.0, 4e-3
+
+    def fields(s):
+        k = np.arange(s["n"])
+        c = np.abs(np.cos(s["theta"]))
+        P = 0.6 + 0.8 * c
+        Jt = J * c / P
+        a = _alt(k, SPP)
+        return {"P": P, "sigma_xy": published.mu_ref(Jt) * P * np.sign(np.cos(s["theta"])),
+                "phi": published.phi_ref(Jt) + 1e-5 * a, "Z": published.Z_ref(Jt) + 1e-4 * a,
+                "Z_s": 0.2 * published.Z_ref(Jt), "H": 30.0 + 0.01 * a}
+
+    write_run(tmp_path / "run", gamma0=g0, J=J, mu_p=0.4, n_discs=500, periods=4, samples_per_period=SPP,
+              fields=fields)
+    name, rec, ts = extract.build(str(tmp_path / "run"), block_strain=1e-3)
+    extract.write(name, rec, ts, str(tmp_path / "small"))
+    (r,) = paper.load([str(tmp_path / "small")])
+    row = paper_table.point_row(r)
+    for k, q in (("phi", "phi"), ("Z", "Z")):
+        assert row[f"{k}_quasi_steady"] == pytest.approx(row[q], abs=3e-5 if k == "phi" else 3e-4)
+        assert abs(row[f"{k}_quasi_steady_dev"]) < 3
+        assert row[f"{k}_published"] < row[q] - 10 * row[q + "_err"]
+    md = paper_table.markdown(paper.Study([r]), [row], [])
+    assert "Structure against the quasi-steady law" in md and f"{row['phi_quasi_steady']:.4g}" in md
