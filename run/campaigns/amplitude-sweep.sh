@@ -16,14 +16,14 @@
 # new checkout resumes every chain where it stopped.
 #
 # `run` goes through the sweep files in PARTS order (steady first: the
-# baseline; then the large and the small amplitudes), each with
+# baseline; then the large and the small amplitudes; then the size check), each with
 # bin/shearcell-sweep (chains along J, -j 2 by default: two chains at a time);
 # Ctrl-C checkpoints the running points, the same command resumes.
 # PARTS="osc-small" narrows it; extra options go to shearcell-sweep run
 # (e.g. --only 0-5 for the frictional chain of one gamma_0).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-PARTS=${PARTS:-"steady osc-large osc-small"}
+PARTS=${PARTS:-"steady osc-large osc-small size"}
 RESULTS=${RESULTS:-run/campaigns/results}
 FIGURES=${FIGURES:-docs/paper}
 cmd=${1:-status}
