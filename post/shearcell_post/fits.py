@@ -19,6 +19,12 @@ chi2/dof as usual. Initial values come from a grid over the exponent (or
 k_2) with the linear parameters solved exactly. A fit needs at least
 MIN_POINTS = 4 points (3 parameters + 1); with fewer it is refused with a
 reason.
+
+Over one decade of J' the free exponent is often not determined (phi hardly
+moves, n runs away and phi_c with it), so every group is also fitted with the
+exponent fixed at the steady-shear law's (STEADY_EXPONENTS, MODEL.md: 0.5, 0.5,
+0.41): two linear parameters, at least MIN_POINTS_FIXED = 3 points; the tanh
+fits are made from each set ("tanh", "tanh_steady_n").
 """
 
 from __future__ import annotations
@@ -30,6 +36,8 @@ from scipy.optimize import curve_fit
 
 J_MAX = 1e-2
 MIN_POINTS = 4
+MIN_POINTS_FIXED = 3
+STEADY_EXPONENTS = {"phi": 0.5, "mu": 0.5, "Z": 0.41}
 SIGNS = {"phi": -1.0, "mu": +1.0, "Z": -1.0}
 NAMES = {"phi": ("phi_c", "a_phi", "n_phi"), "mu": ("mu_c", "a_mu", "n_mu"), "Z": ("Z_c", "a_Z", "n_Z")}
 TANH_NAMES = {"mu": ("mu_c_SS", "k_1", "k_2"), "Z": ("Z_c_SS", "c_1", "c_2")}
@@ -68,16 +76,20 @@ def _finish(model, x, y, sig, p0, bounds, names):
     }
 
 
-def power_fit(x, y, err=None, kind="phi"):
-    """y = c + s a x^n (s = -1 for phi, Z; +1 for mu) -> result dict."""
+def power_fit(x, y, err=None, kind="phi", n=None):
+    """y = c + s a x^n (s = -1 for phi, Z; +1 for mu) -> result dict; n given: the
+    exponent fixed there (a linear fit of c and a; params and errors hold n, error 0)."""
     x, y = np.asarray(x, float), np.asarray(y, float)
     names = NAMES[kind]
-    if len(x) < MIN_POINTS:
+    need = MIN_POINTS if n is None else MIN_POINTS_FIXED
+    if len(x) < need:
         return {"ok": False, "n_points": int(len(x)),
-                "reason": f"refused: {len(x)} point(s), need at least {MIN_POINTS} for 3 parameters"}
+                "reason": f"refused: {len(x)} point(s), need at least {need} for {need - 1} parameters"}
     s = SIGNS[kind]
     sig = _weights(err, len(x))
     wts = 1.0 / sig if sig is not None else np.ones_like(x)
+    if n is not None:
+        return _fixed_exponent_fit(x, y, sig, wts, s, n, names)
     best = None
     for n in np.linspace(0.05, 2.0, 79):
         A = np.column_stack([np.ones_like(x), s * x ** n]) * wts[:, None]
@@ -94,6 +106,29 @@ def power_fit(x, y, err=None, kind="phi"):
     out.setdefault("n_points", int(len(x)))
     out["J_range"] = [float(x.min()), float(x.max())]
     return out
+
+
+def _fixed_exponent_fit(x, y, sig, wts, s, n, names):
+    """Weighted linear least squares for c and a in y = c + s a x^n, errors as _finish's."""
+    A = np.column_stack([np.ones_like(x), s * x ** n])
+    Aw = A * wts[:, None]
+    coef, *_ = np.linalg.lstsq(Aw, y * wts, rcond=None)
+    res = Aw @ coef - y * wts
+    dof = len(x) - 2
+    chi2_red = float(np.sum(res ** 2) / dof)
+    cov = np.linalg.pinv(Aw.T @ Aw)
+    scaled = sig is None or chi2_red > 1.0
+    if scaled:
+        cov = cov * chi2_red
+    perr = np.sqrt(np.maximum(np.diag(cov), 0.0))
+    if not np.all(np.isfinite(perr)):
+        return {"ok": False, "n_points": int(len(x)), "reason": "parameters not determined by the data"}
+    c_name, a_name, n_name = names
+    return {"ok": True, "n_points": int(len(x)), "exponent_fixed": float(n),
+            "params": {c_name: float(coef[0]), a_name: float(coef[1]), n_name: float(n)},
+            "errors": {c_name: float(perr[0]), a_name: float(perr[1]), n_name: 0.0},
+            "chi2_red": chi2_red, "weighted": sig is not None, "errors_scaled_by_chi2": bool(sig is not None and scaled),
+            "J_range": [float(x.min()), float(x.max())]}
 
 
 def tanh_fit(gamma0, y, err=None, kind="mu"):
@@ -165,28 +200,37 @@ def fit_table(rows, include_unsteady=False):
 
     out_groups = []
     for (mu_p, g0, mode), pts in sorted(groups.items()):
-        fits = {}
+        fits, fixed = {}, {}
         for kind in ("phi", "mu", "Z"):
             sel = [(p["x"], p[kind][0], p[kind][1]) for p in pts if p[kind][0] is not None]
             x = [s[0] for s in sel]
             y = [s[1] for s in sel]
             e = [s[2] if s[2] is not None else float("nan") for s in sel]
             fits[kind] = power_fit(x, y, e, kind)
-        out_groups.append({"mu_p": mu_p, "gamma0": g0, "mode": mode, "n_runs": len(pts), "fits": fits})
+            fixed[kind] = power_fit(x, y, e, kind, n=STEADY_EXPONENTS[kind])
+        out_groups.append({"mu_p": mu_p, "gamma0": g0, "mode": mode, "n_runs": len(pts), "fits": fits,
+                           "fits_steady_n": fixed})
 
+    tanh = {variant: _tanh_fits(out_groups, variant) for variant in ("fits", "fits_steady_n")}
+    n_ok = sum(f["ok"] for g in out_groups for f in g["fits"].values()) + \
+        sum(t[k]["ok"] for t in tanh["fits"] for k in ("mu", "Z"))
+    return {"J_max": J_MAX, "min_points": MIN_POINTS, "groups": out_groups, "tanh": tanh["fits"],
+            "tanh_steady_n": tanh["fits_steady_n"], "steady_exponents": STEADY_EXPONENTS,
+            "excluded": excluded, "n_fits_ok": n_ok}
+
+
+def _tanh_fits(out_groups, variant):
+    """The tanh fits across gamma0 of each mu_p from the groups' fits of one variant."""
     tanh = []
     for mu_p in sorted({g["mu_p"] for g in out_groups}):
         res = {"mu_p": mu_p}
         for kind, pname in (("mu", "mu_c"), ("Z", "Z_c")):
-            gs = [g for g in out_groups if g["mu_p"] == mu_p and g["fits"][kind]["ok"]]
+            gs = [g for g in out_groups if g["mu_p"] == mu_p and g[variant][kind]["ok"]]
             g0 = [g["gamma0"] if g["mode"] == "oscillatory" else math.inf for g in gs]
-            y = [g["fits"][kind]["params"][pname] for g in gs]
-            e = [g["fits"][kind]["errors"][pname] for g in gs]
+            y = [g[variant][kind]["params"][pname] for g in gs]
+            e = [g[variant][kind]["errors"][pname] for g in gs]
             r = tanh_fit(g0, y, e, kind)
             r["gamma0"] = [None if math.isinf(v) else v for v in g0]
             res[kind] = r
         tanh.append(res)
-    n_ok = sum(f["ok"] for g in out_groups for f in g["fits"].values()) + \
-        sum(t[k]["ok"] for t in tanh for k in ("mu", "Z"))
-    return {"J_max": J_MAX, "min_points": MIN_POINTS, "groups": out_groups, "tanh": tanh,
-            "excluded": excluded, "n_fits_ok": n_ok}
+    return tanh

@@ -166,15 +166,17 @@ class Study:
         """The points a fit of this group uses: steady state, 0 < J' < J_MAX."""
         return [r for r in self.of(mu_p, g0) if r.ok and r.x is not None and 0 < r.x < J_MAX]
 
-    def fit(self, mu_p, g0, kind):
+    def fit(self, mu_p, g0, kind, variant="fits"):
+        """variant "fits": the free exponent; "fits_steady_n": the steady law's (fits.py)."""
         for g in self.fits["groups"]:
             if same(g["mu_p"], mu_p) and ((g["mode"] == "steady") == (g0 is None)) and \
                     (g0 is None or same(g["gamma0"], g0)):
-                return g["fits"][kind]
+                return g[variant][kind]
         return None
 
-    def tanh(self, mu_p, kind):
-        for t in self.fits["tanh"]:
+    def tanh(self, mu_p, kind, variant="tanh"):
+        """variant "tanh" (from the free-exponent fits) or "tanh_steady_n"."""
+        for t in self.fits[variant]:
             if same(t["mu_p"], mu_p):
                 return t[kind]
         return None

@@ -167,20 +167,28 @@ def fit_rows(study):
                                   "Z": ("Z_c", "a_Z", "n_Z")}[kind]):
                         add("steady law", mu_p, None, name, f,
                             published.STEADY_PARAMS[name] if pub_mu(mu_p) else None)
+                for kind, name, _ in names:
+                    add("steady law, steady exponent", mu_p, None, name, study.fit(mu_p, None, kind, "fits_steady_n"),
+                        published.STEADY_PARAMS[name] if pub_mu(mu_p) else None)
                 continue
             for kind, name, pubf in names:
                 add("jamming fit", mu_p, g0, name, study.fit(mu_p, g0, kind), pubf(g0) if pub_mu(mu_p) else None)
+            for kind, name, pubf in names:
+                add("jamming fit, steady exponent", mu_p, g0, name, study.fit(mu_p, g0, kind, "fits_steady_n"),
+                    pubf(g0) if pub_mu(mu_p) else None)
             for q, short in (("mu_prime", "mu'_c"), ("mu_dprime", "mu''_c")):
                 f = study.component(mu_p, g0, q)
                 row_f = dict(f, params={short: f["c"]}, errors={short: f["c_err"]}) if f and f.get("ok") else f
                 add("J'->0 limit", mu_p, g0, short, row_f)
-        for kind, names in (("mu", ("mu_c_SS", "k_1", "k_2")), ("Z", ("Z_c_SS", "c_1", "c_2"))):
-            t = study.tanh(mu_p, kind)
-            for name in names:
-                pv = published.TANH[name] if pub_mu(mu_p) else None
-                add("tanh across gamma_0", mu_p, None, name, t, pv if pv and pv[0] is not None else None)
+        for variant, section in (("tanh", "tanh across gamma_0"),
+                                 ("tanh_steady_n", "tanh across gamma_0, steady exponents")):
+            for kind, names in (("mu", ("mu_c_SS", "k_1", "k_2")), ("Z", ("Z_c_SS", "c_1", "c_2"))):
+                t = study.tanh(mu_p, kind, variant)
+                for name in names:
+                    pv = published.TANH[name] if pub_mu(mu_p) else None
+                    add(section, mu_p, None, name, t, pv if pv and pv[0] is not None else None)
     for row in rows:
-        if row["section"] == "tanh across gamma_0":
+        if row["section"].startswith("tanh across gamma_0"):
             row["gamma0"] = "all"
     return rows
 
@@ -270,7 +278,9 @@ def markdown(study, prow, frows):
               "Jamming fits phi = phi_c - a J'^n, \\|mu*\\| = mu_c + a J'^n, Z = Z_c - a J'^n over the "
               "steady points with J' < 1e-2 of each gamma_0; mu'_c, mu''_c: J' -> 0 limits of "
               "c ± a J'^n; tanh fits \\|mu*\\|_c = mu_c^SS [1 - k_1 tanh(k_2/gamma_0)], "
-              "Z_c = Z_c^SS [1 - c_1 tanh(c_2/gamma_0)] (steady shear as gamma_0 = infinity).", ""]
+              "Z_c = Z_c^SS [1 - c_1 tanh(c_2/gamma_0)] (steady shear as gamma_0 = infinity). "
+              "\"steady exponent\": the same with n fixed at the steady law's (0.5, 0.5, 0.41; at least "
+              "3 points), and the tanh fits made from those.", ""]
         L += _md_table(["fit", "gamma_0", "parameter", "value", "n", "published", "dev"],
                        [[f["section"], f["gamma0"], f["parameter"],
                          fmt_pm(f["value"], f["error"]) if f["ok"] else f"not made: {f['reason']}",

@@ -40,6 +40,29 @@ def test_power_fit_refuses_too_few_points():
     assert res["ok"] is False and "need at least 4" in res["reason"]
 
 
+def test_fixed_exponent_fit_where_the_free_one_cannot_be_made():
+    """Three points over a decade, exponent fixed at the steady law's: c and a within their
+    errors of the truth (and the errors match the spread over noise realisations); two
+    points are refused; a wrong fixed exponent is seen in chi2."""
+    rng = np.random.default_rng(7)
+    J = np.array([8e-4, 2.5e-3, 8e-3])
+    noise = 5e-4
+    cs = []
+    for _ in range(200):
+        y = 0.835 - 0.9 * J ** 0.5 + noise * rng.standard_normal(J.size)
+        res = power_fit(J, y, np.full(J.size, noise), "phi", n=0.5)
+        assert res["ok"] and res["exponent_fixed"] == 0.5 and res["params"]["n_phi"] == 0.5
+        cs.append(res["params"]["phi_c"])
+    e = power_fit(J, 0.835 - 0.9 * J ** 0.5, np.full(J.size, noise), "phi", n=0.5)["errors"]["phi_c"]
+    assert np.std(cs) == pytest.approx(e, rel=0.2)     # the stated error is the real scatter
+    assert abs(np.mean(cs) - 0.835) < 3 * e / np.sqrt(len(cs))
+    assert power_fit(J, 0.835 - 0.9 * J ** 0.5, None, "phi")["ok"] is False   # free: needs 4
+    two = power_fit(J[:2], [0.81, 0.79], None, "phi", n=0.5)
+    assert two["ok"] is False and "need at least 3" in two["reason"]
+    wrong = power_fit(J, 0.835 - 0.9 * J ** 0.5 + 1e-6, np.full(J.size, 1e-5), "phi", n=1.5)
+    assert wrong["chi2_red"] > 100
+
+
 def test_tanh_fit_recovers_parameters():
     rng = np.random.default_rng(7)
     g0 = np.array([0.01, 0.03, 0.1, 0.3, 1.0, 3.0, 10.0, np.inf])
