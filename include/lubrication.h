@@ -90,10 +90,10 @@ typedef struct {
     double *inv_rad;                    /* 1/a of every local disc (owned, ghosts, walls) */
     int local_cap;
     /* the matrix of the solve: each owned disc's 3x3 diagonal block and, per pair, the 3x3
-     * block of the partner's velocity (12 numbers each: padded columns) */
+     * block of the partner's velocity (9 numbers each, by columns; one padding number at the end) */
     double *diag, *offdiag;
     double *x, *r, *z, *p, *q, *b;      /* 3 per owned disc (+ 2 with free walls) */
-    double *m;                          /* the preconditioner: 12 per owned disc, + 2 */
+    double *m;                          /* the preconditioner: 9 per owned disc (by columns), + 2 */
     double *terms;                      /* scratch for exact sums */
     int terms_cap;
 } lub_workspace;
