@@ -113,7 +113,7 @@ static void *grow(void *ptr, int *cap, int need, size_t elem)
 }
 
 /* Half-list pairs whose candidates, geometry and numbers are found together (pair_numbers): the
- * chunk's scratch stays in L1, and the geometry loop runs over many pairs (it vectorises). */
+ * chunk's scratch stays in L1, and the geometry loop's square roots and divisions overlap. */
 enum { PAIR_CHUNK = 256 };
 
 static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
@@ -379,8 +379,8 @@ static inline void pair_geometry(double dx, double dy, double rr2, double touch,
 
 /* Every lubricated pair of the half list (disc-disc pairs, each once, from its first disc's
  * side), a chunk of pairs at a time in three passes, so that the square roots and divisions of
- * many pairs overlap: the candidates within reach; their gap, normal and coefficients (a loop
- * that vectorises); then, for those with 0 < h < h_max (the test again on h itself), their
+ * many pairs overlap: the candidates within reach; their gap, normal and coefficients (GCC 12
+ * does not vectorise this loop: it cannot prove the in-place accesses consecutive); then, for those with 0 < h < h_max (the test again on h itself), their
  * numbers, and each side's list entry marked with the pair (entry_lub: index << 1 | side). */
 static void assemble_disc_pairs(lub_ctx *c, lub_result *res)
 {
