@@ -335,6 +335,57 @@ static void test_pair_power(void **state)
     TS_ASSERT_CLOSE(f[0][1] + f[1][1], 0.0, 1e-9 * L.A);
 }
 
+/* One step of disc 0 with two lubricated partners (discs 1, 2) and n_far more list entries
+ * out of reach (ghosts far away) before them; returns the owned velocities (3 discs x 3). */
+static void long_list_step(int n_far, double out[9])
+{
+    enum { N_FAR_MAX = 80 };
+    disc_arrays d;
+    discs_init(&d);
+    /* the far ghosts have the smaller ids, so disc 0's pairs are its list's last entries */
+    int k = ts_push_disc(&d, 0, 10.0, 5.0, 0.5, 0, 0);
+    k = ts_push_disc(&d, k, 11.03, 5.1, 0.45, 100, 0); /* gap ~0.09 */
+    k = ts_push_disc(&d, k, 9.6, 6.02, 0.55, 101, 0);  /* gap ~0.05 */
+    for (int q = 0; q < n_far; q++) k = ts_push_disc(&d, k, 40.0 + 2.0 * q, 5.0, 0.5, 1 + q, 0);
+    d.n_owned = 3;
+    d.n_ghost = n_far;
+    d.fx[1] = -0.3, d.fy[1] = 0.2, d.fx[2] = 0.25, d.fy[2] = -0.4, d.tq[0] = 0.05;
+    int start[4], idx[2 + N_FAR_MAX + 2];
+    int e = 0;
+    start[0] = e;
+    for (int q = 0; q < n_far; q++) idx[e++] = 3 + q;
+    idx[e++] = 1, idx[e++] = 2;
+    start[1] = e, idx[e++] = 0;
+    start[2] = e, idx[e++] = 0;
+    start[3] = e;
+    neighbor_list nl = {.n_owned = 3, .start = start, .idx = idx};
+    neighbor_build_pairs(&nl, k);
+    lub_workspace w;
+    memset(&w, 0, sizeof w);
+    lub_params lp = pair_params(1e-3, 1e-2);
+    lp.zeta = 39.27;
+    lub_result res;
+    integrate_lubrication(&d, &nl, &lp, &w, NULL, &res);
+    assert_true(res.converged);
+    assert_int_equal(res.n_pairs, 4); /* (0, 1) and (0, 2), from both sides */
+    for (int i = 0; i < 3; i++) out[3 * i] = d.vx[i], out[3 * i + 1] = d.vy[i], out[3 * i + 2] = d.w[i];
+    neighbor_release_pairs(&nl);
+    lub_workspace_free(&w);
+    discs_free(&d);
+}
+
+static void test_long_list(void **state)
+{
+    (void)state;
+    /* a disc whose pairs come after 70 list entries out of reach (more than a 64-bit mask of
+     * its entries would cover): the same bits as with the short list */
+    double short_list[9], long_list[9];
+    long_list_step(0, short_list);
+    long_list_step(70, long_list);
+    for (int q = 0; q < 9; q++) assert_memory_equal(&short_list[q], &long_list[q], sizeof(double));
+    assert_true(short_list[3] != 0.0 && short_list[7] != 0.0); /* the pairs moved the discs */
+}
+
 /* A small sheared channel on scheme 2; returns the largest overlap and the
  * largest disc speed relative to the affine flow over n steps. */
 static void hard_case(double J, double St, double phi, long n_steps, double max_ovl, double max_v)
@@ -573,6 +624,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_pair_co_rotation),
         cmocka_unit_test(test_pair_plane_limit),
         cmocka_unit_test(test_pair_power),
+        cmocka_unit_test(test_long_list),
         cmocka_unit_test(test_wall_balance_oblique),
         cmocka_unit_test(test_hard_inertial_fast),
         cmocka_unit_test(test_hard_jammed),
