@@ -12,8 +12,10 @@
 # in sweeps/ (not in git). `links` copies every done point's records (so a
 # new checkout's queue skips it) and the last one's checkpoint, not the time
 # series (the small results are in results/), into run/campaigns/links/,
-# which is committed; `run` puts them back into a fresh sweeps/ first, so a
-# new checkout resumes every chain where it stopped.
+# which is committed; with them each point stopped with a checkpoint (Ctrl-C
+# first: a running point is left out), with its time series so far. `run` puts
+# them back into a fresh sweeps/ first, so a new checkout resumes every chain
+# where it stopped, a stopped point from its checkpoint.
 #
 # `run` goes through the sweep files in PARTS order (steady first: the
 # baseline; then the large and the small amplitudes; then the size check), each with
@@ -32,13 +34,14 @@ sweeps=()
 for p in $PARTS; do sweeps+=("run/campaigns/amplitude-$p.ini"); done
 LINKS=${LINKS:-run/campaigns/links}
 LINK_FILES="checkpoint.h5 run.json attempts.jsonl run-record.txt run.ini config.ini point.json"
-done_points() {  # sweep name -> "point" lines of its done points
+points_in() {  # sweep name, state -> "point" lines of its points in that state
     [ -f "sweeps/$1/sweep.json" ] || return 0
     bin/shearcell-sweep status "sweeps/$1" --json | .venv/bin/python -c '
 import json, sys
 for p in json.load(sys.stdin):
-    if p["state"] == "done": print(p["name"])'
+    if p["state"] == sys.argv[1]: print(p["name"])' "$2"
 }
+done_points() { points_in "$1" done; }
 case "$cmd" in
 run)
     # nice alone does not yield the cores under the kernel's autogroup scheduling
@@ -77,6 +80,7 @@ links)
         name=$(basename "$s" .ini)
         [ -f "sweeps/$name/chains.txt" ] || continue
         done_list=$(done_points "$name")
+        checkpointed=$(points_in "$name" checkpointed)
         while read -r -a chain; do
             last=
             for d in "${chain[@]}"; do
@@ -93,6 +97,17 @@ links)
                 done
             done
             if [ -n "$last" ]; then echo "saved $name: chain up to $last"; fi
+            # the point after it, stopped with a checkpoint (Ctrl-C, or the session's end): its
+            # checkpoint and its time series so far, so that a new checkout resumes it there
+            for d in "${chain[@]}"; do
+                p=$(basename "$d")
+                grep -qx "$p" <<< "$checkpointed" || continue
+                rm -rf "${LINKS:?}/$name/$p" && mkdir -p "$LINKS/$name/$p"
+                for f in $LINK_FILES timeseries.h5; do
+                    [ -f "sweeps/$name/$p/$f" ] && cp "sweeps/$name/$p/$f" "$LINKS/$name/$p/"
+                done
+                echo "saved $name: $p, checkpointed (resumes from it)"
+            done
         done < "sweeps/$name/chains.txt"
     done ;;
 *)
