@@ -47,11 +47,6 @@ static inline void lub_resistances(double he, double hr, double *A, double *B, d
     *C = 4.0 * M_SQRT2 * M_PI * R * R * sq;
 }
 
-/* The same from the centre distance r and the radii; returns 0 when the pair has no
- * lubrication (h <= 0: a contact; or h >= h_max). */
-int lub_pair_coeffs(double r, double ai, double aj, double hmin, double hmax, double *A,
-                    double *B, double *C);
-
 typedef struct {
     double dt;
     double gdot, y_mid;           /* imposed flow this step */

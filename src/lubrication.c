@@ -1,22 +1,9 @@
-/* lubrication.c: the 2D (cylinder) lubrication pair law (docs/lubrication.md). */
+/* lubrication.c: scheme 2's workspace (the pair law itself is lub_resistances in
+ * lubrication.h; docs/lubrication.md). */
 #include "lubrication.h"
 
-#include <math.h>
 #include <stdlib.h>
 #include <string.h>
-
-int lub_pair_coeffs(double r, double ai, double aj, double hmin, double hmax, double *A,
-                    double *B, double *C)
-{
-    double h = r - (ai + aj);
-    /* MODEL.md: lubrication for 0 < h < h_max only; in contact the spring acts */
-    if (!(h > 0) || !(h < hmax)) { /* contact, or beyond the cut-off (NaN too) */
-        *A = *B = *C = 0.0;
-        return 0;
-    }
-    lub_resistances(h > hmin ? h : hmin, 0.5 * (1.0 / ai + 1.0 / aj), A, B, C);
-    return 1;
-}
 
 void lub_workspace_free(lub_workspace *w)
 {

@@ -462,7 +462,8 @@ static void wall_balance(double aj)
     integrate_lubrication(&d, &nl, &lp, &w, NULL, &res);
     assert_true(res.converged);
     double A, B, C;
-    assert_true(lub_pair_coeffs(a + aj + h, a, aj, lp.hmin, lp.hmax, &A, &B, &C));
+    assert_true(h > lp.hmin && h < lp.hmax); /* lubricated, unregularised */
+    lub_resistances(h, 0.5 * (1.0 / a + 1.0 / aj), &A, &B, &C);
     const double R = a * aj / (a + aj);
     TS_ASSERT_CLOSE(B, M_SQRT2 * M_PI * sqrt(R / h), 1e-12 * B);
     TS_ASSERT_CLOSE(C, 4.0 * M_SQRT2 * M_PI * R * R * sqrt(R / h), 1e-12 * C);
