@@ -377,6 +377,15 @@ static inline void pair_geometry(double dx, double dy, double rr2, double touch,
     lub_resistances(gap > hmin ? gap : hmin, hre, A, B, C);
 }
 
+/* MODEL.md: lubrication for 0 < h < h_max only; in contact the spring acts.  The test on the
+ * squared separation r^2 of a pair whose radii add to touch (no square root: candidates only;
+ * the gap itself is tested again once computed). */
+static inline int within_reach(double rr2, double touch, double hmax)
+{
+    const double reach = touch + hmax;
+    return rr2 > touch * touch && rr2 < reach * reach;
+}
+
 /* Every lubricated pair of the half list (disc-disc pairs, each once, from its first disc's
  * side), a chunk of pairs at a time in three passes, so that the square roots and divisions of
  * many pairs overlap: the candidates within reach; their gap, normal and coefficients (GCC 12
@@ -397,12 +406,11 @@ static void assemble_disc_pairs(lub_ctx *c, lub_result *res)
     for (int k0 = 0; k0 < nl->n_pairs; k0 += PAIR_CHUNK) {
         const int k1 = k0 + PAIR_CHUNK < nl->n_pairs ? k0 + PAIR_CHUNK : nl->n_pairs;
         int m = 0;
-        /* MODEL.md: lubrication for 0 < h < h_max only; in contact the spring acts */
         for (int k = k0; k < k1; k++) {
             const int i = nl->pair_i[k], j = nl->pair_j[k];
             const double dx = periodic_dx(d->x[j] - d->x[i], p->length_x), dy = d->y[j] - d->y[i];
-            const double rr2 = dx * dx + dy * dy, touch = d->rad[i] + d->rad[j], reach = touch + hmax;
-            if (!(rr2 > touch * touch && rr2 < reach * reach)) continue;
+            const double rr2 = dx * dx + dy * dy, touch = d->rad[i] + d->rad[j];
+            if (!within_reach(rr2, touch, hmax)) continue;
             w->scratch_j[m] = k;
             nx[m] = dx, ny[m] = dy, h[m] = rr2, A[m] = touch, ci[m] = w->inv_rad[i], hr[m] = w->inv_rad[j];
             m++;
@@ -451,8 +459,8 @@ static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_ter
     for (int kk = nl->wall_start[i]; kk < nl->start[i + 1]; kk++) {
         const int j = nl->idx[kk];
         const double dx = periodic_dx(d->x[j] - xi, p->length_x), dy = d->y[j] - yi;
-        const double rr2 = dx * dx + dy * dy, touch = a + d->rad[j], reach = touch + hmax;
-        if (!(rr2 > touch * touch && rr2 < reach * reach)) continue;
+        const double rr2 = dx * dx + dy * dy, touch = a + d->rad[j];
+        if (!within_reach(rr2, touch, hmax)) continue;
         double nx, ny, h, ci, hr, A, B, C, num[PAIR_NUMS];
         pair_geometry(dx, dy, rr2, touch, w->inv_rad[i], w->inv_rad[j], p->hmin, &nx, &ny, &h, &ci, &hr, &A, &B, &C);
         if (!(h > 0 && h < hmax)) continue;
