@@ -28,7 +28,8 @@ typedef struct {
     double length_x, halo_width, zeta;
     disc_arrays d;
     walls wl;
-    neighbor_list nl;
+    neighbor_list nl;       /* contacts: partners within a_i + a_j + skin, with the springs */
+    neighbor_list nl_lub;   /* scheme 2's lubrication partners (a_i + a_j + skin + h_max), no springs */
     contact_history hist;
     halo_state halo;
     contact_params cp;

@@ -38,6 +38,7 @@ static void sim_common_init(simulation *s, const sc_config *c)
     s->zeta = config_zeta(c);
     discs_init(&s->d);
     neighbor_init(&s->nl, c->mu_p > 0);
+    neighbor_init(&s->nl_lub, 0);
     history_init(&s->hist);
     halo_init(&s->halo, c->length_x, s->halo_width);
     sample_init(&s->sample, (int)c->fabric_bins);
@@ -85,6 +86,7 @@ void sim_free(simulation *s)
     discs_free(&s->d);
     walls_free(&s->wl);
     neighbor_free(&s->nl);
+    neighbor_free(&s->nl_lub);
     history_free(&s->hist);
     halo_free(&s->halo);
     sample_free(&s->sample);
@@ -93,13 +95,10 @@ void sim_free(simulation *s)
     s->eq = NULL;
 }
 
-/* Bytes held now by the engine's arrays. */
-static double engine_bytes(const simulation *s)
+/* Bytes held now by a neighbour list, its half list and its scratch. */
+static double list_bytes(const neighbor_list *nl)
 {
-    const disc_arrays *d = &s->d;
-    const neighbor_list *nl = &s->nl;
-    double b = (double)d->capacity * DISC_ENTRY_BYTES;
-    b += (double)nl->cap_start * sizeof(int) + (double)nl->cap_entries * (sizeof(int) + (nl->with_history ? sizeof(double) : 0));
+    double b = (double)nl->cap_start * sizeof(int) + (double)nl->cap_entries * (sizeof(int) + (nl->with_history ? sizeof(double) : 0));
     b += (double)nl->cap_pairs * 4 * sizeof(int); /* the half list */
     if (nl->entry_pair) {
         b += (double)(nl->start[nl->n_owned] + 1 + nl->n_owned + 1) * sizeof(int);
@@ -109,6 +108,13 @@ static double engine_bytes(const simulation *s)
     }
     b += (double)nl->cap_order * (2 * sizeof(int) + sizeof(double)); /* sort scratch */
     b += (double)(nl->cap_cells + nl->cap_items) * sizeof(int);
+    return b;
+}
+
+/* Bytes held now by the engine's arrays. */
+static double engine_bytes(const simulation *s)
+{
+    double b = (double)s->d.capacity * DISC_ENTRY_BYTES + list_bytes(&s->nl) + list_bytes(&s->nl_lub);
     const contact_history *h[2] = {&s->hist, &s->halo.scratch};
     for (int k = 0; k < 2; k++)
         b += (double)h[k]->cap_start * sizeof(int) + (double)h[k]->cap_entries * (sizeof(int64_t) + sizeof(double));
@@ -159,8 +165,7 @@ static void rebuild(simulation *s, int *escaped)
         .y_lo = s->wl.y[0] - s->halo_width,
         .y_hi = s->wl.y[1] + s->halo_width,
         .cell_size = s->halo_width,
-        /* scheme 2: the lists also hold lubrication partners (a_i + a_j + h_max) */
-        .skin = s->cfg.skin + (s->cfg.scheme == SCHEME_LUBRICATION ? s->cfg.lub_hmax : 0.0),
+        .skin = s->cfg.skin,
     };
     timers_start(&s->tm, TIMER_COMM);
     *escaped += halo_migrate(&s->halo, d, &s->hist);
@@ -176,6 +181,14 @@ static void rebuild(simulation *s, int *escaped)
     timers_start(&s->tm, TIMER_NEIGHBOR);
     walls_append_images(&s->wl, d, s->halo.x_lo - s->halo_width, s->halo.x_hi + s->halo_width);
     neighbor_build(&s->nl, d, &g, &s->hist);
+    if (s->cfg.scheme == SCHEME_LUBRICATION) {
+        /* the lubrication partners in lists of their own, so that the contact kernel works
+         * only the pairs within the skin (with h_max = 0.2 the longer lists held twice as many) */
+        neighbor_grid g_lub = g;
+        g_lub.skin += s->cfg.lub_hmax;
+        neighbor_build(&s->nl_lub, d, &g_lub, NULL);
+        neighbor_release_scratch(&s->nl_lub);
+    }
     note_engine_peak(s);
     /* Between rebuilds only the lists are needed: the springs now live in them. */
     history_free(&s->hist);
@@ -355,10 +368,9 @@ int sim_step(simulation *s, const step_controls *ctl)
      * phi 0.8 packing, slower in the default scene (phi ~ 0.70); half the
      * entries in contact is a threshold between the two, not a measured
      * crossover.  Both give the same bits, so the choice may follow the packing.
-     * Scheme 2 always takes the branch-free kernel: its lists reach h_max
-     * further, so few entries are contacts, yet the kernel was twice as fast
-     * there (docs/lubrication.md, "Cost": 53 -> 27 ns per disc-step at J = 1e-2). */
-    s->cp.branch_free = s->cfg.scheme == SCHEME_LUBRICATION || 2 * cres.n_contacts > (int64_t)s->nl.start[d->n_owned];
+     * Scheme 2's contact lists are scheme 1's (its lubrication partners have
+     * lists of their own), so the same choice serves both. */
+    s->cp.branch_free = 2 * cres.n_contacts > (int64_t)s->nl.start[d->n_owned];
 
     /* one exact reduction: wall forces, fault count, largest displacement;
      * the ghost refresh (this step's positions) runs while it is in flight */

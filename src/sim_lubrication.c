@@ -57,9 +57,9 @@ void sim_lubrication_step(simulation *s, const step_controls *ctl, const overdam
         lp.wall_vy[0] = ctl->wall_vy[0];
         lp.wall_vy[1] = ctl->wall_vy[1];
     }
-    /* the contact kernel makes the half list when it first needs it; the solver needs it too */
-    if (!s->nl.entry_pair) neighbor_build_pairs(&s->nl, s->d.n_owned + s->d.n_ghost);
-    integrate_lubrication(&s->d, &s->nl, &lp, &s->lub, sample, &s->lub_last);
+    /* the solver works the lubrication lists' pairs from their half list */
+    if (!s->nl_lub.entry_pair) neighbor_build_pairs(&s->nl_lub, s->d.n_owned + s->d.n_ghost);
+    integrate_lubrication(&s->d, &s->nl_lub, &lp, &s->lub, sample, &s->lub_last);
     /* the walls then move with (contact + lubrication force +/- P L)/zeta_w,
      * which is the solved V up to the solver tolerance */
     for (int k = 0; k < 4; k++) cres->wall_force[k] += s->lub_last.wall_force[k];
