@@ -29,9 +29,19 @@ rm -rf "$OUT/run"
     || { cat "$OUT/run.log"; fail "the 2-rank run"; }
 "$PY" "$HERE/expected.py" "$OUT/run" "$ROOT/docs/hdf5-schema.md" > "$OUT/expected.json" \
     || fail "reading the expectations from $OUT/run"
-rc=0
-xvfb-run -a pvpython "$HERE/check_xdmf.py" "$OUT/run/snapshots.xdmf" "$OUT/expected.json" \
-    "$OUT/paraview-frame.png" 2>&1 | tee "$OUT/check.log" || rc=$?
+check_xdmf() {
+    rc=0
+    xvfb-run -a pvpython "$HERE/check_xdmf.py" "$OUT/run/snapshots.xdmf" "$OUT/expected.json" \
+        "$OUT/paraview-frame.png" 2>&1 | tee "$OUT/check.log" || rc=$?
+}
+check_xdmf
+# Seen once on a loaded machine, right after the install (2026-12-22): the render found no X
+# server at xvfb-run's display, and the same check passed when run again.  That failure is the
+# virtual display's, not ParaView's reading of our files: one more try, for it only.
+if [[ $rc -ne 0 ]] && grep -q "bad X server connection" "$OUT/check.log"; then
+    echo "check-paraview: the virtual X server was not reachable; trying once more"
+    check_xdmf
+fi
 [[ $rc -eq 0 ]] || fail "pvpython check_xdmf.py (exit code $rc)"
 if [[ -n "${PARAVIEW_FRAME-}" ]]; then
     cp "$OUT/paraview-frame.png" "$PARAVIEW_FRAME"
