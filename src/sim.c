@@ -183,7 +183,7 @@ static void rebuild(simulation *s, int *escaped)
     neighbor_build(&s->nl, d, &g, &s->hist);
     if (s->cfg.scheme == SCHEME_LUBRICATION) {
         /* the lubrication partners in lists of their own, so that the contact kernel works
-         * only the pairs within the skin (with h_max = 0.2 the longer lists held twice as many) */
+         * only the pairs within the skin (docs/lubrication.md, "Session 12") */
         neighbor_grid g_lub = g;
         g_lub.skin += s->cfg.lub_hmax;
         neighbor_build(&s->nl_lub, d, &g_lub, NULL);

@@ -97,8 +97,8 @@ links)
                 done
             done
             if [ -n "$last" ]; then echo "saved $name: chain up to $last"; fi
-            # the point after it, stopped with a checkpoint (Ctrl-C, or the session's end): its
-            # checkpoint and its time series so far, so that a new checkout resumes it there
+            # each point of the chain stopped with a checkpoint (Ctrl-C, or the session's end):
+            # its checkpoint and its time series so far, so that a new checkout resumes it there
             for d in "${chain[@]}"; do
                 p=$(basename "$d")
                 grep -qx "$p" <<< "$checkpointed" || continue

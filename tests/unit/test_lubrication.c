@@ -377,8 +377,8 @@ static void long_list_step(int n_far, double out[9])
 static void test_long_list(void **state)
 {
     (void)state;
-    /* a disc whose pairs come after 70 list entries out of reach (more than a 64-bit mask of
-     * its entries would cover): the same bits as with the short list */
+    /* a disc whose pairs come after 70 list entries out of reach: the same pairs and the same
+     * bits as with the short list */
     double short_list[9], long_list[9];
     long_list_step(0, short_list);
     long_list_step(70, long_list);
