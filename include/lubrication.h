@@ -87,8 +87,10 @@ typedef struct {
     /* the matrix of the solve: each owned disc's 3x3 diagonal block and, per pair, the 3x3
      * block of the partner's velocity (9 numbers each, by columns; one padding number at the end) */
     double *diag, *offdiag;
-    double *x, *r, *z, *p, *q, *b;      /* 3 per owned disc (+ 2 with free walls) */
-    double *m;                          /* the preconditioner: 9 per owned disc (by columns), + 2 */
+    /* the solver's vectors, 3 per owned disc (+ 2 with free walls), by component: the n x's,
+     * the n y's, the n spins, then the walls' y-velocities */
+    double *x, *r, *z, *p, *q, *b;
+    double *m;                          /* the preconditioner: 6 arrays of n (xx, xy, xw, yy, yw, ww), + 2 */
     double *terms;                      /* scratch for exact sums */
     int terms_cap;
 } lub_workspace;

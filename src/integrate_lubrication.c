@@ -12,6 +12,19 @@
 #include "geometry.h"
 #include "parallel.h"
 
+/* Built without AVX (the sanitizer build), GCC notes that returning a 32-byte vector has
+ * another ABI there; these helpers are static and inlined, so no ABI is crossed. */
+#pragma GCC diagnostic ignored "-Wpsabi"
+typedef double v4d __attribute__((vector_size(4 * sizeof(double))));
+typedef int64_t v4i __attribute__((vector_size(4 * sizeof(int64_t))));
+typedef uint64_t v4u __attribute__((vector_size(4 * sizeof(uint64_t))));
+static inline v4d load4(const double *p)
+{
+    v4d v;
+    memcpy(&v, p, sizeof v);
+    return v;
+}
+
 /* Sums over all ranks of m term arrays t[q][0..n), exactly: each term is quantised at 2^-40 of
  * the largest term of its array anywhere (a global max, order-free), then summed as integers;
  * one reduction of each kind for all m sums.  NaN or inf anywhere gives NaN on every rank. */
@@ -27,16 +40,54 @@ static inline uint64_t double_bits(double v)
     return u;
 }
 
+/* The largest |t[k]| by its bits (ordered like the values for |t|; inf and NaN above all), four
+ * lanes at a time: a maximum, so the lanes' order does not matter. */
+static int64_t largest_magnitude_bits(const double *t, int n)
+{
+    const v4i abs_mask = {INT64_MAX, INT64_MAX, INT64_MAX, INT64_MAX};
+    v4i top4 = {0, 0, 0, 0};
+    int k = 0;
+    for (; k + 4 <= n; k += 4) {
+        v4i b;
+        memcpy(&b, t + k, sizeof b);
+        b &= abs_mask;
+        const v4i gt = b > top4;
+        top4 = (b & gt) | (top4 & ~gt);
+    }
+    int64_t top = 0;
+    for (int l = 0; l < 4; l++) top = top4[l] > top ? top4[l] : top;
+    for (; k < n; k++) {
+        const int64_t b = (int64_t)(double_bits(t[k]) & 0x7fffffffffffffffULL);
+        top = b > top ? b : top;
+    }
+    return top;
+}
+
+/* The sum of t[k] * scale (each |.| < 2^51) rounded to integers, four lanes at a time: integer
+ * sums in uint64_t wrap around, so they are exact in any order. */
+static uint64_t quantised_sum(const double *t, int n, double scale)
+{
+    const uint64_t magic = double_bits(ROUND_MAGIC);
+    const v4d scale4 = {scale, scale, scale, scale}, round4 = {ROUND_MAGIC, ROUND_MAGIC, ROUND_MAGIC, ROUND_MAGIC};
+    const v4u magic4 = {magic, magic, magic, magic};
+    v4u acc = {0, 0, 0, 0};
+    int k = 0;
+    for (; k + 4 <= n; k += 4) {
+        const v4d v = load4(t + k) * scale4 + round4;
+        v4u u;
+        memcpy(&u, &v, sizeof u);
+        acc += u - magic4;
+    }
+    uint64_t sum = acc[0] + acc[1] + acc[2] + acc[3];
+    for (; k < n; k++) sum += double_bits(t[k] * scale + ROUND_MAGIC) - magic;
+    return sum;
+}
+
 static void exact_sums(const double *const *t, int n, int m, double *out)
 {
     double mx[MAX_SUMS];
     for (int q = 0; q < m; q++) {
-        /* the largest |t| by its bits (ordered like the values for |t|; inf and NaN above all) */
-        int64_t top = 0;
-        for (int k = 0; k < n; k++) {
-            const int64_t b = (int64_t)(double_bits(t[q][k]) & 0x7fffffffffffffffULL);
-            top = b > top ? b : top;
-        }
+        const int64_t top = largest_magnitude_bits(t[q], n);
         mx[q] = top >= (int64_t)0x7ff0000000000000LL ? HUGE_VAL : 0.0;
         if (top < (int64_t)0x7ff0000000000000LL) memcpy(&mx[q], &top, sizeof top);
     }
@@ -50,11 +101,7 @@ static void exact_sums(const double *const *t, int n, int m, double *out)
         e[q] = ilogb(mx[q]);
         if (40 - e[q] <= 1000) {
             /* t * 2^(40-e) is what ldexp gives (a power of two, in range) and |it| < 2^41 */
-            const double scale = ldexp(1.0, 40 - e[q]);
-            const uint64_t magic = double_bits(ROUND_MAGIC);
-            uint64_t u = 0;
-            for (int k = 0; k < n; k++) u += double_bits(t[q][k] * scale + ROUND_MAGIC) - magic;
-            s[q] = (int64_t)u;
+            s[q] = (int64_t)quantised_sum(t[q], n, ldexp(1.0, 40 - e[q]));
         } else {
             for (int k = 0; k < n; k++) s[q] += (int64_t)llrint(ldexp(t[q][k], 40 - e[q]));
         }
@@ -79,16 +126,6 @@ static double exact_sum(const double *t, int n)
 enum { BLOCK = 9, BLOCK_PAD = 1 };
 /* The numbers a lubricated pair's blocks are made of (pair_numbers). */
 enum { N_KXX, N_KXY, N_KYY, N_PNX, N_PNY, N_QNX, N_QNY, N_OWW, N_SI, N_SJ, PAIR_NUMS };
-/* Built without AVX (the sanitizer build), GCC notes that returning a 32-byte vector has
- * another ABI there; these helpers are static and inlined, so no ABI is crossed. */
-#pragma GCC diagnostic ignored "-Wpsabi"
-typedef double v4d __attribute__((vector_size(4 * sizeof(double))));
-static inline v4d load4(const double *p)
-{
-    v4d v;
-    memcpy(&v, p, sizeof v);
-    return v;
-}
 static inline v4d block_times(const double *b, double x, double y, double w)
 {
     return load4(b) * x + load4(b + 3) * y + load4(b + 6) * w;
@@ -140,7 +177,7 @@ static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
         w->p = grow(w->p, NULL, v, sizeof(double));
         w->q = grow(w->q, NULL, v, sizeof(double));
         w->b = grow(w->b, NULL, v, sizeof(double));
-        w->m = grow(w->m, NULL, BLOCK * c + 2 + BLOCK_PAD, sizeof(double));
+        w->m = grow(w->m, NULL, 6 * c + 2, sizeof(double));
         w->diag = grow(w->diag, NULL, BLOCK * c + BLOCK_PAD, sizeof(double));
         w->pair_start = grow(w->pair_start, NULL, c + 1, sizeof(int));
         w->pair_walls = grow(w->pair_walls, NULL, c, sizeof(int));
@@ -211,20 +248,25 @@ static inline void partner_velocity(const disc_arrays *d, int j, int wall, const
 }
 
 
-/* Puts owned values v (3 per disc) into the velocity arrays and, if refresh, refreshes the
- * ghosts' copies. */
+/* Puts owned values v (a solver vector: see lub_workspace) into the velocity arrays and, if
+ * refresh, refreshes the ghosts' copies. */
 static void publish(lub_ctx *c, const double *v, int refresh)
 {
     disc_arrays *d = c->d;
-    for (int i = 0; i < c->n; i++) {
-        d->vx[i] = v[3 * i];
-        d->vy[i] = v[3 * i + 1];
-        d->w[i] = v[3 * i + 2];
-    }
+    const size_t bytes = (size_t)c->n * sizeof *v;
+    memcpy(d->vx, v, bytes);
+    memcpy(d->vy, v + c->n, bytes);
+    memcpy(d->w, v + 2 * c->n, bytes);
     if (refresh && c->p->refresh) c->p->refresh(c->p->refresh_ctx, d);
 }
 
 static inline double disc_mass(const lub_params *p, double a) { return p->rho * M_PI * a * a; }
+
+/* Each disc's term of <u, v> (solver vectors: see lub_workspace), in a loop that vectorises. */
+static void disc_dots(int n, const double *restrict u, const double *restrict v, double *restrict t)
+{
+    for (int i = 0; i < n; i++) t[i] = u[i] * v[i] + u[n + i] * v[n + i] + u[2 * n + i] * v[2 * n + i];
+}
 
 /* out = K v (v's owned part already published to the velocity arrays): each disc's diagonal
  * block, then its lubricated partners' blocks in list (partner-id) order, so that every rank
@@ -236,9 +278,10 @@ static double matvec(lub_ctx *c, const double *v, double *out)
     const int n_pairs = w->pair_start[c->n];
     double *wt[2] = {w->terms, w->terms + n_pairs}, *vkv = w->terms + 2 * n_pairs;
     int nwt[2] = {0, 0};
-    const double PW[2] = {c->free_walls ? v[3 * c->n] : 0.0, c->free_walls ? v[3 * c->n + 1] : 0.0};
-    for (int i = 0; i < c->n; i++) {
-        const double pxi = v[3 * i], pyi = v[3 * i + 1], pwi = v[3 * i + 2];
+    const int n = c->n;
+    const double PW[2] = {c->free_walls ? v[3 * n] : 0.0, c->free_walls ? v[3 * n + 1] : 0.0};
+    for (int i = 0; i < n; i++) {
+        const double pxi = v[i], pyi = v[n + i], pwi = v[2 * n + i];
         v4d f = block_times(w->diag + BLOCK * i, pxi, pyi, pwi);
         const int e_walls = w->pair_walls[i];
         for (int e = w->pair_start[i]; e < e_walls; e++) {
@@ -256,11 +299,11 @@ static double matvec(lub_ctx *c, const double *v, double *out)
                 f += load4(o + 3) * py;
                 wt[wall][nwt[wall]++] = o[1] * pxi + o[4] * (pyi - py) + o[5] * pwi;
             }
-        out[3 * i] = f[0];
-        out[3 * i + 1] = f[1];
-        out[3 * i + 2] = f[2];
-        vkv[i] = pxi * f[0] + pyi * f[1] + pwi * f[2];
+        out[i] = f[0];
+        out[n + i] = f[1];
+        out[2 * n + i] = f[2];
     }
+    disc_dots(n, v, out, vkv);
     double sum = exact_sum(vkv, c->n);
     if (c->free_walls)
         for (int ww = 0; ww < 2; ww++) {
@@ -271,32 +314,46 @@ static double matvec(lub_ctx *c, const double *v, double *out)
     return sum;
 }
 
+/* z = M^-1 r by block Jacobi, the inverse of each disc's symmetric 3x3 diagonal block (m: see
+ * lub_workspace), and each disc's terms of <r, z> and <r, r>.  A loop over the discs that
+ * vectorises (with every component an array of its own, and as a function of its own: GCC 12 does
+ * not vectorise it inline in update_residual). */
+static void block_jacobi(int n, const double *restrict m, const double *restrict r, double *restrict z,
+                         double *restrict rz, double *restrict rr)
+{
+    const double *restrict mxx = m, *restrict mxy = m + n, *restrict mxw = m + 2 * n;
+    const double *restrict myy = m + 3 * n, *restrict myw = m + 4 * n, *restrict mww = m + 5 * n;
+    const double *restrict r_x = r, *restrict r_y = r + n, *restrict r_w = r + 2 * n;
+    double *restrict z_x = z, *restrict z_y = z + n, *restrict z_w = z + 2 * n;
+    for (int i = 0; i < n; i++) {
+        const double rx = r_x[i], ry = r_y[i], rw = r_w[i];
+        const double zx = mxx[i] * rx + mxy[i] * ry + mxw[i] * rw;
+        const double zy = mxy[i] * rx + myy[i] * ry + myw[i] * rw;
+        const double zw = mxw[i] * rx + myw[i] * ry + mww[i] * rw;
+        z_x[i] = zx, z_y[i] = zy, z_w[i] = zw;
+        rz[i] = rx * zx + ry * zy + rw * zw;
+        rr[i] = rx * rx + ry * ry + rw * rw;
+    }
+}
+
 /* x += alpha p and r -= alpha q (alpha = 0: neither), then z = M^-1 r, and <r, z>, <r, r> over
  * all ranks, exactly, in one pair of reductions; wall entries (the same on every rank) once. */
 static void update_residual(lub_ctx *c, double alpha, double *rz, double *rr)
 {
     lub_workspace *w = c->w;
-    double *x = w->x, *r = w->r, *z = w->z;
-    const double *pp = w->p, *q = w->q, *m = w->m;
-    double *t[2] = {w->terms, w->terms + c->n}, s[2];
+    const int n = c->n;
+    double *restrict x = w->x, *restrict r = w->r, *restrict z = w->z;
+    const double *restrict pp = w->p, *restrict q = w->q, *restrict m = w->m;
+    double *t[2] = {w->terms, w->terms + n}, s[2];
     if (alpha != 0.0)
         for (int k = 0; k < c->nv; k++) {
             x[k] += alpha * pp[k];
             r[k] -= alpha * q[k];
         }
-    for (int i = 0; i < c->n; i++) {
-        const double *ri = r + 3 * i;
-        /* block Jacobi: the inverse of the disc's symmetric 3x3 diagonal block */
-        const double rx = ri[0], ry = ri[1], rw = ri[2];
-        const v4d zi = block_times(m + BLOCK * i, rx, ry, rw);
-        const double zx = zi[0], zy = zi[1], zw = zi[2];
-        z[3 * i] = zx, z[3 * i + 1] = zy, z[3 * i + 2] = zw;
-        t[0][i] = rx * zx + ry * zy + rw * zw;
-        t[1][i] = rx * rx + ry * ry + rw * rw;
-    }
-    exact_sums((const double *const *)t, c->n, 2, s);
-    for (int k = 3 * c->n; k < c->nv; k++) {
-        z[k] = m[BLOCK * c->n + (k - 3 * c->n)] * r[k];
+    block_jacobi(n, m, r, z, t[0], t[1]);
+    exact_sums((const double *const *)t, n, 2, s);
+    for (int k = 3 * n; k < c->nv; k++) {
+        z[k] = m[6 * n + (k - 3 * n)] * r[k];
         s[0] += r[k] * z[k];
         s[1] += r[k] * r[k];
     }
@@ -304,17 +361,30 @@ static void update_residual(lub_ctx *c, double alpha, double *rz, double *rr)
     *rr = s[1];
 }
 
+/* One component of p = z + beta p, also into the velocity array v. */
+static void direction_component(int n, const double *restrict z, double beta, double *restrict p,
+                                double *restrict v)
+{
+    for (int i = 0; i < n; i++) v[i] = p[i] = z[i] + beta * p[i];
+}
+
 /* p = z + beta p (beta = 0: p = z), published to the velocity arrays and the ghosts. */
 static void set_direction(lub_ctx *c, double beta)
 {
     lub_workspace *w = c->w;
+    disc_arrays *d = c->d;
+    const int n = c->n;
     double *pp = w->p;
     const double *z = w->z;
-    if (beta != 0.0)
-        for (int k = 0; k < c->nv; k++) pp[k] = z[k] + beta * pp[k];
-    else
+    if (beta != 0.0) {
+        double *vel[3] = {d->vx, d->vy, d->w};
+        for (int q = 0; q < 3; q++) direction_component(n, z + q * n, beta, pp + q * n, vel[q]);
+        for (int k = 3 * n; k < c->nv; k++) pp[k] = z[k] + beta * pp[k];
+        if (c->p->refresh) c->p->refresh(c->p->refresh_ctx, d);
+    } else {
         memcpy(pp, z, (size_t)c->nv * sizeof *pp);
-    publish(c, pp, 1);
+        publish(c, pp, 1);
+    }
 }
 
 /* Free walls: per wall pair, the known part of the lubrication force on the wall and the
@@ -489,16 +559,17 @@ static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_ter
     *n_lub = n;
 }
 
-/* Block Jacobi (docs/lubrication.md, "Solver"): the inverse of the disc's symmetric 3x3
- * diagonal block (translation and spin together), 6 numbers a disc. */
-static void set_preconditioner_block(double *pc, const double k[6])
+/* Block Jacobi (docs/lubrication.md, "Solver"): the inverse of disc i's symmetric 3x3
+ * diagonal block (translation and spin together), 6 numbers a disc, each in an array of its
+ * own of the n owned discs (xx, xy, xw, yy, yw, ww). */
+static void set_preconditioner_block(double *pc, int n, int i, const double k[6])
 {
     const double xx = k[0], xy = k[1], xw = k[2], yy = k[3], yw = k[4], ww = k[5];
     const double c00 = yy * ww - yw * yw, c01 = xw * yw - xy * ww, c02 = xy * yw - xw * yy;
     const double inv = 1.0 / (xx * c00 + xy * c01 + xw * c02);
     const double m[6] = {c00 * inv, c01 * inv, c02 * inv, (xx * ww - xw * xw) * inv, (xy * xw - xx * yw) * inv,
                          (xx * yy - xy * xy) * inv};
-    store_symmetric_block(pc, m);
+    for (int q = 0; q < 6; q++) pc[q * n + i] = m[q];
 }
 
 /* Disc i's row: inertia and drag on the diagonal; the last velocity, the contact force and the
@@ -514,7 +585,8 @@ static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, int *n_lub, lub_res
     const double zr = p->zeta_r_coeff * a * a;
     const double ufx = p->gdot * (yi - p->y_mid);
     const double ufy = p->compaction_v0 + p->compaction_rate * (yi - p->compaction_y0);
-    double *b = w->b + 3 * i, k[6];
+    const int n = c->n;
+    double b[3], k[6];
     b[0] = mass * inv_dt * d->vx[i] + d->fx[i] + p->zeta * ufx;
     b[1] = mass * inv_dt * d->vy[i] + d->fy[i] + p->zeta * ufy;
     b[2] = inertia * inv_dt * d->w[i] + d->tq[i] + zr * omega_f;
@@ -524,10 +596,11 @@ static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, int *n_lub, lub_res
     w->pair_start[i] = *n_lub;
     assemble_pairs(c, i, k, b, wt, n_lub, res);
     store_symmetric_block(w->diag + BLOCK * i, k);
-    set_preconditioner_block(w->m + BLOCK * i, k);
-    w->x[3 * i] = d->vx[i];
-    w->x[3 * i + 1] = d->vy[i];
-    w->x[3 * i + 2] = d->w[i];
+    set_preconditioner_block(w->m, n, i, k);
+    for (int q = 0; q < 3; q++) w->b[q * n + i] = b[q];
+    w->x[i] = d->vx[i];
+    w->x[n + i] = d->vy[i];
+    w->x[2 * n + i] = d->w[i];
 }
 
 /* Free walls: each wall's row (its y-velocity is an unknown) from the exact sums of its pairs'
@@ -540,7 +613,7 @@ static void assemble_walls(lub_ctx *c, const wall_terms *wt)
     for (int ww = 0; ww < 2; ww++) {
         /* sign: zeta_w V - F_lub,y(unknowns) = F_c,y -/+ P L + F_lub,y(known) */
         w->b[3 * n + ww] = p->wall_rhs[ww] + exact_sum(wt->force[ww], wt->n[ww]);
-        w->m[BLOCK * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wt->diag[ww], wt->n[ww]));
+        w->m[6 * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wt->diag[ww], wt->n[ww]));
         w->x[3 * n + ww] = p->wall_vy[ww];
     }
 }
@@ -564,7 +637,7 @@ static void assemble(lub_ctx *c, lub_result *res)
     for (int i = 0; i < c->n; i++) assemble_disc(c, i, &wt, &n_lub, res);
     w->pair_start[c->n] = n_lub;
     /* the number past the last block that its last column's 4-wide load reaches */
-    w->offdiag[BLOCK * n_lub] = w->diag[BLOCK * c->n] = w->m[BLOCK * c->n] = 0.0;
+    w->offdiag[BLOCK * n_lub] = w->diag[BLOCK * c->n] = 0.0;
     if (c->free_walls) assemble_walls(c, &wt);
 }
 
