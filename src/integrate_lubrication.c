@@ -248,6 +248,12 @@ static inline void partner_velocity(const disc_arrays *d, int j, int wall, const
 }
 
 
+/* The ghosts' copies of the owned velocities (the halo layer's refresh, when there is one). */
+static void refresh_ghosts(lub_ctx *c)
+{
+    if (c->p->refresh) c->p->refresh(c->p->refresh_ctx, c->d);
+}
+
 /* Puts owned values v (a solver vector: see lub_workspace) into the velocity arrays and, if
  * refresh, refreshes the ghosts' copies. */
 static void publish(lub_ctx *c, const double *v, int refresh)
@@ -257,7 +263,7 @@ static void publish(lub_ctx *c, const double *v, int refresh)
     memcpy(d->vx, v, bytes);
     memcpy(d->vy, v + c->n, bytes);
     memcpy(d->w, v + 2 * c->n, bytes);
-    if (refresh && c->p->refresh) c->p->refresh(c->p->refresh_ctx, d);
+    if (refresh) refresh_ghosts(c);
 }
 
 static inline double disc_mass(const lub_params *p, double a) { return p->rho * M_PI * a * a; }
@@ -380,8 +386,8 @@ static void set_direction(lub_ctx *c, double beta)
         double *vel[3] = {d->vx, d->vy, d->w};
         for (int q = 0; q < 3; q++) direction_component(n, z + q * n, beta, pp + q * n, vel[q]);
         for (int k = 3 * n; k < c->nv; k++) pp[k] = z[k] + beta * pp[k];
-        if (c->p->refresh) c->p->refresh(c->p->refresh_ctx, d);
-    } else {
+        refresh_ghosts(c);
+    } else {  /* the first direction: p may hold anything, and 0 * p need not be 0 */
         memcpy(pp, z, (size_t)c->nv * sizeof *pp);
         publish(c, pp, 1);
     }

@@ -4,36 +4,23 @@
 # shared machine does not; only instructions inside sim_step count), and their ratio, which is
 # issue 21's measure in instructions instead of seconds.  Prints a markdown table.
 #   bash tests/bench/callgrind_lub.sh BIN [BIN ...]
-#   JS ("1e-3 1e-2"), PREP_DIR (the packings; made by bench_lub.sh with the first BIN if missing),
-#   STEPS2 (300 steps of scheme 2), STEPS1 (1000 of scheme 1), N, LX, KN as in bench_lub.sh
+#   JS ("1e-3 1e-2"), PREP_DIR (the packings; made with the first BIN if missing),
+#   STEPS2 (300 steps of scheme 2), STEPS1 (1000 of scheme 1), N, LX, KN as in lub_runs.sh
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../.." && pwd)
 [[ $# -ge 1 ]] || { echo "usage: $0 BIN [BIN ...]" >&2; exit 2; }
 command -v valgrind > /dev/null || { echo "valgrind is not installed (apt-get install valgrind)" >&2; exit 2; }
-JS=${JS:-"1e-3 1e-2"}; N=${N:-1000}; LX=${LX:-32}; KN=${KN:-3e4}
-STEPS2=${STEPS2:-300}; STEPS1=${STEPS1:-1000}
-export PREP_DIR=${PREP_DIR:-/tmp/lub-levers/prep} OMPI_ALLOW_RUN_AS_ROOT=1 OMPI_ALLOW_RUN_AS_ROOT_CONFIRM=1
+JS=${JS:-"1e-3 1e-2"}; STEPS2=${STEPS2:-300}; STEPS1=${STEPS1:-1000}
+PREP_DIR=${PREP_DIR:-/tmp/lub-levers/prep}
+source "$ROOT/tests/bench/lub_runs.sh"
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
-phi0=$("$1" --print-config | sed -n 's/^phi0 = //p')
-dt=$(awk -v k="$KN" -v p="$phi0" 'BEGIN{printf "%.10g", 0.1 * 3 * 3.14159265358979 / (1 - p) / k}')
+LUB_WRAP=(valgrind --tool=callgrind --toggle-collect=sim_step --callgrind-out-file="$tmp/cg")
 count() {  # BIN J SCHEME STEPS -> "instructions cg_iterations"
-    local strain out="$tmp/run"
-    strain=$(awk -v s="$4" -v d="$dt" -v j="$2" 'BEGIN{printf "%.8g", (s - 0.5) * d * j}')
-    rm -rf "$out"
-    valgrind --tool=callgrind --toggle-collect=sim_step --callgrind-out-file="$tmp/cg" "$1" \
-        --set system.n_discs="$N" --set system.length_x="$LX" --set contact.kn_over_P="$KN" \
-        --set shear.mode=steady --set output.snapshot_strain=0 --set run.progress_seconds=0 \
-        --set output.checkpoint_minutes=0 --set shear.J="$2" --set run.pre_strain=0 \
-        --set system.start_from="$PREP_DIR/prep-$N-$LX-$KN-$2-0.5/checkpoint.h5" \
-        --set integrator.scheme="$3" --set integrator.stokes=0.01 --set run.strain="$strain" \
-        --set run.sample_strain="$strain" --set output.dir="$out" > "$tmp/log" 2>&1 || { tail "$tmp/log" >&2; exit 1; }
-    echo "$(sed -n 's/^summary: //p' "$tmp/cg") $(sed -n 's/.*lubrication solver: \([0-9.]*\) CG iterations.*/\1/p' "$tmp/log")"
+    lub_continue "$1" "$2" "$3" "$4" "$tmp/run"
+    echo "$(sed -n 's/^summary: //p' "$tmp/cg") $(lub_cg_iterations "$tmp/run.log")"
 }
-for J in $JS; do  # the packings, as bench_lub.sh makes them
-    [[ -f $PREP_DIR/prep-$N-$LX-$KN-$J-0.5/checkpoint.h5 ]] ||
-        BIN=$1 JS=$J REPS=1 STEPS=10 N=$N LX=$LX KN=$KN bash "$ROOT/tests/bench/bench_lub.sh" > /dev/null
-done
-echo "# callgrind, $(date -u +%Y-%m-%d), N $N, L_x $LX, k_n/P $KN, St 0.01, 1 rank: $STEPS1 steps of scheme 1, $STEPS2 of scheme 2"
+for J in $JS; do lub_packing "$1" "$J" > /dev/null; done  # made by the first build
+echo "# callgrind, $(date -u +%Y-%m-%d), N $N, L_x $LX, k_n/P $KN, St $ST, 1 rank: $STEPS1 steps of scheme 1, $STEPS2 of scheme 2"
 echo
 echo "| build | J | scheme 1 instructions/particle-step | scheme 2 instructions/particle-step | ratio | CG its/step |"
 echo "| --- | --- | --- | --- | --- | --- |"
