@@ -1,32 +1,30 @@
 #!/usr/bin/env python3
 """MODEL.md's oscillation averages over successive windows of an oscillatory run's measured stretch
-(whole periods covering about WIDTH absolute strain each): how J', |mu*|, mu', mu'', phi, Z and H
-move as a packing compacts (docs/paper.md, "Fits with the steady exponents", its session-14 part).  No
-errors: for a point's value and error use `shearcell-post summary`.
+(shearcell-post's error blocks of about WIDTH absolute strain, each averaged alone): how J', |mu*|,
+mu', mu'', phi, Z and H move as a packing compacts (docs/paper.md, "Fits with the steady
+exponents", its session-14 part).  For a point's value and error use `shearcell-post summary`.
     strain_windows.py RUN_DIR WIDTH
 """
+import dataclasses
+import os
 import sys
 
-import h5py
-import numpy as np
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "post"))
+from shearcell_post import averages  # noqa: E402
+from shearcell_post.io import read_run  # noqa: E402
 
 
 def windows(path, width):
-    with h5py.File(path + "/timeseries.h5", "r") as f:
-        spp, g0, om = int(f.attrs["samples_per_period"]), float(f.attrs["gamma0"]), float(f.attrs["omega"])
-        m = f["measuring"][:].astype(bool)
-        d = {k: f[k][:][m] for k in ("sigma_xy", "P", "gdot", "gamma", "phi", "Z", "strain_abs", "H")}
-    per = max(1, int(round(width / (4 * g0))))
-    for k0 in range(0, len(d["P"]) // spp - per + 1, per):
-        s = slice(k0 * spp, (k0 + per) * spp)
-        sig, P, gd, ga = (d[q][s] for q in ("sigma_xy", "P", "gdot", "gamma"))
-        mp = np.sum(sig / P * gd) / np.sum(np.abs(gd))
-        mpp = np.sum(sig / P * ga) / np.sum(np.abs(ga))
-        w = np.abs(gd) + np.abs(om * ga)
-        yield {"from": d["strain_abs"][s][0], "to": d["strain_abs"][s][-1],
-               "J_prime": np.sum(gd / P * gd) / np.sum(np.abs(gd)), "mu_abs": np.hypot(mp, mpp),
-               "mu_prime": mp, "mu_dprime": mpp, "phi": np.sum(w * d["phi"][s]) / np.sum(w),
-               "Z": np.sum(w * d["Z"][s]) / np.sum(w), "H": d["H"][s].mean()}
+    run = read_run(path)
+    win = averages.select_window(run, block_strain=width)
+    spp = run.attrs["samples_per_period"]
+    for b0, b1 in win.blocks:
+        rows = win.rows[b0:b1]
+        periods = [(i, i + spp) for i in range(0, b1 - b0, spp)]
+        sub = dataclasses.replace(win, rows=rows, blocks=periods, drift_blocks=periods)
+        vals, _ = averages.oscillatory_averages(run, sub, [])
+        strain = run.data["strain_abs"][rows]
+        yield dict(vals, **{"from": strain[0], "to": strain[-1]})
 
 
 if __name__ == "__main__":
