@@ -1,0 +1,72 @@
+"""run/campaigns/definitions_check.py: the three divisions of sigma give MODEL.md's values where
+they must agree, the analytic ones where they must not, and its fit finds a known mu_c from
+records written as `shearcell-post extract` writes them (docs/paper.md, the definitions check)."""
+
+import importlib.util
+import json
+import math
+import os
+
+import numpy as np
+import pytest
+
+HERE = os.path.dirname(os.path.abspath(__file__))
+spec = importlib.util.spec_from_file_location(
+    "definitions_check", os.path.join(HERE, "..", "..", "run", "campaigns", "definitions_check.py"))
+definitions_check = importlib.util.module_from_spec(spec)
+spec.loader.exec_module(definitions_check)
+
+SPP = 60
+TH = 2 * np.pi * np.arange(2 * SPP) / SPP
+ABS_COS = np.mean(np.abs(np.cos(TH)))  # 60 samples a period: 0.6361, not quite 2/pi
+
+
+def _series(m=0.3, g0=0.1, gdot0=1e-3, pressure=lambda th: np.ones_like(th)):
+    """Two periods of a viscous response whose sigma/P(t) is exactly m cos(theta)."""
+    th = TH
+    P = pressure(th)
+    return {"gamma": g0 * np.sin(th), "gdot": gdot0 * np.cos(th), "sigma_xy": m * np.cos(th) * P, "P": P}
+
+
+def test_a_constant_pressure_gives_one_value_for_every_definition():
+    ts = _series()
+    values = [definitions_check.friction_and_rate(ts, d) for d in definitions_check.DEFINITIONS]
+    for mu, j in values:  # <cos^2> / <|cos|> for both (pi/4 in the continuum)
+        assert mu == pytest.approx(0.3 * 0.5 / ABS_COS, rel=1e-12)
+        assert j == pytest.approx(1e-3 * 0.5 / ABS_COS, rel=1e-12)
+
+
+def test_a_pressure_that_swings_with_the_rate_separates_them():
+    ts = _series(pressure=lambda th: 1.0 + 0.5 * np.cos(2 * th))
+    mu_t, _ = definitions_check.friction_and_rate(ts, "P(t)")
+    mu_ext, _ = definitions_check.friction_and_rate(ts, "P_ext")
+    assert mu_t == pytest.approx(0.3 * 0.5 / ABS_COS, rel=1e-12)
+    # sigma / P_ext = m cos (1 + cos(2 theta)/2): <cos^2 (1 + cos 2 theta / 2)> = 1/2 + 1/8
+    assert mu_ext == pytest.approx(0.3 * 0.625 / ABS_COS, rel=1e-12)
+
+
+def _write_point(d, name, j, mu, steady=True, mu_p=0.4):
+    ts = _series(m=mu * ABS_COS / 0.5, gdot0=j * ABS_COS / 0.5)
+    rec = {"mode": "oscillatory", "mu_p": mu_p, "gamma0": 0.1, "steady_state": steady,
+           "J_prime": j, "mu_abs": mu, "mu_abs_err": 0.002}
+    (d / f"{name}.json").write_text(json.dumps(rec))
+    cols = ("time", "gamma", "gdot", "strain_abs", "sigma_xy", "P", "phi", "Z", "H")
+    n = len(ts["P"])
+    full = {c: ts.get(c, np.zeros(n)) for c in cols}
+    rows = [",".join(f"{full[c][i]:.17g}" for c in cols) for i in range(n)]
+    (d / f"{name}.ts.csv").write_text(",".join(cols) + "\n" + "\n".join(rows) + "\n")
+
+
+def test_the_fit_finds_mu_c_from_the_records(tmp_path):
+    d = tmp_path / "amplitude-osc-small"
+    d.mkdir()
+    for i, j in enumerate((4e-4, 1e-3, 2.5e-3, 6e-3, 2e-2)):  # the last is above 1e-2: not fitted
+        _write_point(d, f"p{i}", j, 0.25 + 2.0 * math.sqrt(j) + (0.1 if j > 1e-2 else 0.0))
+    _write_point(d, "unsteady", 5e-4, 0.9, steady=False)
+    _write_point(d, "frictionless", 5e-4, 0.9, mu_p=0.0)
+    pts = definitions_check.points(str(tmp_path), 0.4)
+    assert set(pts) == {0.1} and len(pts[0.1]["P(t)"]) == 5
+    for d_ in definitions_check.DEFINITIONS:  # P = 1 throughout: every definition the same
+        fit = definitions_check.jamming_friction(pts[0.1][d_])
+        assert fit["ok"] and fit["n_points"] == 4
+        assert fit["params"]["mu_c"] == pytest.approx(0.25, abs=1e-9)
