@@ -5,23 +5,20 @@
 MODEL.md averages sigma/P(t) with the bulk P(t) of each sample; the candidates a published
 code might have used instead divide by P_ext (= 1: the imposed wall pressure) or by the
 window's mean <P>. J' is redefined the same way (gdot/P(t) -> gdot/P_ext, gdot/<P>). For each
-steady point of the committed records (RESULTS_DIR/amplitude-osc-*/<name>.json with its .ts.csv, the last two
-periods of the window) the ratio alternative/MODEL.md on those periods scales the point's own
+steady point of the committed records (RESULTS_DIR/amplitude-osc-*/<name>.json with its .ts.csv, the
+last two periods of the window) the ratio alternative/MODEL.md on those periods scales the point's own
 (whole-window) value; then the jamming fit |mu*| = mu_c + a J'^0.5 (the steady exponent, as
 shearcell-post paper's "steady exponent" fits) over the points with J' < 1e-2 of each gamma_0.
     definitions_check.py [RESULTS_DIR] [MU_P]
 """
 import glob
-import json
 import os
 import sys
-from collections import defaultdict
 
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "post"))
-from shearcell_post import fits, published  # noqa: E402
-from shearcell_post.extract import read_ts  # noqa: E402
+from shearcell_post import fits, paper, published  # noqa: E402
 
 DEFINITIONS = ("P(t)", "P_ext", "<P>")
 
@@ -36,42 +33,42 @@ def friction_and_rate(ts, definition):
     return float(np.hypot(mu1, mu2)), float(np.sum(gdot * gdot / P) / np.sum(np.abs(gdot)))
 
 
-def points(results_dir, mu_p):
-    """gamma_0 -> definition -> [(J', |mu*|, err)] over the steady oscillatory records."""
-    out = defaultdict(lambda: defaultdict(list))
-    for path in sorted(glob.glob(os.path.join(results_dir, "amplitude-osc-*", "*.json"))):
-        rec = json.load(open(path))
-        if rec.get("mode") != "oscillatory" or rec.get("mu_p") != mu_p or not rec.get("steady_state"):
+def rows(results_dir, mu_p, definition):
+    """The oscillatory records of friction mu_p (paper.load's, from RESULTS_DIR/amplitude-osc-*)
+    as fits.fit_table rows, with J' and |mu*| rescaled to the definition."""
+    out = []
+    for r in paper.load(sorted(glob.glob(os.path.join(results_dir, "amplitude-osc-*")))):
+        if r.steady_shear or not paper.same(r.mu_p, mu_p) or r.ts() is None:
             continue
-        ts = read_ts(path[:-len(".json")] + ".ts.csv")
-        mu_ref, j_ref = friction_and_rate(ts, "P(t)")
-        for d in DEFINITIONS:
-            mu_d, j_d = friction_and_rate(ts, d)
-            out[rec["gamma0"]][d].append((rec["J_prime"] * j_d / j_ref, rec["mu_abs"] * mu_d / mu_ref,
-                                          rec["mu_abs_err"] * mu_d / mu_ref))
+        mu_ref, j_ref = friction_and_rate(r.ts(), "P(t)")
+        mu_d, j_d = friction_and_rate(r.ts(), definition)
+        rec = dict(r.rec)
+        rec["J_prime"] *= j_d / j_ref
+        rec["mu_abs"] *= mu_d / mu_ref
+        rec["mu_abs_err"] *= mu_d / mu_ref
+        out.append(rec)
     return out
 
 
-def jamming_friction(pts):
-    low = [p for p in pts if p[0] < 1e-2]
-    fit = fits.power_fit([p[0] for p in low], [p[1] for p in low], [p[2] for p in low], kind="mu",
-                         n=fits.STEADY_EXPONENTS["mu"])
-    return fit
+def jamming_friction(results_dir, mu_p, definition):
+    """gamma_0 -> the steady-exponent fit of |mu*| (fits.fit_table: steady points, J' < 1e-2)."""
+    table = fits.fit_table(rows(results_dir, mu_p, definition))
+    return {g["gamma0"]: g["fits_steady_n"]["mu"] for g in table["groups"] if g["mode"] == "oscillatory"}
 
 
 def main(argv):
     results_dir = argv[1] if len(argv) > 1 else "run/campaigns/results"
     mu_p = float(argv[2]) if len(argv) > 2 else 0.4
-    pts = points(results_dir, mu_p)
+    by_def = {d: jamming_friction(results_dir, mu_p, d) for d in DEFINITIONS}
     print("| gamma_0 | points | " + " | ".join(f"\\|mu*\\|_c, sigma/{d}" for d in DEFINITIONS) + " | published |")
     print("| --- | --- |" + " --- |" * (len(DEFINITIONS) + 1))
-    for g0 in sorted(pts, reverse=True):
+    for g0 in sorted(by_def["P(t)"], reverse=True):
         cells = []
         for d in DEFINITIONS:
-            f = jamming_friction(pts[g0][d])
+            f = by_def[d].get(g0, {"ok": False})
             cells.append(f"{f['params']['mu_c']:.3f} ± {f['errors']['mu_c']:.3f}" if f["ok"] else "—")
         pub = published.mu_c(g0) if mu_p == published.MU_P else None
-        n = sum(p[0] < 1e-2 for p in pts[g0]["P(t)"])
+        n = by_def["P(t)"][g0].get("n_points", 0)
         print(f"| {g0:g} | {n} | " + " | ".join(cells) + f" | {'—' if pub is None else f'{pub[0]:.3f} ± {pub[1]:.3f}'} |")
 
 

@@ -10,6 +10,8 @@ import os
 import numpy as np
 import pytest
 
+from shearcell_post import extract
+
 HERE = os.path.dirname(os.path.abspath(__file__))
 spec = importlib.util.spec_from_file_location(
     "definitions_check", os.path.join(HERE, "..", "..", "run", "campaigns", "definitions_check.py"))
@@ -46,15 +48,17 @@ def test_a_pressure_that_swings_with_the_rate_separates_them():
 
 
 def _write_point(d, name, j, mu, steady=True, mu_p=0.4):
+    """A record as `shearcell-post extract` writes it (the fields paper.load and fit_table read)."""
     ts = _series(m=mu * ABS_COS / 0.5, gdot0=j * ABS_COS / 0.5)
-    rec = {"mode": "oscillatory", "mu_p": mu_p, "gamma0": 0.1, "steady_state": steady,
-           "J_prime": j, "mu_abs": mu, "mu_abs_err": 0.002}
+    rec = {"extract": {"schema": extract.SCHEMA, "version": extract.VERSION, "name": name},
+           "mode": "oscillatory", "mu_p": mu_p, "gamma0": 0.1, "steady_state": steady,
+           "J_prime": j, "mu_abs": mu, "mu_abs_err": 0.002, "phi": 0.83, "phi_err": 1e-4,
+           "Z": 3.0, "Z_err": 0.01, "timeseries_csv": {"file": f"{name}.ts.csv"}}
     (d / f"{name}.json").write_text(json.dumps(rec))
-    cols = ("time", "gamma", "gdot", "strain_abs", "sigma_xy", "P", "phi", "Z", "H")
     n = len(ts["P"])
-    full = {c: ts.get(c, np.zeros(n)) for c in cols}
-    rows = [",".join(f"{full[c][i]:.17g}" for c in cols) for i in range(n)]
-    (d / f"{name}.ts.csv").write_text(",".join(cols) + "\n" + "\n".join(rows) + "\n")
+    full = {c: ts.get(c, np.zeros(n)) for c in extract.TS_COLUMNS}
+    rows = [",".join(f"{full[c][i]:.17g}" for c in extract.TS_COLUMNS) for i in range(n)]
+    (d / f"{name}.ts.csv").write_text(",".join(extract.TS_COLUMNS) + "\n" + "\n".join(rows) + "\n")
 
 
 def test_the_fit_finds_mu_c_from_the_records(tmp_path):
@@ -64,9 +68,9 @@ def test_the_fit_finds_mu_c_from_the_records(tmp_path):
         _write_point(d, f"p{i}", j, 0.25 + 2.0 * math.sqrt(j) + (0.1 if j > 1e-2 else 0.0))
     _write_point(d, "unsteady", 5e-4, 0.9, steady=False)
     _write_point(d, "frictionless", 5e-4, 0.9, mu_p=0.0)
-    pts = definitions_check.points(str(tmp_path), 0.4)
-    assert set(pts) == {0.1} and len(pts[0.1]["P(t)"]) == 5
     for d_ in definitions_check.DEFINITIONS:  # P = 1 throughout: every definition the same
-        fit = definitions_check.jamming_friction(pts[0.1][d_])
+        fits_by_g0 = definitions_check.jamming_friction(str(tmp_path), 0.4, d_)
+        assert set(fits_by_g0) == {0.1}
+        fit = fits_by_g0[0.1]
         assert fit["ok"] and fit["n_points"] == 4
         assert fit["params"]["mu_c"] == pytest.approx(0.25, abs=1e-9)
