@@ -13,7 +13,8 @@
 # new checkout's queue skips it) and the last one's checkpoint, not the time
 # series (the small results are in results/), into run/campaigns/links/,
 # which is committed; with them each point stopped with a checkpoint (Ctrl-C
-# first: a running point is left out), with its time series so far. `run` puts
+# first: a running point is left out), with its time series so far (unless that
+# is over LINK_TS_MAX_MB, 16 by default: such a point restarts from its chain). `run` puts
 # them back into a fresh sweeps/ first, so a new checkout resumes every chain
 # where it stopped, a stopped point from its checkpoint.
 #
@@ -34,6 +35,7 @@ sweeps=()
 for p in $PARTS; do sweeps+=("run/campaigns/amplitude-$p.ini"); done
 LINKS=${LINKS:-run/campaigns/links}
 LINK_FILES="checkpoint.h5 run.json attempts.jsonl run-record.txt run.ini config.ini point.json"
+LINK_TS_MAX_MB=${LINK_TS_MAX_MB:-16}
 points_in() {  # sweep name, state -> "point" lines of its points in that state
     [ -f "sweeps/$1/sweep.json" ] || return 0
     bin/shearcell-sweep status "sweeps/$1" --json | .venv/bin/python -c '
@@ -102,7 +104,17 @@ links)
             for d in "${chain[@]}"; do
                 p=$(basename "$d")
                 grep -qx "$p" <<< "$checkpointed" || continue
-                rm -rf "${LINKS:?}/$name/$p" && mkdir -p "$LINKS/$name/$p"
+                rm -rf "${LINKS:?}/$name/$p"
+                # a restart needs the whole time series so far; one too large for git (the
+                # smallest amplitudes sample 60 times a period) is not linked, and the point
+                # restarts from its chain's last done state in a new checkout
+                ts_mb=$(( $(stat -c %s "sweeps/$name/$p/timeseries.h5" 2>/dev/null || echo 0) / 1048576 ))
+                if [ "$ts_mb" -gt "$LINK_TS_MAX_MB" ]; then
+                    echo "not saved $name: $p, checkpointed, but its time series is $ts_mb MB" \
+                         "(LINK_TS_MAX_MB=$LINK_TS_MAX_MB): a new checkout restarts it from the chain"
+                    continue
+                fi
+                mkdir -p "$LINKS/$name/$p"
                 for f in $LINK_FILES timeseries.h5; do
                     [ -f "sweeps/$name/$p/$f" ] && cp "sweeps/$name/$p/$f" "$LINKS/$name/$p/"
                 done
