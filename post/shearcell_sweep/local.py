@@ -171,6 +171,24 @@ def point_command(d, st, ranks, launcher, binary):
     return words + ["--set", f"output.dir={d}"]
 
 
+def inherit_autogroup(pid, proc="/proc"):
+    """Give a run started in a session of its own the queue's autogroup nice value. The kernel
+    shares the cores between autogroups (one a session) before it looks at a process's nice, and
+    a new session's group starts at nice 0: without this a queue lowered with `nice` and
+    /proc/self/autogroup (amplitude-sweep.sh) still takes a full share from the foreground.
+    Returns the value written, or None where there is no autogroup or it cannot be set."""
+    try:
+        with open(os.path.join(proc, "self", "autogroup")) as f:
+            m = re.search(r"nice\s+(-?\d+)", f.read())
+        if not m or int(m.group(1)) == 0:
+            return None
+        with open(os.path.join(proc, str(pid), "autogroup"), "w") as f:
+            f.write(m.group(1))
+        return int(m.group(1))
+    except OSError:
+        return None
+
+
 class PointRun:
     """One attempt at one point: the child process and its record."""
 
@@ -216,6 +234,7 @@ class PointRun:
         # own process group: a Ctrl-C on the terminal reaches the queue, which forwards it once
         self.proc = subprocess.Popen(self.cmd, cwd=self.dir, stdout=self.log, stderr=subprocess.STDOUT,
                                      env=env, start_new_session=True)
+        inherit_autogroup(self.proc.pid)
         return self
 
     def forward(self, signum=signal.SIGTERM):

@@ -10,6 +10,11 @@ last two periods of the window) the ratio alternative/MODEL.md on those periods 
 (whole-window) value; then the jamming fit |mu*| = mu_c + a J'^0.5 (the steady exponent, as
 shearcell-post paper's "steady exponent" fits) over the points with J' < 1e-2 of each gamma_0.
     definitions_check.py [RESULTS_DIR] [MU_P]
+
+A code might also take the stress from the walls instead of the bulk contacts (the force the
+flowing discs exert on each wall, per length): `--walls RUN_DIR...` compares the two on the
+summary's own window of each run (needs the run's timeseries.h5, which is not in git).
+    definitions_check.py --walls RUN_DIR...
 """
 import glob
 import os
@@ -18,19 +23,61 @@ import sys
 import numpy as np
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "post"))
-from shearcell_post import fits, paper, published  # noqa: E402
+from shearcell_post import averages, fits, io, paper, published  # noqa: E402
 
 DEFINITIONS = ("P(t)", "P_ext", "<P>")
+WALL_SERIES = ("wall_bot_fx", "wall_bot_fy", "wall_top_fx", "wall_top_fy")
 
 
-def friction_and_rate(ts, definition):
-    """MODEL.md's |mu*| and J' (eta_f = 1) of a whole-period time series, dividing by P(t)
+def friction_parts(ts, definition):
+    """MODEL.md's mu', mu'' and J' (eta_f = 1) of a whole-period time series, dividing by P(t)
     or by one of the alternatives."""
     P = {"P(t)": ts["P"], "P_ext": np.ones_like(ts["P"]), "<P>": np.full_like(ts["P"], ts["P"].mean())}[definition]
     gdot, gamma, mu_t = ts["gdot"], ts["gamma"], ts["sigma_xy"] / P
     mu1 = np.sum(mu_t * gdot) / np.sum(np.abs(gdot))
     mu2 = np.sum(mu_t * gamma) / np.sum(np.abs(gamma))
-    return float(np.hypot(mu1, mu2)), float(np.sum(gdot * gdot / P) / np.sum(np.abs(gdot)))
+    return float(mu1), float(mu2), float(np.sum(gdot * gdot / P) / np.sum(np.abs(gdot)))
+
+
+def friction_and_rate(ts, definition):
+    """|mu*| and J' of friction_parts."""
+    mu1, mu2, j = friction_parts(ts, definition)
+    return float(np.hypot(mu1, mu2)), j
+
+
+def wall_traction(walls, length_x):
+    """The walls' shear stress and pressure (per length, both walls averaged) from the force the
+    flowing discs exert on each wall: they hold each wall back against its motion (the top wall
+    moves at +gdot H/2, so F_x(top) has the sign of -gdot) and push it away from the packing."""
+    return ((walls["wall_bot_fx"] - walls["wall_top_fx"]) / (2.0 * length_x),
+            (walls["wall_top_fy"] - walls["wall_bot_fy"]) / (2.0 * length_x))
+
+
+def bulk_and_wall(run_dir):
+    """(mu', mu'', J') of the bulk contacts (MODEL.md) and of the walls' traction, over the window
+    shearcell-post's summary uses (whole periods of the measured samples); steady runs give
+    (mu, 0, J) with mu = <sigma>/<P>."""
+    run = io.read_run(run_dir)
+    rows = averages.select_window(run).rows
+    ts = {k: run.data[k][rows] for k in ("gamma", "gdot", "sigma_xy", "P")}
+    sig_w, p_w = wall_traction({k: run.data[k][rows] for k in WALL_SERIES}, run.attrs["length_x"])
+    out = []
+    for sig, p in ((ts["sigma_xy"], ts["P"]), (sig_w, p_w)):
+        if run.mode == "oscillatory":
+            out.append(friction_parts(dict(ts, sigma_xy=sig, P=p), "P(t)"))
+        else:
+            out.append((float(sig.sum() / p.sum()), 0.0, float(ts["gdot"].mean() * len(p) / p.sum())))
+    return run, out[0], out[1]
+
+
+def walls_table(run_dirs):
+    print("| run | gamma_0 | J' | \\|mu*\\| bulk | \\|mu*\\| walls | walls/bulk | mu'' bulk | mu'' walls |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- |")
+    for d in run_dirs:
+        run, (b1, b2, j), (w1, w2, _) = bulk_and_wall(d)
+        g0 = f"{run.attrs['gamma0']:g}" if run.mode == "oscillatory" else "steady"
+        b, w = np.hypot(b1, b2), np.hypot(w1, w2)
+        print(f"| {os.path.basename(os.path.normpath(d))} | {g0} | {j:.3g} | {b:.4f} | {w:.4f} | {w / b:.3f} | {b2:.4f} | {w2:.4f} |")
 
 
 def rows(results_dir, mu_p, definition):
@@ -57,6 +104,8 @@ def jamming_friction(results_dir, mu_p, definition):
 
 
 def main(argv):
+    if len(argv) > 1 and argv[1] == "--walls":
+        return walls_table(argv[2:])
     results_dir = argv[1] if len(argv) > 1 else "run/campaigns/results"
     mu_p = float(argv[2]) if len(argv) > 2 else 0.4
     by_def = {d: jamming_friction(results_dir, mu_p, d) for d in DEFINITIONS}

@@ -10,7 +10,8 @@ import os
 import numpy as np
 import pytest
 
-from shearcell_post import extract
+from shearcell_post import averages, extract
+from h5synth import write_run
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 spec = importlib.util.spec_from_file_location(
@@ -74,3 +75,38 @@ def test_the_fit_finds_mu_c_from_the_records(tmp_path):
         fit = fits_by_g0[0.1]
         assert fit["ok"] and fit["n_points"] == 4
         assert fit["params"]["mu_c"] == pytest.approx(0.25, abs=1e-9)
+
+
+def _wall_run(tmp_path, mode, share):
+    """A run whose walls carry `share` of the bulk shear stress (with the signs of a real run: the
+    flowing discs hold the top wall back, F_x(top) = -sigma L_x) and exactly the bulk pressure."""
+    length_x = 32.0
+
+    def fields(c):
+        P = 1.0 + 0.3 * np.cos(2 * c["theta"])
+        sig = 0.3 * np.cos(c["theta"]) * P + 0.1 * np.sin(c["theta"]) if mode == "oscillatory" \
+            else np.full(c["n"], 0.3)
+        return {"P": P, "sigma_xy": sig,
+                "wall_top_fx": -share * sig * length_x, "wall_bot_fx": share * sig * length_x,
+                "wall_top_fy": P * length_x, "wall_bot_fy": -P * length_x}
+    return write_run(str(tmp_path / mode), mode, gamma0=0.1, length_x=length_x, fields=fields)
+
+
+@pytest.mark.parametrize("mode", ["oscillatory", "steady"])
+def test_the_walls_give_the_bulk_friction_scaled_by_their_share(tmp_path, mode):
+    _wall_run(tmp_path, mode, 1.0)
+    run, bulk, walls = definitions_check.bulk_and_wall(str(tmp_path / mode))
+    assert walls == pytest.approx(bulk, rel=1e-12)
+    # the bulk numbers are the summary's own (shearcell-post's window and MODEL.md's averages)
+    notes = []
+    values, _ = (averages.oscillatory_averages if mode == "oscillatory" else averages.steady_averages)(
+        run, averages.select_window(run), notes)
+    mu = "mu_prime" if mode == "oscillatory" else "mu"
+    assert bulk[0] == pytest.approx(values[mu], rel=1e-12)
+    if mode == "oscillatory":
+        assert bulk[1] == pytest.approx(values["mu_dprime"], rel=1e-12)
+        assert bulk[1] > 0.05  # the sin part is there, so mu'' is tested too
+    _wall_run(tmp_path, mode, 0.8)
+    _, bulk, walls = definitions_check.bulk_and_wall(str(tmp_path / mode))
+    assert walls[0] == pytest.approx(0.8 * bulk[0], rel=1e-12)
+    assert walls[1] == pytest.approx(0.8 * bulk[1], rel=1e-12, abs=1e-15)

@@ -374,3 +374,37 @@ def test_kept_slurm_example_is_current():
         assert s in text, s
     # a warning signal that comes before the first point (short limits, requeued tasks) is trapped
     assert text.index("trap 'forward TERM' TERM") < text.index("version=$(")
+
+
+def test_a_run_keeps_the_queues_autogroup_nice(tmp_path):
+    """A run starts in a session of its own, whose autogroup the kernel starts at nice 0: the
+    queue writes its own value into the run's (a fake /proc here; the real one below)."""
+    from shearcell_sweep.local import inherit_autogroup
+    (tmp_path / "self").mkdir()
+    (tmp_path / "4242").mkdir()
+    (tmp_path / "self" / "autogroup").write_text("/autogroup-17 nice 10\n")
+    (tmp_path / "4242" / "autogroup").write_text("/autogroup-18 nice 0\n")
+    assert inherit_autogroup(4242, proc=str(tmp_path)) == 10
+    assert (tmp_path / "4242" / "autogroup").read_text() == "10"
+    (tmp_path / "self" / "autogroup").write_text("/autogroup-17 nice 0\n")
+    (tmp_path / "4242" / "autogroup").write_text("untouched")
+    assert inherit_autogroup(4242, proc=str(tmp_path)) is None  # nothing to keep
+    assert (tmp_path / "4242" / "autogroup").read_text() == "untouched"
+    assert inherit_autogroup(1, proc=str(tmp_path / "absent")) is None
+
+
+@pytest.mark.skipif(not os.access("/proc/self/autogroup", os.W_OK), reason="no writable autogroup here")
+def test_a_run_keeps_the_queues_autogroup_nice_on_this_kernel():
+    code = (
+        "import subprocess, sys\n"
+        "open('/proc/self/autogroup', 'w').write('7')\n"
+        "from shearcell_sweep.local import inherit_autogroup\n"
+        "p = subprocess.Popen(['sleep', '5'], start_new_session=True)\n"
+        "print(open(f'/proc/{p.pid}/autogroup').read().split()[-1], inherit_autogroup(p.pid),"
+        " open(f'/proc/{p.pid}/autogroup').read().split()[-1])\n"
+        "p.kill()\n")
+    env = dict(os.environ, PYTHONPATH=os.path.join(REPO, "post"))
+    # a session of its own, so that its '7' does not lower the tests' own autogroup
+    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                         check=True, start_new_session=True)
+    assert out.stdout.split() == ["0", "7", "7"]  # a new session starts at 0; the queue's 7 is kept
