@@ -15,6 +15,10 @@ Second-harmonic anisotropy and principal direction theta_c (in [0, 180) deg):
                 a_n e^{2 i theta_n} = (2/(pi f0)) int fn e^{2 i theta},
     ft(theta) ~ -f0 a_t sin 2(theta - theta_t),        a_t e^{2 i theta_t} = (2 i/(pi f0)) int ft e^{2 i theta},
 integrals taken as sums over bin centres times bin widths.
+n-fold harmonics of xi (fold_amplitudes; m = 2 is the anisotropy above): with int xi = 1,
+    xi(theta) ~ (1/pi) [1 + sum_m a_m cos m(theta - theta_m)],  a_m e^{i m theta_m} = 2 int xi e^{i m theta},
+theta_m in [0, 360/m) deg: m = 4 measures a four-fold fabric, m = 6 a six-fold one (MODEL.md,
+"Reference results": at small amplitude the fabric goes from four-fold towards six-fold).
 """
 
 from __future__ import annotations
@@ -24,11 +28,23 @@ import numpy as np
 from .io import FABRIC_EDGES
 
 
-def _aniso(c):
-    """complex a e^{2 i theta_c} -> {a, theta_deg}."""
+FOLDS = (2, 4, 6)
+
+
+def _aniso(c, m=2):
+    """complex a e^{i m theta_m} -> {a, theta_deg}, theta_deg in [0, 360/m)."""
     if not np.isfinite(c):
         return {"a": None, "theta_deg": None}
-    return {"a": float(abs(c)), "theta_deg": float(np.degrees(np.angle(c) / 2.0) % 180.0)}
+    return {"a": float(abs(c)), "theta_deg": float(np.degrees(np.angle(c) / m) % (360.0 / m))}
+
+
+def fold_amplitudes(xi, edges, folds=FOLDS):
+    """{m: {a, theta_deg}} of a contact-angle density xi on the bins `edges` over [0, pi)."""
+    edges = np.asarray(edges, dtype=float)
+    th = 0.5 * (edges[1:] + edges[:-1])
+    dth = np.diff(edges)
+    xi = np.asarray(xi, dtype=float)
+    return {m: _aniso(2.0 * np.sum(xi * np.exp(1j * m * th) * dth), m) for m in folds}
 
 
 def fabric(run, win, notes):
@@ -87,7 +103,7 @@ def fabric(run, win, notes):
         if xi is None:
             aniso["xi" + sfx] = aniso["fn" + sfx] = aniso["ft" + sfx] = {"a": None, "theta_deg": None}
             continue
-        aniso["xi" + sfx] = _aniso(2.0 * np.sum(xi * e2))
+        aniso["xi" + sfx] = fold_amplitudes(xi, edges, (2,))[2]
         f0 = float(np.sum(fnv * dth) / np.pi)
         if f0 > 0:
             aniso["fn" + sfx] = _aniso(2.0 * np.sum(fnv * e2) / (np.pi * f0))

@@ -269,7 +269,7 @@ def make(dirs, outdir, formats, ts_gamma0=(10.0, 0.33, 0.0033), target_J=3e-3, J
                             "files": [os.path.basename(p) for p in paths], "notes": notes,
                             "points": sorted(set(used)),
                             "points_not_steady": sorted({u for u in used if not _by_name(study, u).ok})})
-    files += paper_table.write(study, outdir)
+    files += paper_table.write(study, outdir, target_J, J_factor)
     out = {
         "schema": "shearcell-paper", "version": 1, "inputs": [os.path.normpath(d) for d in dirs],
         "options": {"formats": formats, "ts_gamma0": list(ts_gamma0), "target_J": target_J, "J_factor": J_factor},

@@ -48,3 +48,18 @@ def test_fabric_is_rate_weighted(tmp_path):
     dth = math.pi / nb
     assert f["xi"][0] == pytest.approx(np.sum(w[big]) / np.sum(w) / dth, rel=1e-12)
     assert f["xi"][-1] == pytest.approx(np.sum(w[~big]) / np.sum(w) / dth, rel=1e-12)
+
+
+def test_fold_amplitudes_recover_a_four_and_a_six_fold_density():
+    """xi = (1/pi) [1 + 0.3 cos 4(theta - 10 deg) + 0.2 cos 6(theta - 50 deg)] on 36 bins: the midpoint
+    sums are exact for these harmonics, so each a_m and theta_m comes back, and m = 2 is absent."""
+    from shearcell_post.fabric import fold_amplitudes
+    edges = np.linspace(0.0, math.pi, 37)
+    th = 0.5 * (edges[1:] + edges[:-1])
+    xi = (1 + 0.3 * np.cos(4 * (th - math.radians(10))) + 0.2 * np.cos(6 * (th - math.radians(50)))) / math.pi
+    h = fold_amplitudes(xi, edges)
+    assert set(h) == {2, 4, 6}
+    assert h[2]["a"] < 1e-12
+    assert h[4]["a"] == pytest.approx(0.3, rel=1e-12) and h[4]["theta_deg"] == pytest.approx(10.0, abs=1e-9)
+    # theta_6 is defined modulo 60 deg: 50 deg stays 50
+    assert h[6]["a"] == pytest.approx(0.2, rel=1e-12) and h[6]["theta_deg"] == pytest.approx(50.0, abs=1e-9)

@@ -244,3 +244,20 @@ def test_quasi_steady_structure_follows_the_cycle(tmp_path):
         assert row[f"{k}_published"] < row[q] - 10 * row[q + "_err"]
     md = paper_table.markdown(paper.Study([r]), [row], [])
     assert "Structure against the quasi-steady law" in md and f"{row['phi_quasi_steady']:.4g}" in md
+
+
+def test_fabric_table_gives_the_figures_points_harmonics(campaign):
+    """The synthetic fabric is two-fold along 135 deg relative to the shear (h5synth.FAB_A), mirrored
+    with the shear: xi' keeps a_2 = FAB_A at 135 deg, xi loses it, and neither has a four- or
+    six-fold part; the rows are the fabric figure's points (gamma_0 = 10, 0.33, 0.033, steady)."""
+    md = (campaign["out"] / "paper-table.md").read_text()
+    sec = md.split("### Fabric at J' ~ 0.003")[1].split("###")[0]
+    rows = [r for r in sec.splitlines() if r.startswith("| ") and not r.startswith(("| gamma_0", "| ---"))]
+    assert [r.split("|")[1].strip() for r in rows] == ["10", "0.33", "0.033", "steady"]
+    import h5synth
+    for r in rows[:3]:  # oscillatory: mirrored half-cycles
+        cells = [c.strip() for c in r.split("|")[1:-1]]
+        xi2, xi4, xi6, xp2, xp4, xp6 = cells[3:9]
+        assert float(xp2.split()[0]) == pytest.approx(h5synth.FAB_A, abs=2e-3) and "(135°)" in xp2
+        assert float(xi2.split()[0]) < 2e-3
+        assert all(float(c.split()[0]) < 2e-3 for c in (xi4, xi6, xp4, xp6))
