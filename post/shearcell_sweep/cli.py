@@ -19,7 +19,7 @@ import sys
 
 from . import EXIT_RUNTIME, EXIT_USAGE, __version__
 from .local import ATTEMPTS, RUN_JSON, read_json, run_queue, sweep_states
-from .spec import EQ_CAP, SweepError, post_command, resolve
+from .spec import CONFIG_NAME, EQ_CAP, SweepError, parse_ini_text, post_command, resolve
 
 # measured on the development machine (docs/workflow.md): 1 rank, N = 300..500
 DEFAULT_SPEED = 6.0e6
@@ -261,6 +261,37 @@ def point_cost(cfg, speed):
     return steps, tuple(n * x / speed for x in steps)
 
 
+def timeseries_rows_and_bytes(cfg):
+    """(least, most) rows and bytes of a point's timeseries.h5 datasets, from its full configuration
+    (config.ini: defaults filled in) and the time-series table of the schema (shearcell_post's
+    schema.json, from bin/shearcell --print-schema; the optional diagnostics columns left out).
+    Rows: the strain of pre_shear_range plus the window, at run.samples_per_period a period
+    (oscillatory) or one every run.sample_strain (steady). None where the schema is not importable.
+    At small amplitude the fabric columns dominate: 3 x measure.fabric_bins numbers a sample."""
+    try:
+        from shearcell_post.io import SCHEMA
+    except ImportError:
+        return None
+    bins = int(cfg["measure.fabric_bins"])
+    row = 0
+    for d in SCHEMA["files"]["timeseries"]["datasets"]:
+        if d["optional"] or d["name"] == "fabric_theta_edges":  # the bin edges: written once, not a row
+            continue
+        row += (bins if d["cols"] == "n_fabric_bins" else max(1, int(d["cols"]))) * (8 if d["type"] == "f64" else 1)
+    if cfg["shear.mode"] == "oscillatory":
+        per_strain = float(cfg["run.samples_per_period"]) / (4 * float(cfg["shear.gamma0"]))
+    else:
+        per_strain = 1 / float(cfg["run.sample_strain"])
+    # as shear_schedule_init counts them: the pre-shear and the window each rounded up
+    rows = tuple(math.ceil(x * per_strain - 1e-9) + math.ceil(window_strain(cfg) * per_strain - 1e-9)
+                 for x in pre_shear_range(cfg))
+    return rows, tuple(r * row for r in rows)
+
+
+def _mb(b):
+    return f"{b / 1e6:.3g} MB"
+
+
 def _hms(s):
     if s < 120:
         return f"{s:.0f} s"
@@ -280,23 +311,29 @@ def cmd_cost(a):
     if a.measured:
         return cost_measured(sd, a)
     speed = a.speed or DEFAULT_SPEED
-    total, longest = [0.0, 0.0], [0.0, 0.0]
+    total, longest, disk = [0.0, 0.0], [0.0, 0.0], [0, 0]
     for p in sd.points:
         try:
             steps, sec = point_cost(p["config"], speed)
         except KeyError as e:
             raise SweepError(f"{sd.path}: point {p['name']} lacks {e} in sweep.json: expand it again") from None
+        try:
+            with open(os.path.join(p["path"], CONFIG_NAME)) as f:
+                size = timeseries_rows_and_bytes(parse_ini_text(f.read()))
+        except (OSError, KeyError, ValueError):
+            size = None
         for k in (0, 1):
             total[k] += sec[k]
             longest[k] = max(longest[k], sec[k])
+            disk[k] += size[1][k] if size else 0
         if not a.quiet:
             print(f"  [{p['index']:3d}] {p['name']:<40s} {_range(*steps, lambda x: f'{x:.3g}'):>20s} steps  "
-                  f"{_range(*sec, _hms):>20s}")
+                  f"{_range(*sec, _hms):>20s}  time series {_range(*size[1], _mb) if size else '?'}")
     ranks = a.ranks or sd.ranks
     ranged = total[1] != total[0]
     print(f"{sd.name}: {len(sd.points)} point(s), {_range(*total, _hms)} at {speed:.3g} particle-steps/s per run "
           f"({ranks} rank(s) each: {_range(total[0] * ranks / 3600, total[1] * ranks / 3600, lambda x: f'{x:.3g}')}"
-          f" core-h); longest point {_range(*longest, _hms)}")
+          f" core-h); longest point {_range(*longest, _hms)}; time series {_range(*disk, _mb)} in all")
     if ranged:
         print("  (a range: run.equilibrate stops pre-shear anywhere between run.pre_strain and the first "
               f"test past {EQ_CAP}; least .. most)")

@@ -408,3 +408,42 @@ def test_a_run_keeps_the_queues_autogroup_nice_on_this_kernel():
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True, start_new_session=True)
     assert out.stdout.split() == ["0", "7", "7"]  # a new session starts at 0; the queue's 7 is kept
+
+
+def test_cost_predicts_the_time_series_rows_and_bytes(tmp_path):
+    """cost's time-series size (rows from the strain and the sampling, bytes a row from the schema)
+    against the file a real run writes: an oscillatory point without run.equilibrate, so least = most."""
+    from shearcell_sweep.cli import timeseries_rows_and_bytes
+    from shearcell_sweep.spec import parse_ini_text
+    f = tmp_path / "osc1.ini"
+    f.write_text(f"""[sweep]
+name = osc1
+out = {tmp_path / 'out'}
+ranks = 1
+measure_strain = 0.4
+
+[grid]
+gamma0 = 0.1
+J = 0.05
+
+[set]
+system.n_discs = 200
+system.length_x = 16
+shear.mode = oscillatory
+run.pre_strain = 0.2
+run.samples_per_period = 24
+run.progress_seconds = 0
+output.snapshot_strain = 0
+""")
+    p = sweep_cli("run", f, "--jobs", "1")
+    assert p.returncode == 0, p.stdout + p.stderr
+    d = tmp_path / "out" / "p000_g0.1_J0.05"
+    (rows, rows_hi), (size, size_hi) = timeseries_rows_and_bytes(parse_ini_text((d / "config.ini").read_text()))
+    assert rows == rows_hi and size == size_hi
+    with h5py.File(d / "timeseries.h5", "r") as h:
+        n = len(h["time"])
+        written = sum(h[k].size * h[k].dtype.itemsize for k in h if k != "fabric_theta_edges")
+    assert rows == n == 12 + 24  # half a period of pre-shear (0.2 of 0.4 a period) and one period
+    assert size == written
+    p = sweep_cli("cost", tmp_path / "out", "--speed", "1e7")
+    assert p.returncode == 0 and f"time series {size / 1e6:.3g} MB" in p.stdout, p.stdout + p.stderr
