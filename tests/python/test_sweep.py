@@ -397,7 +397,11 @@ def test_a_run_keeps_the_queues_autogroup_nice(tmp_path):
 def test_a_run_keeps_the_queues_autogroup_nice_on_this_kernel():
     code = (
         "import subprocess, sys\n"
-        "open('/proc/self/autogroup', 'w').write('7')\n"
+        "try:\n"
+        "    with open('/proc/self/autogroup', 'w') as f:\n"
+        "        f.write('7')\n"
+        "except OSError:\n"
+        "    print('cannot set'); sys.exit(0)\n"
         "from shearcell_sweep.local import inherit_autogroup\n"
         "p = subprocess.Popen(['sleep', '5'], start_new_session=True)\n"
         "print(open(f'/proc/{p.pid}/autogroup').read().split()[-1], inherit_autogroup(p.pid),"
@@ -407,6 +411,8 @@ def test_a_run_keeps_the_queues_autogroup_nice_on_this_kernel():
     # a session of its own, so that its '7' does not lower the tests' own autogroup
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True, start_new_session=True)
+    if out.stdout.strip() == "cannot set":
+        pytest.skip("this kernel refuses to set an autogroup's nice here")
     assert out.stdout.split() == ["0", "7", "7"]  # a new session starts at 0; the queue's 7 is kept
 
 
