@@ -206,6 +206,37 @@ def _sort_key(r):
     return (-r.mu_p, 0 if r.g0 is None else 1, -(r.g0 or 0), r.x or 0)
 
 
+EQUAL_J = (5e-4, 1e-3, 3e-3)   # J' at which the groups are compared without a fit
+EQUAL_J_QUANTITIES = ("mu_abs", "mu_dprime", "phi", "Z")
+EQUAL_J_LABELS = {"mu_abs": "\\|mu*\\|", "mu_dprime": "mu''", "phi": "phi", "Z": "Z"}
+
+
+def at_equal_J(recs, target, q):
+    """q of a group's steady points, interpolated linearly in log J' between the two nearest that
+    bracket target (None where none do: no extrapolation). -> (value, error), the error likewise
+    interpolated (the two points' errors are independent, so this is an upper bound's scale)."""
+    pts = sorted((r.x, *r.val(q)) for r in recs if r.ok and r.x and r.x > 0 and r.val(q)[0] is not None)
+    for (x0, v0, e0), (x1, v1, e1) in zip(pts, pts[1:]):
+        if x0 <= target <= x1 and x1 > x0:
+            w = math.log(target / x0) / math.log(x1 / x0)
+            err = None if e0 is None or e1 is None else (1 - w) * e0 + w * e1
+            return (1 - w) * v0 + w * v1, err
+    return None, None
+
+
+def equal_J_rows(study, mu_p):
+    out = []
+    for g0 in study.groups(mu_p):
+        recs = study.of(mu_p, g0)
+        cells = [_g0(g0)]
+        for t in EQUAL_J:
+            for q in EQUAL_J_QUANTITIES:
+                v, e = at_equal_J(recs, t, q)
+                cells.append("—" if v is None else fmt_pm(v, e))
+        out.append(cells)
+    return out
+
+
 def fabric_rows(study, mu_p, target_J, J_factor):
     """The fabric figure's points (FABRIC_GAMMA0 and steady shear, each the point nearest
     target_J within J_factor): the n-fold harmonics of xi and xi' (fabric.fold_amplitudes)."""
@@ -294,6 +325,15 @@ def markdown(study, prow, frows, target_J=3e-3, J_factor=3.0):
                       "(dev: against the point's error only).", ""]
                 L += _md_table(["gamma_0", "J'", "phi", "quasi-steady", "dev", "Z", "quasi-steady", "dev"], qs_rows)
                 L.append("")
+        eq = equal_J_rows(study, mu_p)
+        if any(c != "—" for row in eq for c in row[1:]):
+            L += ["### At equal J' (no fit)", "",
+                  "Each gamma_0's steady points interpolated linearly in log J' between the two that "
+                  "bracket the J' (— where none do: no extrapolation); the error interpolated likewise. "
+                  "Steady shear: mu at J.", ""]
+            L += _md_table(["gamma_0"] + [f"{EQUAL_J_LABELS[q]} at {t:g}" for t in EQUAL_J
+                                          for q in EQUAL_J_QUANTITIES], eq)
+            L.append("")
         fab = fabric_rows(study, mu_p, target_J, J_factor)
         if fab:
             L += [f"### Fabric at J' ~ {target_J:g} (the fabric figure's points)", "",

@@ -261,3 +261,30 @@ def test_fabric_table_gives_the_figures_points_harmonics(campaign):
         assert float(xp2.split()[0]) == pytest.approx(h5synth.FAB_A, abs=2e-3) and "(135°)" in xp2
         assert float(xi2.split()[0]) < 2e-3
         assert all(float(c.split()[0]) < 2e-3 for c in (xi4, xi6, xp4, xp6))
+
+
+class _Point:
+    def __init__(self, x, v, ok=True):
+        self.x, self._v, self.ok = x, v, ok
+
+    def val(self, q):
+        return (self._v, 0.01) if q == "mu_abs" else (None, None)
+
+
+def test_equal_J_interpolates_in_log_J_and_never_extrapolates():
+    from shearcell_post import paper_table
+    pts = [_Point(1e-4, 0.2), _Point(1e-2, 0.4), _Point(3e-3, 9.9, ok=False)]  # the unsteady one is skipped
+    v, e = paper_table.at_equal_J(pts, 1e-3, "mu_abs")
+    assert v == pytest.approx(0.3, rel=1e-12) and e == pytest.approx(0.01)  # half way in log J'
+    assert paper_table.at_equal_J(pts, 5e-5, "mu_abs") == (None, None)
+    assert paper_table.at_equal_J(pts, 2e-2, "mu_abs") == (None, None)
+    assert paper_table.at_equal_J(pts, 1e-3, "phi") == (None, None)
+
+
+def test_equal_J_table_in_the_markdown(campaign):
+    md = (campaign["out"] / "paper-table.md").read_text()
+    sec = md.split("### At equal J' (no fit)")[1].split("###")[0]
+    row = next(r for r in sec.splitlines() if r.startswith("| 10 |"))
+    # the synthetic gamma_0 = 10 group has a point at J' = 1e-3 exactly: |mu*| there is its law's value
+    mu = float(row.split("|")[6].split("±")[0])
+    assert mu == pytest.approx(laws(10.0, 1e-3)["mu"], rel=2e-3)
