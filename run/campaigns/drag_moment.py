@@ -20,6 +20,9 @@ import sys
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from definitions_check import WALL_SERIES, wall_traction  # noqa: E402  (one definition of the walls' stress)
+
 SLABS = 16
 
 
@@ -54,9 +57,8 @@ def main(run_dir):
     snaps = sorted(glob.glob(os.path.join(run_dir, "snapshot_*.h5")))[1:]  # the first: before any step
     with h5py.File(os.path.join(run_dir, "timeseries.h5"), "r") as f:
         t = f["time"][()]
-        lx = f.attrs["length_x"]
         bulk_s = f["sigma_xy"][()]
-        wall_s = (f["wall_bot_fx"][()] - f["wall_top_fx"][()]) / (2 * lx)
+        wall_s, _ = wall_traction({k: f[k][()] for k in WALL_SERIES}, f.attrs["length_x"])
     rows = [drag_moment(p) for p in snaps]
     k = [int(np.argmin(abs(t - r[4]))) for r in rows]
     col = lambda i: np.array([r[i] for r in rows])
