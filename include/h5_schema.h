@@ -43,7 +43,7 @@ typedef struct {
     int type;         /* H5_F64, H5_I64, H5_I8 */
     int cols;         /* 0: one value a row (1-D), else columns (2-D) */
     size_t offset;    /* of the first value in the row record (tables written in rounds) */
-    unsigned files;   /* 1 << kind of each file kind that holds it, | H5_OPTIONAL */
+    unsigned files;   /* 1 << kind of each file kind that holds it, | H5_OPTIONAL, H5_ONCE */
     const char *units, *description;
 } h5_column;
 
@@ -51,6 +51,7 @@ typedef struct {
 const char *h5_column_leaf(const h5_column *c);
 
 #define H5_OPTIONAL (1u << 8) /* only some runs write it (a diagnostic's time-series column) */
+#define H5_ONCE (1u << 9)     /* written once per file, not a row per record (a time series' bin edges) */
 #define H5_IN_SNAPSHOT (1u << H5_SNAPSHOT)
 #define H5_IN_CHECKPOINT (1u << H5_CHECKPOINT)
 

@@ -72,7 +72,7 @@ static const h5_column TIMESERIES_COLUMNS[] = {
     {"fabric_fn", H5_F64, H5_COLS_FABRIC, 0, TS, "P_ext d", "mean normal force per contact-angle bin (0 where empty)"},
     {"fabric_ft", H5_F64, H5_COLS_FABRIC, 0, TS, "P_ext d",
      "mean signed tangential force -k_t xi per contact-angle bin (0 where empty)"},
-    {"fabric_theta_edges", H5_F64, 0, 0, TS, "rad", "contact-angle bin edges theta_b = pi b / n_bins (n_bins + 1 values)"},
+    {"fabric_theta_edges", H5_F64, 0, 0, TS | H5_ONCE, "rad", "contact-angle bin edges theta_b = pi b / n_bins (n_bins + 1 values)"},
     /* [diagnostics] hexatic = true adds these (NaN in rows before they were switched on) */
     {"psi6_global", H5_F64, 0, 0, TS | H5_OPTIONAL, "1", "|<psi_6,i>| over bulk discs (Gabriel neighbours)"},
     {"psi6_local", H5_F64, 0, 0, TS | H5_OPTIONAL, "1", "<|psi_6,i|> over bulk discs"},
@@ -271,7 +271,8 @@ static void json_column(FILE *out, const h5_column *c)
     json_string(out, c->units);
     fprintf(out, ", \"description\": ");
     json_string(out, c->description);
-    fprintf(out, ", \"optional\": %s}", c->files & H5_OPTIONAL ? "true" : "false");
+    fprintf(out, ", \"optional\": %s, \"once\": %s}", c->files & H5_OPTIONAL ? "true" : "false",
+            c->files & H5_ONCE ? "true" : "false");
 }
 
 void h5_schema_print_json(FILE *out)

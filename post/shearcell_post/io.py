@@ -37,7 +37,7 @@ FABRIC_EDGES = "fabric_theta_edges"
 NEEDED_SERIES = ("time", "gamma", "gdot", "strain_abs", "measuring", "sigma_xy", "P", "phi", "Z", "Z_s", "H")
 # 1-D datasets: (units, needed by the analysis)
 SERIES = {d["name"]: (d["units"], d["name"] in NEEDED_SERIES) for d in _TS["datasets"]
-          if d["cols"] == 0 and not d["optional"] and d["name"] != FABRIC_EDGES}
+          if d["cols"] == 0 and not d["optional"] and not d["once"]}
 # per-sample fabric rows (n_fabric_bins columns): units
 FABRIC = {d["name"]: d["units"] for d in _TS["datasets"] if d["cols"] == "n_fabric_bins"}
 

@@ -275,7 +275,7 @@ def timeseries_rows_and_bytes(cfg):
     bins = int(cfg["measure.fabric_bins"])
     row = 0
     for d in SCHEMA["files"]["timeseries"]["datasets"]:
-        if d["optional"] or d["name"] == "fabric_theta_edges":  # the bin edges: written once, not a row
+        if d["optional"] or d["once"]:  # not a row a sample (the bin edges)
             continue
         row += (bins if d["cols"] == "n_fabric_bins" else max(1, int(d["cols"]))) * (8 if d["type"] == "f64" else 1)
     if cfg["shear.mode"] == "oscillatory":

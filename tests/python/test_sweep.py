@@ -421,6 +421,7 @@ def test_cost_predicts_the_time_series_rows_and_bytes(tmp_path):
     against the file a real run writes: an oscillatory point without run.equilibrate, so least = most."""
     from shearcell_sweep.cli import timeseries_rows_and_bytes
     from shearcell_sweep.spec import parse_ini_text
+    from shearcell_post.io import SCHEMA
     f = tmp_path / "osc1.ini"
     f.write_text(f"""[sweep]
 name = osc1
@@ -448,7 +449,9 @@ output.snapshot_strain = 0
     assert rows == rows_hi and size == size_hi
     with h5py.File(d / "timeseries.h5", "r") as h:
         n = len(h["time"])
-        written = sum(h[k].size * h[k].dtype.itemsize for k in h if k != "fabric_theta_edges")
+        once = {c["name"] for c in SCHEMA["files"]["timeseries"]["datasets"] if c["once"]}
+        assert once == {"fabric_theta_edges"}  # the schema marks the bin edges as written once
+        written = sum(h[k].size * h[k].dtype.itemsize for k in h if k not in once)
     assert rows == n == 12 + 24  # half a period of pre-shear (0.2 of 0.4 a period) and one period
     assert size == written
     p = sweep_cli("cost", tmp_path / "out", "--speed", "1e7")
