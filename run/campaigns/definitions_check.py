@@ -16,6 +16,7 @@ flowing discs exert on each wall, per length): `--walls RUN_DIR...` compares the
 summary's own window of each run (needs the run's timeseries.h5, which is not in git).
     definitions_check.py --walls RUN_DIR...
 """
+import dataclasses
 import glob
 import os
 import sys
@@ -54,19 +55,21 @@ def wall_traction(walls, length_x):
 
 
 def bulk_and_wall(run_dir):
-    """(mu', mu'', J') of the bulk contacts (MODEL.md) and of the walls' traction, over the window
-    shearcell-post's summary uses (whole periods of the measured samples); steady runs give
-    (mu, 0, J) with mu = <sigma>/<P>."""
+    """(mu', mu'', J') of the bulk contacts (MODEL.md) and of the walls' traction, by shearcell-post's
+    own averages over its summary's window (whole periods of the measured samples); steady runs give
+    (mu, 0, J) with mu = <sigma>/<P>. J' of the walls divides by the walls' pressure."""
     run = io.read_run(run_dir)
-    rows = averages.select_window(run).rows
-    ts = {k: run.data[k][rows] for k in ("gamma", "gdot", "sigma_xy", "P")}
-    sig_w, p_w = wall_traction({k: run.data[k][rows] for k in WALL_SERIES}, run.attrs["length_x"])
+    win = averages.select_window(run)
+    sig_w, p_w = wall_traction({k: run.data[k] for k in WALL_SERIES}, run.attrs["length_x"])
+    walls = dataclasses.replace(run, data=dict(run.data, sigma_xy=sig_w, P=p_w))
     out = []
-    for sig, p in ((ts["sigma_xy"], ts["P"]), (sig_w, p_w)):
+    for r in (run, walls):
         if run.mode == "oscillatory":
-            out.append(friction_parts(dict(ts, sigma_xy=sig, P=p), "P(t)"))
+            v, _ = averages.oscillatory_averages(r, win, [])
+            out.append((float(v["mu_prime"]), float(v["mu_dprime"]), float(v["J_prime"])))
         else:
-            out.append((float(sig.sum() / p.sum()), 0.0, float(ts["gdot"].mean() * len(p) / p.sum())))
+            v, _ = averages.steady_averages(r, win, [])
+            out.append((float(v["mu"]), 0.0, float(v["J"])))
     return run, out[0], out[1]
 
 

@@ -22,6 +22,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from definitions_check import WALL_SERIES, wall_traction  # noqa: E402  (one definition of the walls' stress)
+from shearcell_post import io  # noqa: E402  (on the path definitions_check puts it)
 
 SLABS = 16
 
@@ -55,10 +56,9 @@ def drag_moment(path):
 
 def main(run_dir):
     snaps = sorted(glob.glob(os.path.join(run_dir, "snapshot_*.h5")))[1:]  # the first: before any step
-    with h5py.File(os.path.join(run_dir, "timeseries.h5"), "r") as f:
-        t = f["time"][()]
-        bulk_s = f["sigma_xy"][()]
-        wall_s, _ = wall_traction({k: f[k][()] for k in WALL_SERIES}, f.attrs["length_x"])
+    run = io.read_run(run_dir)
+    t, bulk_s = run.data["time"], run.data["sigma_xy"]
+    wall_s, _ = wall_traction({k: run.data[k] for k in WALL_SERIES}, run.attrs["length_x"])
     rows = [drag_moment(p) for p in snaps]
     k = [int(np.argmin(abs(t - r[4]))) for r in rows]
     col = lambda i: np.array([r[i] for r in rows])
