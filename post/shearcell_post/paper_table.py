@@ -213,13 +213,14 @@ EQUAL_J_LABELS = {"mu_abs": "\\|mu*\\|", "mu_dprime": "mu''", "phi": "phi", "Z":
 
 def at_equal_J(recs, target, q):
     """q of a group's steady points, interpolated linearly in log J' between the two nearest that
-    bracket target (None where none do: no extrapolation). -> (value, error), the error likewise
-    interpolated (the two points' errors are independent, so this is an upper bound's scale)."""
+    bracket target (None where none do: no extrapolation). -> (value, error): the two points are
+    independent runs, so their errors add in quadrature with the interpolation's weights (the
+    error of J' itself is not carried)."""
     pts = sorted((r.x, *r.val(q)) for r in recs if r.ok and r.x and r.x > 0 and r.val(q)[0] is not None)
     for (x0, v0, e0), (x1, v1, e1) in zip(pts, pts[1:]):
         if x0 <= target <= x1 and x1 > x0:
             w = math.log(target / x0) / math.log(x1 / x0)
-            err = None if e0 is None or e1 is None else (1 - w) * e0 + w * e1
+            err = None if e0 is None or e1 is None else math.hypot((1 - w) * e0, w * e1)
             return (1 - w) * v0 + w * v1, err
     return None, None
 

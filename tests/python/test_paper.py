@@ -275,7 +275,8 @@ def test_equal_J_interpolates_in_log_J_and_never_extrapolates():
     from shearcell_post import paper_table
     pts = [_Point(1e-4, 0.2), _Point(1e-2, 0.4), _Point(3e-3, 9.9, ok=False)]  # the unsteady one is skipped
     v, e = paper_table.at_equal_J(pts, 1e-3, "mu_abs")
-    assert v == pytest.approx(0.3, rel=1e-12) and e == pytest.approx(0.01)  # half way in log J'
+    assert v == pytest.approx(0.3, rel=1e-12)  # half way in log J'
+    assert e == pytest.approx(0.01 / 2 ** 0.5)  # independent errors: 0.5 e in quadrature, twice
     assert paper_table.at_equal_J(pts, 5e-5, "mu_abs") == (None, None)
     assert paper_table.at_equal_J(pts, 2e-2, "mu_abs") == (None, None)
     assert paper_table.at_equal_J(pts, 1e-3, "phi") == (None, None)
