@@ -19,14 +19,15 @@
 # where it stopped, a stopped point from its checkpoint.
 #
 # `run` goes through the sweep files in PARTS order (steady first: the
-# baseline; then the large and the small amplitudes; then the size check), each with
+# baseline; then the large and the small amplitudes; then the size check; then the two
+# points at J' ~ 1e-4 that continue the frictional steady and gamma_0 = 0.033 chains), each with
 # bin/shearcell-sweep (chains along J, -j 2 by default: two chains at a time);
 # Ctrl-C checkpoints the running points, the same command resumes.
 # PARTS="osc-small" narrows it; extra options go to shearcell-sweep run
 # (e.g. --only 0-5 for the frictional chain of one gamma_0).
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-PARTS=${PARTS:-"steady osc-large osc-small size"}
+PARTS=${PARTS:-"steady osc-large osc-small size lowJ-steady lowJ-osc"}
 RESULTS=${RESULTS:-run/campaigns/results}
 FIGURES=${FIGURES:-docs/paper}
 cmd=${1:-status}
