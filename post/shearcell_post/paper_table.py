@@ -206,7 +206,7 @@ def _sort_key(r):
     return (-r.mu_p, 0 if r.g0 is None else 1, -(r.g0 or 0), r.x or 0)
 
 
-EQUAL_J = (5e-4, 1e-3, 3e-3)   # J' at which the groups are compared without a fit
+EQUAL_J = (2e-4, 5e-4, 1e-3, 3e-3)   # J' at which the groups are compared without a fit
 EQUAL_J_QUANTITIES = ("mu_abs", "mu_dprime", "phi", "Z")
 EQUAL_J_LABELS = {"mu_abs": "\\|mu*\\|", "mu_dprime": "mu''", "phi": "phi", "Z": "Z"}
 
@@ -330,7 +330,7 @@ def markdown(study, prow, frows, target_J=3e-3, J_factor=3.0):
         if any(c != "—" for row in eq for c in row[1:]):
             L += ["### At equal J' (no fit)", "",
                   "Each gamma_0's steady points interpolated linearly in log J' between the two that "
-                  "bracket the J' (— where none do: no extrapolation); the error interpolated likewise. "
+                  "bracket the J' (— where none do: no extrapolation); the two runs' errors in quadrature with the same weights. "
                   "Steady shear: mu at J.", ""]
             L += _md_table(["gamma_0"] + [f"{EQUAL_J_LABELS[q]} at {t:g}" for t in EQUAL_J
                                           for q in EQUAL_J_QUANTITIES], eq)

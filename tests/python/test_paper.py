@@ -5,6 +5,7 @@ the table's deviation column."""
 import csv
 import json
 import math
+import re
 
 import numpy as np
 import pytest
@@ -285,7 +286,10 @@ def test_equal_J_interpolates_in_log_J_and_never_extrapolates():
 def test_equal_J_table_in_the_markdown(campaign):
     md = (campaign["out"] / "paper-table.md").read_text()
     sec = md.split("### At equal J' (no fit)")[1].split("###")[0]
-    row = next(r for r in sec.splitlines() if r.startswith("| 10 |"))
+    lines = sec.splitlines()
+    cells = lambda r: [c.strip() for c in re.split(r"(?<!\\)\|", r)]  # split at the unescaped pipes
+    header = cells(next(r for r in lines if r.startswith("| gamma_0 |")))
+    row = cells(next(r for r in lines if r.startswith("| 10 |")))
     # the synthetic gamma_0 = 10 group has a point at J' = 1e-3 exactly: |mu*| there is its law's value
-    mu = float(row.split("|")[6].split("±")[0])
+    mu = float(row[header.index("\\|mu*\\| at 0.001")].split("±")[0])
     assert mu == pytest.approx(laws(10.0, 1e-3)["mu"], rel=2e-3)
