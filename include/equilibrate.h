@@ -20,18 +20,26 @@
 #define EQUIL_P_Z 3.0
 #define EQUIL_P_TOL 0.01
 #define EQUIL_N_Q 3 /* H, phi, P */
+/* A drift below these fractions of the mean counts as none whatever its t
+ * (H, phi, P; docs/model.md "Automatic equilibration": a packing that retraces
+ * itself each period has block errors of 1e-8 and fails the t-test alone). */
+#define EQUIL_DRIFT_TOL_H 1e-4
+#define EQUIL_DRIFT_TOL_PHI 1e-4
+#define EQUIL_DRIFT_TOL_P 1e-3
 
 /* steady.py's drift_test of one quantity. */
 typedef struct {
     double mean;      /* over all samples */
     double block_err; /* std(block means, ddof 1)/sqrt(nb); NaN with one block */
     double drift, drift_err, t_ratio, t_crit; /* NaN with fewer than EQUIL_MIN_BLOCKS blocks */
+    double tol;                               /* rel_tol |mean|: a smaller |drift| passes */
     int n_blocks, ok;
 } equil_drift;
 
-/* Block b is samples [edges[b], edges[b + 1]) of values/times (n samples). */
+/* Block b is samples [edges[b], edges[b + 1]) of values/times (n samples);
+ * ok when t_ratio <= t_crit or |drift| <= rel_tol |mean|. */
 void equil_drift_test(const double *values, const double *times, int64_t n, const int64_t *edges, int nb,
-                      double alpha, equil_drift *out);
+                      double alpha, double rel_tol, equil_drift *out);
 /* steady.py's pressure_test: 1 when |mean - p_ext| <= max(z err, tol p_ext);
  * *limit gets the bound (a non-finite err fails). */
 int equil_pressure_ok(double mean, double err, double p_ext, double *limit);

@@ -14,9 +14,10 @@
 #define ROUNDING_FLOOR 1e-10 /* a drift below this fraction of the mean is rounding */
 
 static const char *const Q_NAME[EQUIL_N_Q] = {"H", "phi", "P"};
+static const double DRIFT_TOL[EQUIL_N_Q] = {EQUIL_DRIFT_TOL_H, EQUIL_DRIFT_TOL_PHI, EQUIL_DRIFT_TOL_P};
 
 void equil_drift_test(const double *values, const double *times, int64_t n, const int64_t *edges, int nb,
-                      double alpha, equil_drift *out)
+                      double alpha, double rel_tol, equil_drift *out)
 {
     double *m = sc_malloc(2 * (size_t)nb * sizeof *m), *t = m + nb;
     double sum = 0, m_mean = 0, t_mean = 0;
@@ -37,6 +38,7 @@ void equil_drift_test(const double *values, const double *times, int64_t n, cons
     t_mean /= nb;
     *out = (equil_drift){.mean = sum / (double)n, .n_blocks = nb, .block_err = NAN, .drift = NAN,
                          .drift_err = NAN, .t_ratio = NAN, .t_crit = NAN};
+    out->tol = rel_tol * fabs(out->mean);
     if (nb > 1) {
         double ss = 0;
         for (int b = 0; b < nb; b++) ss += (m[b] - m_mean) * (m[b] - m_mean);
@@ -62,7 +64,7 @@ void equil_drift_test(const double *values, const double *times, int64_t n, cons
         if (fabs(out->drift) <= ROUNDING_FLOOR * fmax(fabs(out->mean), 1e-300)) out->t_ratio = 0;
         else if (out->drift_err == 0) out->t_ratio = INFINITY;
         else out->t_ratio = fabs(out->drift) / out->drift_err;
-        out->ok = out->t_ratio <= out->t_crit;
+        out->ok = out->t_ratio <= out->t_crit || fabs(out->drift) <= out->tol;
     }
     free(m);
 }
@@ -214,7 +216,7 @@ static void test_window(equilibrator *e, int64_t start)
     for (int q = 0; q < EQUIL_N_Q; q++) {
         double *v = e->scratch + q * W;
         for (int64_t i = 0; i < W; i++) v[i] = e->ring[q * W + (start + i) % W];
-        equil_drift_test(v, times, W, e->edges, e->nb, EQUIL_ALPHA, &t->q[q]);
+        equil_drift_test(v, times, W, e->edges, e->nb, EQUIL_ALPHA, DRIFT_TOL[q], &t->q[q]);
     }
     t->p_ok = equil_pressure_ok(t->q[2].mean, t->q[2].block_err, 1.0, &t->p_limit);
     t->ok = t->p_ok;
@@ -265,8 +267,8 @@ void equil_failures(const equilibrator *e, char *out, size_t n)
     out[0] = 0;
     for (int q = 0; q < EQUIL_N_Q; q++)
         if (!t->q[q].ok) {
-            snprintf(one, sizeof one, "%s drifts by %+.3g over the window (t = %.3g, limit %.3g)", Q_NAME[q],
-                     t->q[q].drift, t->q[q].t_ratio, t->q[q].t_crit);
+            snprintf(one, sizeof one, "%s drifts by %+.3g over the window (t = %.3g, limit %.3g; tolerance %.2g)",
+                     Q_NAME[q], t->q[q].drift, t->q[q].t_ratio, t->q[q].t_crit, t->q[q].tol);
             at = append(out, n, at, one);
         }
     if (!t->p_ok) {

@@ -9,9 +9,12 @@ linearly on the block centre times t_b, and
     drift_err s_D   = se(slope) * T_window      (OLS standard error, nb-2 dof)
 
 The quantity drifts if |D| > t_crit * s_D with t_crit the two-sided
-Student-t quantile at alpha = 0.01 and nb-2 degrees of freedom (and |D| is
-above a rounding floor of 1e-10 * |mean|). The block-average error of the
-mean (std(m_b)/sqrt(nb)) is reported alongside.
+Student-t quantile at alpha = 0.01 and nb-2 degrees of freedom, and |D| is
+above a tolerance DRIFT_TOL * |mean| (1e-4 for H and phi, 1e-3 for P: below
+it the window's averages move by less than the precision they are quoted to,
+and a packing that retraces itself each period, whose block errors are 1e-8,
+would fail the t-test alone; docs/model.md "Automatic equilibration").
+The block-average error of the mean (std(m_b)/sqrt(nb)) is reported alongside.
 
 The bulk P matches P_ext when |<P> - P_ext| <= max(3 * err(<P>), p_tol),
 p_tol = 0.01 by default (relative to P_ext = 1).
@@ -31,16 +34,18 @@ P_Z = 3.0
 P_TOL = 0.01
 ROUNDING_FLOOR = 1e-10
 QUANTITIES = ("H", "phi", "P")
+DRIFT_TOL = {"H": 1e-4, "phi": 1e-4, "P": 1e-3}  # as EQUIL_DRIFT_TOL_* in include/equilibrate.h
 
 
-def drift_test(values, times, blocks, alpha=ALPHA):
-    """Linear drift of block means over the window; see module docstring."""
+def drift_test(values, times, blocks, alpha=ALPHA, rel_tol=0.0):
+    """Linear drift of block means over the window; passes when its t is within the limit or
+    |drift| <= rel_tol |mean|; see module docstring."""
     nb = len(blocks)
     m = np.array([values[a:b].mean() for a, b in blocks])
     t = np.array([times[a:b].mean() for a, b in blocks])
     span = float(times[-1] - times[0] + (times[1] - times[0] if len(times) > 1 else 0.0))
     mean = float(values.mean())
-    out = {"mean": mean, "n_blocks": nb, "window": span}
+    out = {"mean": mean, "n_blocks": nb, "window": span, "tol": rel_tol * abs(mean)}
     out["block_err"] = float(m.std(ddof=1) / np.sqrt(nb)) if nb > 1 else None
     if nb < MIN_BLOCKS:
         out.update(drift=None, drift_err=None, t_ratio=None, t_crit=None, ok=False,
@@ -60,11 +65,11 @@ def drift_test(values, times, blocks, alpha=ALPHA):
         ratio = float("inf")
     else:
         ratio = abs(drift) / drift_err
-    ok = ratio <= tcrit
+    ok = ratio <= tcrit or abs(drift) <= out["tol"]
     out.update(drift=drift, drift_err=drift_err, t_ratio=ratio, t_crit=tcrit, ok=bool(ok),
                reason=None if ok else
-               f"drift {drift:+.3g} over the window ({abs(drift) / max(abs(mean), 1e-300) * 100:.2g}% of the mean) "
-               f"is {ratio:.3g} x its error {drift_err:.2g} (limit {tcrit:.3g})")
+               f"drift {drift:+.3g} over the window ({abs(drift) / max(abs(mean), 1e-300) * 100:.2g}% of the mean, "
+               f"tolerance {rel_tol * 100:.2g}%) is {ratio:.3g} x its error {drift_err:.2g} (limit {tcrit:.3g})")
     return out
 
 
@@ -88,7 +93,7 @@ def steady_state(run, win, p_tol=P_TOL, alpha=ALPHA):
     checks = {}
     reasons = []
     for q in QUANTITIES:
-        res = drift_test(run.data[q][r], times, win.drift_blocks, alpha=alpha)
+        res = drift_test(run.data[q][r], times, win.drift_blocks, alpha=alpha, rel_tol=DRIFT_TOL[q])
         checks[q] = res
         if not res["ok"]:
             reasons.append(f"{q}: {res['reason']}")

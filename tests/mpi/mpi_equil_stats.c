@@ -2,7 +2,7 @@
  * for tests/mpi/test_equilibrate_stats.sh to compare with shearcell-post's
  * steady.py (no MPI is used: the name follows the tests/mpi helpers).
  *
- *   drift N NB  v_0..v_{N-1}  t_0..t_{N-1}  e_0..e_NB  -> mean block_err drift drift_err t_ratio t_crit ok
+ *   drift N NB TOL  v_0..v_{N-1}  t_0..t_{N-1}  e_0..e_NB  -> mean block_err drift drift_err t_ratio t_crit ok
  *   pressure MEAN ERR                                    -> limit ok
  *   blocks MODE SPP SAMPLE_STRAIN GAMMA0 STRAIN          -> W NB e_0..e_NB   (MODE 0 steady, 1 oscillatory)
  * one answer line per request, numbers with 17 digits. */
@@ -22,7 +22,8 @@ int main(void)
         if (!strcmp(what, "drift")) {
             long long n;
             int nb;
-            if (scanf("%lld %d", &n, &nb) != 2 || n < 1 || nb < 1) return 2;
+            double tol;
+            if (scanf("%lld %d %lf", &n, &nb, &tol) != 3 || n < 1 || nb < 1) return 2;
             double *v = sc_malloc(2 * (size_t)n * sizeof *v), *t = v + n;
             int64_t *e = sc_malloc(((size_t)nb + 1) * sizeof *e);
             for (long long i = 0; i < 2 * n; i++)
@@ -33,7 +34,7 @@ int main(void)
                 e[b] = x;
             }
             equil_drift d;
-            equil_drift_test(v, t, n, e, nb, EQUIL_ALPHA, &d);
+            equil_drift_test(v, t, n, e, nb, EQUIL_ALPHA, tol, &d);
             printf("drift");
             const double out[6] = {d.mean, d.block_err, d.drift, d.drift_err, d.t_ratio, d.t_crit};
             for (int k = 0; k < 6; k++) print_double(out[k]);

@@ -24,12 +24,13 @@ def linspace_blocks(n, nb):
     e = np.linspace(0, n, nb + 1).round().astype(int)
     return [(int(e[i]), int(e[i + 1])) for i in range(nb)]
 
-def add_drift(values, times, blocks):
+def add_drift(values, times, blocks, rel_tol=0.0, rel=1e-9):
     n, nb = len(values), len(blocks)
     edges = [b[0] for b in blocks] + [blocks[-1][1]]
-    requests.append(f"drift {n} {nb} " + " ".join(repr(float(x)) for x in values) + " "
+    requests.append(f"drift {n} {nb} {rel_tol!r} " + " ".join(repr(float(x)) for x in values) + " "
                     + " ".join(repr(float(x)) for x in times) + " " + " ".join(map(str, edges)))
-    expected.append(("drift", steady.drift_test(np.asarray(values), np.asarray(times), blocks)))
+    want = steady.drift_test(np.asarray(values), np.asarray(times), blocks, rel_tol=rel_tol)
+    expected.append(("drift", dict(want, compare_rel=rel)))
 
 t120 = np.arange(120) * 0.37 + 5.0
 half = [(30 * i, 30 * i + 30) for i in range(4)]
@@ -44,6 +45,13 @@ add_drift(1 + 0.02 * rng.standard_normal(450), t450, linspace_blocks(450, 4))   
 add_drift(1 + 0.02 * rng.standard_normal(450) + 0.0001 * np.arange(450), t450, linspace_blocks(450, 4))
 add_drift(np.full(60, 23.5), np.arange(60.0), [(15 * i, 15 * i + 15) for i in range(4)])    # constant
 add_drift(1 + 0.01 * rng.standard_normal(90), np.arange(90.0), [(30 * i, 30 * i + 30) for i in range(3)])  # 3 blocks
+# a reversible state: a drift of 0.3 (passes on the tolerance) and 3 tolerances with block errors
+# of ~1e-7 of the mean (t ~ 1e2-1e3), so that the t-test alone fails both; the OLS error of such
+# a series is a difference of nearly equal numbers, so its values agree to 1e-6 here
+for q, tol in steady.DRIFT_TOL.items():
+    for f in (0.3, 3):
+        add_drift(30 * (1 - f * tol * np.arange(120) / 120) + 3e-6 * rng.standard_normal(120), t120, half, tol,
+                  rel=1e-6)
 for mean, err in ((0.95, 0.005), (0.995, 0.001), (1.04, 0.02), (1.2, 0.01), (0.97, 0.0101)):
     requests.append(f"pressure {mean!r} {err!r}")
     expected.append(("pressure", steady.pressure_test(mean, err)))
@@ -71,10 +79,10 @@ assert p.returncode == 0, p.stderr
 lines = p.stdout.splitlines()
 assert len(lines) == len(expected), (len(lines), len(expected))
 
-def close(a, b):
+def close(a, b, rel=1e-9):
     if a is None or b is None or (isinstance(b, float) and math.isnan(b)):
         return (a is None or math.isnan(a)) and (b is None or math.isnan(b))
-    return math.isclose(a, b, rel_tol=1e-9, abs_tol=1e-300) or (math.isinf(a) and math.isinf(b))
+    return math.isclose(a, b, rel_tol=rel, abs_tol=1e-300) or (math.isinf(a) and math.isinf(b))
 
 bad, verdicts = [], {True: 0, False: 0}
 for line, (kind, want) in zip(lines, expected):
@@ -84,7 +92,7 @@ for line, (kind, want) in zip(lines, expected):
         vals = [float(x) for x in got[1:7]] + [bool(int(got[7]))]
         keys = ("mean", "block_err", "drift", "drift_err", "t_ratio", "t_crit")
         for k, v in zip(keys, vals):
-            if not close(v, want[k]):
+            if not close(v, want[k], want["compare_rel"]):
                 bad.append(f"drift {k}: C {v!r}, steady.py {want[k]!r}")
         if vals[6] != want["ok"]:
             bad.append(f"drift verdict: C {vals[6]}, steady.py {want['ok']} ({want})")
@@ -99,7 +107,7 @@ for line, (kind, want) in zip(lines, expected):
         blocks = window_of(mode, spp, ss, gamma0, W)
         if [b[0] for b in blocks] + [blocks[-1][1]] != edges:
             bad.append(f"blocks {want}: C {edges}, averages.py {blocks}")
-assert verdicts[True] >= 2 and verdicts[False] >= 3, verdicts  # both verdicts exercised
+assert verdicts[True] >= 5 and verdicts[False] >= 6, verdicts  # both verdicts exercised
 assert not bad, "\n".join(bad)
 print(f"equilibrate statistics: {len(lines)} requests agree with steady.py and averages.py")
 PYEOF

@@ -24,7 +24,7 @@ static void test_linear_drift_detected(void **state)
     edges[6] = 12;
     for (int k = 0; k < 12; k++) t[k] = k;
     equil_drift d;
-    equil_drift_test(v, t, 12, edges, 6, EQUIL_ALPHA, &d);
+    equil_drift_test(v, t, 12, edges, 6, EQUIL_ALPHA, 0.0, &d);
     TS_ASSERT_CLOSE(d.mean, 22.0 / 6, 1e-15);
     TS_ASSERT_CLOSE(d.drift, 48.0 / 7, 1e-13);
     TS_ASSERT_CLOSE(d.drift_err, sqrt(10.0 / 21 / 4 / 70) * 12, 1e-13);
@@ -48,7 +48,7 @@ static void test_noise_passes(void **state)
     }
     for (int b = 0; b <= 8; b++) edges[b] = 2 * b;
     equil_drift d;
-    equil_drift_test(v, t, 16, edges, 8, EQUIL_ALPHA, &d);
+    equil_drift_test(v, t, 16, edges, 8, EQUIL_ALPHA, 0.0, &d);
     TS_ASSERT_CLOSE(d.mean, 1.0, 1e-15);
     TS_ASSERT_CLOSE(d.t_ratio, 0.5477225575051661, 1e-12);
     TS_ASSERT_CLOSE(d.t_crit, 3.7074280213248065, 1e-9);
@@ -56,13 +56,37 @@ static void test_noise_passes(void **state)
     assert_true(d.ok);
     /* a constant: no drift at all (rounding floor), block error 0 */
     for (int k = 0; k < 16; k++) v[k] = 0.75;
-    equil_drift_test(v, t, 16, edges, 8, EQUIL_ALPHA, &d);
+    equil_drift_test(v, t, 16, edges, 8, EQUIL_ALPHA, 0.0, &d);
     assert_true(d.t_ratio == 0 && d.ok && d.block_err == 0);
     /* fewer than EQUIL_MIN_BLOCKS blocks: never steady */
     int64_t three[4] = {0, 5, 10, 16};
-    equil_drift_test(v, t, 16, three, 3, EQUIL_ALPHA, &d);
+    equil_drift_test(v, t, 16, three, 3, EQUIL_ALPHA, 0.0, &d);
     assert_false(d.ok);
     assert_true(isnan(d.drift) && isnan(d.t_ratio));
+}
+
+/* A drift of 1e-6 of the mean over a window whose blocks scatter by 1e-9 (a packing
+ * that retraces itself each period): t ~ 1e3 fails the t-test, but under the
+ * tolerance of 1e-4 of the mean it counts as none; 10 times the tolerance fails. */
+static void test_drift_below_tolerance_passes(void **state)
+{
+    (void)state;
+    double v[16], t[16];
+    int64_t edges[9];
+    for (int b = 0; b <= 8; b++) edges[b] = 2 * b;
+    for (int k = 0; k < 16; k++) {
+        t[k] = k;
+        v[k] = 30.0 * (1 - 1e-6 * k / 16.0) + ((k / 2) % 2 ? 1e-9 : -1e-9);
+    }
+    equil_drift d;
+    equil_drift_test(v, t, 16, edges, 8, EQUIL_ALPHA, 0.0, &d);
+    assert_true(d.t_ratio > 100 && !d.ok);
+    equil_drift_test(v, t, 16, edges, 8, EQUIL_ALPHA, EQUIL_DRIFT_TOL_H, &d);
+    TS_ASSERT_CLOSE(d.tol, EQUIL_DRIFT_TOL_H * d.mean, 1e-15);
+    assert_true(d.t_ratio > 100 && d.ok);
+    for (int k = 0; k < 16; k++) v[k] = 30.0 * (1 - 1e-3 * k / 16.0) + ((k / 2) % 2 ? 1e-9 : -1e-9);
+    equil_drift_test(v, t, 16, edges, 8, EQUIL_ALPHA, EQUIL_DRIFT_TOL_H, &d);
+    assert_false(d.ok);
 }
 
 /* |<P> - 1| <= max(3 err, 0.01) */
@@ -278,6 +302,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_linear_drift_detected),
         cmocka_unit_test(test_noise_passes),
+        cmocka_unit_test(test_drift_below_tolerance_passes),
         cmocka_unit_test(test_pressure_offset),
         cmocka_unit_test(test_decides_first_steady_window),
         cmocka_unit_test(test_cap),
