@@ -71,6 +71,9 @@ paper)
     mkdir -p "$RESULTS"
     for s in "${sweeps[@]}"; do
         name=$(basename "$s" .ini)
+        # the size check (N = 1000) is compared point by point in docs/paper.md ("Geometry"),
+        # not pooled with the N = 500 points of the same gamma_0 in the fits and figures
+        [ "$name" = amplitude-size ] && continue
         dirs=()
         while read -r point; do  # restored links have no time series: their records are kept
             [ -f "sweeps/$name/$point/timeseries.h5" ] && dirs+=("sweeps/$name/$point")
