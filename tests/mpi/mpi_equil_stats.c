@@ -4,6 +4,7 @@
  *
  *   drift N NB TOL  v_0..v_{N-1}  t_0..t_{N-1}  e_0..e_NB  -> mean block_err drift drift_err t_ratio t_crit ok
  *   pressure MEAN ERR                                    -> limit ok
+ *   tolerances                                           -> the drift tolerances of H, phi, P
  *   blocks MODE SPP SAMPLE_STRAIN GAMMA0 STRAIN          -> W NB e_0..e_NB   (MODE 0 steady, 1 oscillatory)
  * one answer line per request, numbers with 17 digits. */
 #include <stdio.h>
@@ -41,6 +42,11 @@ int main(void)
             printf(" %d\n", d.ok);
             free(v);
             free(e);
+        } else if (!strcmp(what, "tolerances")) {
+            printf("tolerances");
+            const double tol[EQUIL_N_Q] = {EQUIL_DRIFT_TOL_H, EQUIL_DRIFT_TOL_PHI, EQUIL_DRIFT_TOL_P};
+            for (int q = 0; q < EQUIL_N_Q; q++) print_double(tol[q]);
+            printf("\n");
         } else if (!strcmp(what, "pressure")) {
             double mean, err, limit;
             if (scanf("%lf %lf", &mean, &err) != 2) return 2;

@@ -52,6 +52,8 @@ for q, tol in steady.DRIFT_TOL.items():
     for f in (0.3, 3):
         add_drift(30 * (1 - f * tol * np.arange(120) / 120) + 3e-6 * rng.standard_normal(120), t120, half, tol,
                   rel=1e-6)
+requests.append("tolerances")  # the C constants the run uses, against steady.DRIFT_TOL
+expected.append(("tolerances", [steady.DRIFT_TOL[q] for q in steady.QUANTITIES]))
 for mean, err in ((0.95, 0.005), (0.995, 0.001), (1.04, 0.02), (1.2, 0.01), (0.97, 0.0101)):
     requests.append(f"pressure {mean!r} {err!r}")
     expected.append(("pressure", steady.pressure_test(mean, err)))
@@ -97,6 +99,9 @@ for line, (kind, want) in zip(lines, expected):
         if vals[6] != want["ok"]:
             bad.append(f"drift verdict: C {vals[6]}, steady.py {want['ok']} ({want})")
         verdicts[want["ok"]] += 1
+    elif kind == "tolerances":
+        if [float(x) for x in got[1:]] != want:
+            bad.append(f"drift tolerances: C {got[1:]}, steady.py {want}")
     elif kind == "pressure":
         limit, ok = float(got[1]), bool(int(got[2]))
         if not close(limit, want["limit"]) or ok != want["ok"]:
