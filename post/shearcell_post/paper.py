@@ -19,7 +19,7 @@ import os
 
 import numpy as np
 
-from . import extract
+from . import extract, steady
 from .fits import J_MAX, NAMES, SIGNS, fit_table, power_fit
 from .io import BadInput
 from .summary import sanitize, table_row
@@ -56,7 +56,12 @@ class Record:
         self.mu_p = float(rec["mu_p"])
         self.steady_shear = rec["mode"] == "steady"
         self.g0 = None if self.steady_shear else float(rec["gamma0"])
-        self.ok = rec.get("steady_state") is True
+        # judged again from the stored drift statistics, so that every record follows the
+        # current rule (steady.recheck), whichever rule was current when it was extracted
+        if rec.get("steady_checks"):
+            self.ok, self.steady_reason, _ = steady.recheck(rec["steady_checks"])
+        else:
+            self.ok, self.steady_reason = rec.get("steady_state") is True, rec.get("steady_state_reason")
         self._ts = None
 
     def val(self, q):

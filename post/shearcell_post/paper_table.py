@@ -113,7 +113,7 @@ def point_row(r):
     cost = s.get("cost") or {}
     start = eq.get("start_from") or {}
     row.update({
-        "steady_state": r.ok, "steady_state_reason": s.get("steady_state_reason"),
+        "steady_state": r.ok, "steady_state_reason": r.steady_reason,
         "strain_used": s.get("strain_used"), "n_periods": s.get("n_periods"),
         "pre_strain": s.get("pre_strain"), "equilibration_strain": eq.get("strain"),
         "start_from_strain": start.get("start_from_strain"),

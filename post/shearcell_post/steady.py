@@ -65,12 +65,23 @@ def drift_test(values, times, blocks, alpha=ALPHA, rel_tol=0.0):
         ratio = float("inf")
     else:
         ratio = abs(drift) / drift_err
-    ok = ratio <= tcrit or abs(drift) <= out["tol"]
-    out.update(drift=drift, drift_err=drift_err, t_ratio=ratio, t_crit=tcrit, ok=bool(ok),
-               reason=None if ok else
-               f"drift {drift:+.3g} over the window ({abs(drift) / max(abs(mean), 1e-300) * 100:.2g}% of the mean, "
-               f"tolerance {rel_tol * 100:.2g}%) is {ratio:.3g} x its error {drift_err:.2g} (limit {tcrit:.3g})")
+    out.update(drift=drift, drift_err=drift_err, t_ratio=ratio, t_crit=tcrit)
+    out.update(drift_verdict(out, rel_tol))
     return out
+
+
+def drift_verdict(st, rel_tol):
+    """The drift rule on drift_test's statistics -> {"ok", "reason"}: a drift passes when its t is
+    within the limit or |drift| <= rel_tol |mean|. Kept apart from the statistics so that a record
+    written under an earlier rule can be judged again from what it stored (recheck)."""
+    if st.get("drift") is None:
+        return {"ok": False, "reason": st.get("reason") or "no drift statistics"}
+    mean, drift, tcrit = st["mean"], st["drift"], st["t_crit"]
+    ratio = float("inf") if st.get("t_ratio") is None else st["t_ratio"]  # JSON stores inf as null
+    ok = ratio <= tcrit or abs(drift) <= rel_tol * abs(mean)
+    return {"ok": bool(ok), "reason": None if ok else
+            f"drift {drift:+.3g} over the window ({abs(drift) / max(abs(mean), 1e-300) * 100:.2g}% of the mean, "
+            f"tolerance {rel_tol * 100:.2g}%) is {ratio:.3g} x its error {st['drift_err']:.2g} (limit {tcrit:.3g})"}
 
 
 def pressure_test(mean_p, err_p, p_ext=1.0, z=P_Z, tol=P_TOL):
@@ -90,16 +101,26 @@ def steady_state(run, win, p_tol=P_TOL, alpha=ALPHA):
     """-> (steady_state: bool, reason: str | None, checks: dict)."""
     r = win.rows
     times = run.data["time"][r]
-    checks = {}
-    reasons = []
+    checks = {q: drift_test(run.data[q][r], times, win.drift_blocks, alpha=alpha, rel_tol=DRIFT_TOL[q])
+              for q in QUANTITIES}
+    checks["P_ext_match"] = pressure_test(checks["P"]["mean"], checks["P"]["block_err"], tol=p_tol)
+    return verdict(checks)
+
+
+def verdict(checks):
+    """-> (steady_state, reason, checks) from the checks' statistics under the current rule."""
+    reasons = [f"{q}: {checks[q]['reason']}" for q in QUANTITIES if not checks[q]["ok"]]
+    if not checks["P_ext_match"]["ok"]:
+        reasons.append(checks["P_ext_match"]["reason"])
+    return not reasons, ("; ".join(reasons) or None), checks
+
+
+def recheck(checks):
+    """A record's stored steady_checks judged again under the current drift rule (DRIFT_TOL),
+    the statistics unchanged -> (steady_state, reason, checks). Records extracted before the
+    tolerance (session 17) store the same statistics, so they follow the same rule as new ones."""
+    checks = {k: dict(v) for k, v in checks.items()}
     for q in QUANTITIES:
-        res = drift_test(run.data[q][r], times, win.drift_blocks, alpha=alpha, rel_tol=DRIFT_TOL[q])
-        checks[q] = res
-        if not res["ok"]:
-            reasons.append(f"{q}: {res['reason']}")
-    ptest = pressure_test(checks["P"]["mean"], checks["P"]["block_err"], tol=p_tol)
-    checks["P_ext_match"] = ptest
-    if not ptest["ok"]:
-        reasons.append(ptest["reason"])
-    ok = not reasons
-    return ok, (None if ok else "; ".join(reasons)), checks
+        checks[q]["tol"] = DRIFT_TOL[q] * abs(checks[q]["mean"])
+        checks[q].update(drift_verdict(checks[q], DRIFT_TOL[q]))
+    return verdict(checks)

@@ -4,6 +4,7 @@ import numpy as np
 
 from h5synth import write_run
 from helpers import cli_json
+from shearcell_post import steady
 from shearcell_post.summary import summarize
 
 
@@ -120,3 +121,48 @@ def test_small_amplitude_error_blocks_cover_the_block_strain(tmp_path):
     r1 = summarize(tmp_path, block_strain=0.04)
     assert r1["steady_checks"]["H"]["n_blocks"] == 400
     assert r1["P_err"] < r["P_err"] / 2
+
+
+def _retracing(drift_H):
+    """A packing that repeats itself each period (block errors ~1e-8) with a tiny H drift."""
+    def fields(s):
+        n, m = s["n"], s["measuring"].astype(bool)
+        frac = np.zeros(n)
+        frac[m] = np.linspace(0.0, 1.0, m.sum())
+        wave = np.cos(4 * np.pi * np.arange(n) / 20)  # the same in every half-period block
+        return {"H": 30.0 * (1.0 - drift_H * frac) + 1e-3 * wave, "phi": 0.83 + 1e-5 * wave,
+                "P": 1.0 + 0.01 * wave, "sigma_xy": 0.2 + 0.01 * wave}
+    return fields
+
+
+def test_drift_below_the_tolerance_counts_as_none(tmp_path):
+    # H falls by 1e-6 of its mean: a t of thousands, but under DRIFT_TOL["H"] = 1e-4
+    write_run(tmp_path, periods=12, samples_per_period=20, fields=_retracing(1e-6), seed=1)
+    c = summarize(tmp_path)["steady_checks"]["H"]
+    assert c["t_ratio"] > 100 * c["t_crit"] and c["ok"] is True
+    # 1e-3 of the mean is ten times the tolerance: flagged
+    d = tmp_path / "big"
+    write_run(d, periods=12, samples_per_period=20, fields=_retracing(1e-3), seed=1)
+    r = summarize(d)
+    assert r["steady_checks"]["H"]["ok"] is False and "tolerance 0.01%" in r["steady_state_reason"]
+
+
+def test_recheck_judges_stored_statistics_under_the_current_rule(tmp_path):
+    write_run(tmp_path, periods=12, samples_per_period=20, fields=_retracing(1e-6), seed=1)
+    r = summarize(tmp_path)
+    # a fresh record keeps its verdict and reasons
+    assert steady.recheck(r["steady_checks"])[:2] == (r["steady_state"], r["steady_state_reason"])
+    # a record extracted before the tolerance (no "tol", verdict by the t-test alone) is passed
+    old = {q: {k: v for k, v in c.items() if k != "tol"} for q, c in r["steady_checks"].items()}
+    old["H"].update(ok=False, reason="drift ... (limit 3.5)")
+    ok, reason, checks = steady.recheck(old)
+    assert ok is True and reason is None and checks["H"]["ok"] is True
+    assert old["H"]["ok"] is False  # the stored record is not changed
+    # a drift above the tolerance stays a drift; a t stored as null (JSON's inf) is infinite
+    old["H"].update(drift=-1e-2 * old["H"]["mean"], t_ratio=None)
+    ok, reason, _ = steady.recheck(old)
+    assert ok is False and reason.startswith("H: drift") and "inf x" in reason
+    # the bulk-P check is kept as stored
+    old["H"].update(drift=0.0, t_ratio=0.0)
+    old["P_ext_match"] = dict(old["P_ext_match"], ok=False, reason="bulk P = 0.9 ...")
+    assert steady.recheck(old)[:2] == (False, "bulk P = 0.9 ...")
