@@ -63,8 +63,16 @@ run)
         echo "== $s"
         nice -n "${NICE:-10}" bin/shearcell-sweep run "$s" -j "${JOBS:-2}" "$@"
     done ;;
-status | cost)
-    for s in "${sweeps[@]}"; do bin/shearcell-sweep "$cmd" "$s" "$@"; done ;;
+status)
+    for s in "${sweeps[@]}"; do
+        name=$(basename "$s" .ini)
+        # not expanded on this machine yet (a new checkout): `run` restores it from links and
+        # expands it with SHEARCELL_BIN; expanding it here would take bin/shearcell's configuration
+        if [ -f "sweeps/$name/sweep.json" ]; then bin/shearcell-sweep status "$s" "$@"
+        else echo "$name: not started on this machine ($(ls -d "$LINKS/$name"/*/ 2>/dev/null | wc -l) points in $LINKS; \`run\` restores them)"; fi
+    done ;;
+cost)
+    for s in "${sweeps[@]}"; do bin/shearcell-sweep cost "$s" "$@"; done ;;
 gather)
     for s in "${sweeps[@]}"; do bin/shearcell-sweep gather "$s" "$@" || true; done ;;
 paper)

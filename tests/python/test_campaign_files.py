@@ -26,3 +26,22 @@ def test_campaign_file_parses_and_its_start_states_exist(path):
         # relative to the point's directory, OUT/<point>/ (shearcell_sweep.spec's module doc)
         point_dir = os.path.join(REPO, sweep.out, "p000")
         assert os.path.isfile(os.path.normpath(os.path.join(point_dir, value))), f"{path}: {key} = {value}"
+
+
+def test_campaign_status_works_before_anything_is_expanded():
+    # a new checkout has no sweeps/: `status` says so for each part and expands nothing (expanding
+    # would take bin/shearcell's configuration, not the campaign binary's)
+    import subprocess
+    script = os.path.join(REPO, "run", "campaigns", "amplitude-sweep.sh")
+    parts = "steady osc-large osc-small size lowJ-steady lowJ-osc"
+    before = {p: os.path.isfile(os.path.join(REPO, "sweeps", f"amplitude-{p}", "sweep.json")) for p in parts.split()}
+    out = subprocess.run([script, "status"], env=dict(os.environ, PARTS=parts), capture_output=True,
+                         text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    for p, expanded in before.items():
+        if expanded:
+            assert f"amplitude-{p}: " in out.stdout
+        else:
+            links = len(glob.glob(os.path.join(REPO, "run", "campaigns", "links", f"amplitude-{p}", "*", "")))
+            assert f"amplitude-{p}: not started on this machine ({links} points in run/campaigns/links" in out.stdout
+            assert not os.path.exists(os.path.join(REPO, "sweeps", f"amplitude-{p}", "sweep.json"))
