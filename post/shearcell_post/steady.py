@@ -45,10 +45,10 @@ def drift_test(values, times, blocks, alpha=ALPHA, rel_tol=0.0):
     t = np.array([times[a:b].mean() for a, b in blocks])
     span = float(times[-1] - times[0] + (times[1] - times[0] if len(times) > 1 else 0.0))
     mean = float(values.mean())
-    out = {"mean": mean, "n_blocks": nb, "window": span, "tol": rel_tol * abs(mean)}
+    out = {"mean": mean, "n_blocks": nb, "window": span}
     out["block_err"] = float(m.std(ddof=1) / np.sqrt(nb)) if nb > 1 else None
     if nb < MIN_BLOCKS:
-        out.update(drift=None, drift_err=None, t_ratio=None, t_crit=None, ok=False,
+        out.update(drift=None, drift_err=None, t_ratio=None, t_crit=None, tol=rel_tol * abs(mean), ok=False,
                    reason=f"only {nb} drift blocks (need >= {MIN_BLOCKS})")
         return out
     tc = t - t.mean()
@@ -71,15 +71,17 @@ def drift_test(values, times, blocks, alpha=ALPHA, rel_tol=0.0):
 
 
 def drift_verdict(st, rel_tol):
-    """The drift rule on drift_test's statistics -> {"ok", "reason"}: a drift passes when its t is
-    within the limit or |drift| <= rel_tol |mean|. Kept apart from the statistics so that a record
-    written under an earlier rule can be judged again from what it stored (recheck)."""
+    """The drift rule on drift_test's statistics -> {"tol", "ok", "reason"}: a drift passes when its
+    t is within the limit or |drift| <= tol = rel_tol |mean|. Kept apart from the statistics so that
+    a record written under an earlier rule can be judged again from what it stored (recheck)."""
+    mean = st["mean"]
+    tol = rel_tol * abs(mean)
     if st.get("drift") is None:
-        return {"ok": False, "reason": st.get("reason") or "no drift statistics"}
-    mean, drift, tcrit = st["mean"], st["drift"], st["t_crit"]
+        return {"tol": tol, "ok": False, "reason": st.get("reason") or "no drift statistics"}
+    drift, tcrit = st["drift"], st["t_crit"]
     ratio = float("inf") if st.get("t_ratio") is None else st["t_ratio"]  # JSON stores inf as null
-    ok = ratio <= tcrit or abs(drift) <= rel_tol * abs(mean)
-    return {"ok": bool(ok), "reason": None if ok else
+    ok = ratio <= tcrit or abs(drift) <= tol
+    return {"tol": tol, "ok": bool(ok), "reason": None if ok else
             f"drift {drift:+.3g} over the window ({abs(drift) / max(abs(mean), 1e-300) * 100:.2g}% of the mean, "
             f"tolerance {rel_tol * 100:.2g}%) is {ratio:.3g} x its error {st['drift_err']:.2g} (limit {tcrit:.3g})"}
 
@@ -121,6 +123,5 @@ def recheck(checks):
     tolerance (session 17) store the same statistics, so they follow the same rule as new ones."""
     checks = {k: dict(v) for k, v in checks.items()}
     for q in QUANTITIES:
-        checks[q]["tol"] = DRIFT_TOL[q] * abs(checks[q]["mean"])
         checks[q].update(drift_verdict(checks[q], DRIFT_TOL[q]))
     return verdict(checks)
