@@ -56,9 +56,12 @@ class Record:
         self.mu_p = float(rec["mu_p"])
         self.steady_shear = rec["mode"] == "steady"
         self.g0 = None if self.steady_shear else float(rec["gamma0"])
-        # judged again from the stored drift statistics (every extract record has them), so that
-        # every record follows the current rule, whichever rule was current when it was extracted
-        self.ok, self.steady_reason, _ = steady.recheck(rec["steady_checks"])
+        # judged again from the stored drift statistics, so that every record follows the
+        # current rule (steady.recheck), whichever rule was current when it was extracted
+        if rec.get("steady_checks"):
+            self.ok, self.steady_reason, _ = steady.recheck(rec["steady_checks"])
+        else:
+            self.ok, self.steady_reason = rec.get("steady_state") is True, rec.get("steady_state_reason")
         self._ts = None
 
     def val(self, q):
