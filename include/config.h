@@ -41,7 +41,7 @@ typedef struct {
     double stokes;    /* scheme 2: St = rho gdot_0 d^2 / eta_f */
     double lub_hmin;  /* scheme 2: lubrication regularised below this gap */
     double lub_hmax;  /* scheme 2: lubrication cut off beyond this gap */
-    double lub_tol;   /* scheme 2: the velocity solve's residual force, over P_ext d */
+    double lub_tol;   /* scheme 2: the velocity solve's error bound, over gdot_0 d */
     /* [run] */
     double pre_strain;
     double strain;

@@ -61,7 +61,7 @@ typedef struct {
     double wall_zeta[2];          /* zeta_w */
     double wall_rhs[2];           /* contact force on the wall in y (all ranks) +/- P_ext L_x */
     double y_min, y_max, max_step;
-    double tol;                   /* root mean square residual of the force and torque balances */
+    double tol;                   /* stop: root mean square bound on the velocity error (see solve) */
     int max_iter;
     /* refreshes ghost copies of vx, vy, w from their owners (NULL: no ghosts) */
     void (*refresh)(void *ctx, disc_arrays *d);
@@ -91,6 +91,8 @@ typedef struct {
      * the n y's, the n spins, then the walls' y-velocities */
     double *x, *r, *z, *p, *q, *b;
     double *m;                          /* the preconditioner: 6 arrays of n (xx, xy, xw, yy, yw, ww), + 2 */
+    double *err;                        /* the stop's weights 1/D: 2 arrays of n (translation, spin), + 2 */
+    double err_floor;                   /* the stop's smallest stiffness D_min (see solve) */
     double *terms;                      /* scratch for exact sums */
     int terms_cap;
 } lub_workspace;

@@ -47,7 +47,7 @@ static const key_spec KEYS[] = {
     {"integrator", "stokes", K_DOUBLE, OFF(stokes), "0.01", 0, 0.4, 1, 0, "1", "lubrication scheme: Stokes number St = rho gdot_0 d^2/eta_f (sets the disc mass)", 0},
     {"integrator", "lub_hmin", K_DOUBLE, OFF(lub_hmin), "1e-3", 0, 0.1, 1, 0, "d", "lubrication scheme: gaps below this use the resistance at this gap", 0},
     {"integrator", "lub_hmax", K_DOUBLE, OFF(lub_hmax), "0.2", 0, 1, 1, 0, "d", "lubrication scheme: no lubrication beyond this gap (docs/lubrication.md)", 0},
-    {"integrator", "lub_tol", K_DOUBLE, OFF(lub_tol), "1e-2", 0, 1, 1, 0, "P_ext d", "lubrication scheme: the velocity solve stops when the root mean square residual of the force and torque balances is below this (docs/lubrication.md)", 0},
+    {"integrator", "lub_tol", K_DOUBLE, OFF(lub_tol), "2e-3", 0, 1, 1, 0, "gdot_0 d", "lubrication scheme: the velocity solve stops when its bound on the root mean square velocity error is below this (docs/lubrication.md)", 0},
     {"run", "pre_strain", K_DOUBLE, OFF(pre_strain), "1", 0, INF, 0, 1, "1", "absolute strain sheared before measuring (run.equilibrate: at least this much)", 0},
     {"run", "strain", K_DOUBLE, OFF(strain), "4", 0, INF, 1, 1, "1", "absolute strain measured (oscillatory: rounded up to whole periods)", 1},
     {"run", "equilibrate", K_BOOL, OFF(equilibrate), "false", 0, 0, 0, 0, "", "pre-shear until the trailing window of run.strain passes shearcell-post's steady-state test, then measure that window (docs/model.md)", 0},

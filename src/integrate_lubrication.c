@@ -178,6 +178,7 @@ static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
         w->q = grow(w->q, NULL, v, sizeof(double));
         w->b = grow(w->b, NULL, v, sizeof(double));
         w->m = grow(w->m, NULL, 6 * c + 2, sizeof(double));
+        w->err = grow(w->err, NULL, 2 * c + 2, sizeof(double));
         w->diag = grow(w->diag, NULL, BLOCK * c + BLOCK_PAD, sizeof(double));
         w->pair_start = grow(w->pair_start, NULL, c + 1, sizeof(int));
         w->pair_walls = grow(w->pair_walls, NULL, c, sizeof(int));
@@ -321,12 +322,13 @@ static double matvec(lub_ctx *c, const double *v, double *out)
 }
 
 /* z = M^-1 r by block Jacobi, the inverse of each disc's symmetric 3x3 diagonal block (m: see
- * lub_workspace), and each disc's terms of <r, z> and <r, r>.  A loop over the discs that
- * vectorises (with every component an array of its own, and as a function of its own: GCC 12 does
- * not vectorise it inline in update_residual). */
-static void block_jacobi(int n, const double *restrict m, const double *restrict r, double *restrict z,
-                         double *restrict rz, double *restrict rr)
+ * lub_workspace), and each disc's terms of <r, z> and of the stop's weighted <r, r> (err: see
+ * solve).  A loop over the discs that vectorises (with every component an array of its own, and
+ * as a function of its own: GCC 12 does not vectorise it inline in update_residual). */
+static void block_jacobi(int n, const double *restrict m, const double *restrict err, const double *restrict r,
+                         double *restrict z, double *restrict rz, double *restrict rr)
 {
+    const double *restrict err_u = err, *restrict err_w = err + n;
     const double *restrict mxx = m, *restrict mxy = m + n, *restrict mxw = m + 2 * n;
     const double *restrict myy = m + 3 * n, *restrict myw = m + 4 * n, *restrict mww = m + 5 * n;
     const double *restrict r_x = r, *restrict r_y = r + n, *restrict r_w = r + 2 * n;
@@ -338,12 +340,13 @@ static void block_jacobi(int n, const double *restrict m, const double *restrict
         const double zw = mxw[i] * rx + myw[i] * ry + mww[i] * rw;
         z_x[i] = zx, z_y[i] = zy, z_w[i] = zw;
         rz[i] = rx * zx + ry * zy + rw * zw;
-        rr[i] = rx * rx + ry * ry + rw * rw;
+        rr[i] = (rx * rx + ry * ry) * err_u[i] + rw * rw * err_w[i]; /* r.D^-1 r */
     }
 }
 
-/* x += alpha p and r -= alpha q (alpha = 0: neither), then z = M^-1 r, and <r, z>, <r, r> over
- * all ranks, exactly, in one pair of reductions; wall entries (the same on every rank) once. */
+/* x += alpha p and r -= alpha q (alpha = 0: neither), then z = M^-1 r, and <r, z> and the stop's
+ * weighted <r, r> over all ranks, exactly, in one pair of reductions; wall entries (the same on
+ * every rank) once. */
 static void update_residual(lub_ctx *c, double alpha, double *rz, double *rr)
 {
     lub_workspace *w = c->w;
@@ -356,12 +359,12 @@ static void update_residual(lub_ctx *c, double alpha, double *rz, double *rr)
             x[k] += alpha * pp[k];
             r[k] -= alpha * q[k];
         }
-    block_jacobi(n, m, r, z, t[0], t[1]);
+    block_jacobi(n, m, w->err, r, z, t[0], t[1]);
     exact_sums((const double *const *)t, n, 2, s);
     for (int k = 3 * n; k < c->nv; k++) {
         z[k] = m[6 * n + (k - 3 * n)] * r[k];
         s[0] += r[k] * z[k];
-        s[1] += r[k] * r[k];
+        s[1] += r[k] * r[k] * w->err[2 * n + (k - 3 * n)];
     }
     *rz = s[0];
     *rr = s[1];
@@ -603,6 +606,13 @@ static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, int *n_lub, lub_res
     assemble_pairs(c, i, k, b, wt, n_lub, res);
     store_symmetric_block(w->diag + BLOCK * i, k);
     set_preconditioner_block(w->m, n, i, k);
+    /* the stop's weights (see solve): 1 / (m/dt + zeta) for a force, 1 / (I/dt + zeta_r) for a
+     * torque; the stiffness of the surface velocity a w is (I/dt + zeta_r)/a^2 */
+    const double du = mass * inv_dt + p->zeta, dw = inertia * inv_dt + zr;
+    w->err[i] = 1.0 / du;
+    w->err[n + i] = 1.0 / dw;
+    const double soft = fmin(du, dw / (a * a));
+    if (soft < w->err_floor) w->err_floor = soft;
     for (int q = 0; q < 3; q++) w->b[q * n + i] = b[q];
     w->x[i] = d->vx[i];
     w->x[n + i] = d->vy[i];
@@ -620,6 +630,8 @@ static void assemble_walls(lub_ctx *c, const wall_terms *wt)
         /* sign: zeta_w V - F_lub,y(unknowns) = F_c,y -/+ P L + F_lub,y(known) */
         w->b[3 * n + ww] = p->wall_rhs[ww] + exact_sum(wt->force[ww], wt->n[ww]);
         w->m[6 * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wt->diag[ww], wt->n[ww]));
+        w->err[2 * n + ww] = 1.0 / p->wall_zeta[ww];
+        if (p->wall_zeta[ww] < w->err_floor) w->err_floor = p->wall_zeta[ww];
         w->x[3 * n + ww] = p->wall_vy[ww];
     }
 }
@@ -640,17 +652,25 @@ static void assemble(lub_ctx *c, lub_result *res)
     for (int k = 0; k < n_local; k++) w->inv_rad[k] = 1.0 / c->d->rad[k];
     assemble_disc_pairs(c, res);
     int n_lub = 0;
+    w->err_floor = HUGE_VAL;
     for (int i = 0; i < c->n; i++) assemble_disc(c, i, &wt, &n_lub, res);
     w->pair_start[c->n] = n_lub;
     /* the number past the last block that its last column's 4-wide load reaches */
     w->offdiag[BLOCK * n_lub] = w->diag[BLOCK * c->n] = 0.0;
     if (c->free_walls) assemble_walls(c, &wt);
+    double inv_floor = 1.0 / w->err_floor; /* the smallest stiffness anywhere: order-free */
+    par_max_doubles(&inv_floor, 1);
+    w->err_floor = 1.0 / inv_floor;
 }
 
 /* Preconditioned conjugate gradients (the matrix is symmetric positive definite) from the last
- * step's velocities, until the root mean square residual of the force and torque balances,
- * over every unknown of every rank, is at most p->tol (docs/lubrication.md, "Solver"); every
- * dot product is an exact sum, so every rank iterates alike.  Returns whether it converged. */
+ * step's velocities, until a bound on the velocity error, as a root mean square over every
+ * unknown of every rank (spins as surface velocities a w), is at most p->tol
+ * (docs/lubrication.md, "Solver").  The error is e = K^-1 r, and K = D + R with D the inertia and
+ * drag (M/dt + Z, diagonal: the weights err are 1/D) and R positive semidefinite, so
+ * e.D e <= e.K e = r.K^-1 r <= r.D^-1 r, and e.D e >= D_min |e|^2 (D_min = err_floor, the
+ * smallest stiffness of a velocity): |e|^2 <= r.D^-1 r / D_min.  Every dot product is an exact
+ * sum, so every rank iterates alike.  Returns whether it converged. */
 static int solve(lub_ctx *c, lub_result *res)
 {
     lub_workspace *w = c->w;
@@ -658,7 +678,7 @@ static int solve(lub_ctx *c, lub_result *res)
     int64_t n_unknowns = 3 * c->n;
     par_sum_i64(&n_unknowns, 1);
     n_unknowns += c->nv - 3 * c->n;
-    const double tol2 = c->p->tol * c->p->tol * (double)n_unknowns;
+    const double tol2 = c->p->tol * c->p->tol * (double)n_unknowns * w->err_floor;
     matvec(c, x, q); /* x = U^n is what the velocity arrays hold, ghosts included */
     for (int k = 0; k < c->nv; k++) r[k] = b[k] - q[k];
     double rz, rr;

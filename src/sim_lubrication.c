@@ -37,7 +37,7 @@ void sim_lubrication_step(simulation *s, const step_controls *ctl, const overdam
         .y_min = op->y_min,
         .y_max = op->y_max,
         .max_step = op->max_step,
-        .tol = s->cfg.lub_tol * s->p_ext, /* in P_ext d (torques P_ext d^2) */
+        .tol = s->cfg.lub_tol * s->sched.gdot0, /* a velocity, in gdot_0 d (d = 1) */
         .max_iter = LUB_CG_MAX_ITER,
         .refresh = refresh_ghosts,
         .refresh_ctx = &s->halo,

@@ -186,7 +186,7 @@ static void pair_step(double ai, double aj, double h, double theta, const pair_s
     memset(&w, 0, sizeof w);
     lub_params lp = pair_params(dt, rho);
     lp.length_x = 1e12; /* no periodic image in the way, even for the plane limit */
-    lp.tol = 1e-14;
+    lp.tol = 1e-14; /* the velocity error bound: the force balance on each disc to ~1e-12 */
     lp.max_iter = 1000;
     lub_result res;
     integrate_lubrication(&d, &nl, &lp, &w, NULL, &res);
@@ -207,10 +207,13 @@ static void pair_step(double ai, double aj, double h, double theta, const pair_s
     neighbor_release_pairs(&nl);
 }
 
-/* Runs the step and checks all six loads against the formulas at the solved velocities;
- * returns the law there (s, G, coefficients) and the measured loads. */
-static pair_law check_mode(const char *name, double ai, double aj, double h, double theta,
-                           const pair_state *v0, double f[2][3], pair_state *v1)
+/* Runs the step and checks the loads on the first n_checked discs (2: all six) against the
+ * formulas at the solved velocities; returns the law there (s, G, coefficients) and the
+ * measured loads.  A disc's load is its momentum change, m (u^1 - u^0)/dt, so it is as exact as
+ * the solve's force balance on it; the solve bounds velocity errors, residual / (m/dt), so on a
+ * disc of huge mass (the plane limit's) the load is not held to the law. */
+static pair_law check_mode_of(const char *name, double ai, double aj, double h, double theta,
+                              const pair_state *v0, double f[2][3], pair_state *v1, int n_checked)
 {
     double nx, ny;
     pair_step(ai, aj, h, theta, v0, v1, f, &nx, &ny);
@@ -221,9 +224,15 @@ static pair_law check_mode(const char *name, double ai, double aj, double h, dou
     fprintf(stderr, "%s: a_i %g a_j %g h %g: s %.6g G %.6g; F_i (%.9g, %.9g) T_i %.9g, "
                     "F_j (%.9g, %.9g) T_j %.9g\n", name, ai, aj, h, L.s, L.G, f[0][0], f[0][1],
             f[0][2], f[1][0], f[1][1], f[1][2]);
-    for (int k = 0; k < 2; k++)
+    for (int k = 0; k < n_checked; k++)
         for (int c = 0; c < 3; c++) TS_ASSERT_CLOSE(f[k][c], L.f[k][c], 1e-8 * scale);
     return L;
+}
+
+static pair_law check_mode(const char *name, double ai, double aj, double h, double theta,
+                           const pair_state *v0, double f[2][3], pair_state *v1)
+{
+    return check_mode_of(name, ai, aj, h, theta, v0, f, v1, 2);
 }
 
 static void test_pair_squeeze(void **state)
@@ -304,12 +313,12 @@ static void test_pair_plane_limit(void **state)
     const double Kt = 2.0 * M_SQRT2 * M_PI * sqrt(a / h), Kr = Kt * a * a;
     pair_state v0 = {{{0, 0.3, 0}, {0, 0, 0}}}, v1;
     double f[2][3];
-    check_mode("plane, translation", a, aj, h, 0.0, &v0, f, &v1);
+    check_mode_of("plane, translation", a, aj, h, 0.0, &v0, f, &v1, 1); /* the plane's own load: see check_mode_of */
     const double U = v1.u[0][1] - v1.u[1][1];
     TS_ASSERT_CLOSE(f[0][1] / (-Kt * U), 1.0, 1e-5);
     TS_ASSERT_CLOSE(f[0][2], 0.0, 1e-5 * Kt * fabs(U) * a);
     pair_state v2 = {{{0, 0, 0.4}, {0, 0, 0}}};
-    check_mode("plane, rotation", a, aj, h, 0.0, &v2, f, &v1);
+    check_mode_of("plane, rotation", a, aj, h, 0.0, &v2, f, &v1, 1);
     const double w = v1.u[0][2];
     TS_ASSERT_CLOSE(f[0][2] / (-Kr * w), 1.0, 1e-5);
     TS_ASSERT_CLOSE(f[0][1], 0.0, 1e-5 * Kt * fabs(w) * a);
@@ -384,6 +393,81 @@ static void test_long_list(void **state)
     long_list_step(70, long_list);
     for (int q = 0; q < 9; q++) assert_memory_equal(&short_list[q], &long_list[q], sizeof(double));
     assert_true(short_list[3] != 0.0 && short_list[7] != 0.0); /* the pairs moved the discs */
+}
+
+/* A zigzag chain of NC unequal discs at gaps 0.002 .. 0.02 (pairs far stiffer than the inertia;
+ * the zigzag keeps every other disc beyond h_max),
+ * pushed by forces and torques from velocities v0, solved once to the velocity tolerance tol;
+ * the velocities come back in u (3 per disc: u_x, u_y and the surface velocity a w), the CG
+ * iterations in *its. */
+enum { NC = 24 };
+static void chain_solve(double tol, double u[3 * NC], int *its)
+{
+    disc_arrays d;
+    discs_init(&d);
+    const double gaps[5] = {0.002, 0.01, 0.004, 0.02, 0.003};
+    double rad[NC], x = 10.0, y = 5.0;
+    int k = 0;
+    for (int i = 0; i < NC; i++) rad[i] = 0.42 + 0.16 * fmod(0.618034 * i, 1.0);
+    for (int i = 0; i < NC; i++) {
+        if (i > 0) {
+            const double r = rad[i - 1] + rad[i] + gaps[i % 5], th = (i % 2 ? 0.35 : -0.3);
+            x += r * cos(th), y += r * sin(th);
+        }
+        k = ts_push_disc(&d, k, x, y, rad[i], i, 0);
+        d.fx[i] = 0.3 * cos(1.7 * i), d.fy[i] = 0.2 * sin(2.3 * i + 1), d.tq[i] = 0.05 * cos(i);
+        d.vx[i] = 0.1 * sin(i), d.vy[i] = -0.05 * i, d.w[i] = 0.2 * cos(3.0 * i);
+    }
+    d.n_owned = NC;
+    int start[NC + 1], idx[NC * (NC - 1)], e = 0;
+    for (int i = 0; i < NC; i++) {
+        start[i] = e;
+        for (int j = 0; j < NC; j++)
+            if (j != i) idx[e++] = j;
+    }
+    start[NC] = e;
+    neighbor_list nl = {.n_owned = NC, .start = start, .idx = idx};
+    neighbor_build_pairs(&nl, k);
+    lub_workspace w;
+    memset(&w, 0, sizeof w);
+    /* inertia and drag below 1 (the bound's D_min ~ 0.2: a stop without it would allow errors
+     * ~2 tol), the pairs 10^2 .. 10^4 times stiffer */
+    lub_params lp = pair_params(1e-2, 1e-2);
+    lp.zeta = 0.5;
+    lp.zeta_r_coeff = 0.2;
+    lp.tol = tol;
+    lp.max_iter = 1000;
+    lub_result res;
+    integrate_lubrication(&d, &nl, &lp, &w, NULL, &res);
+    assert_true(res.converged);
+    assert_int_equal(res.n_pairs, 2 * (NC - 1));
+    *its = res.iterations;
+    for (int i = 0; i < NC; i++) u[3 * i] = d.vx[i], u[3 * i + 1] = d.vy[i], u[3 * i + 2] = rad[i] * d.w[i];
+    neighbor_release_pairs(&nl);
+    lub_workspace_free(&w);
+    discs_free(&d);
+}
+
+static void test_stop_bounds_velocity_error(void **state)
+{
+    (void)state;
+    /* the solve stops on a bound of the root mean square velocity error (docs/lubrication.md,
+     * "Solver"): against a solve converged to round-off, the error of a loose solve is below its
+     * tolerance, and the loose solve did stop before converging */
+    double ref[3 * NC], u[3 * NC];
+    int its_ref, its;
+    chain_solve(1e-13, ref, &its_ref);
+    for (double tol = 1e-2; tol >= 1e-6; tol /= 10) {
+        chain_solve(tol, u, &its);
+        double e2 = 0;
+        for (int q = 0; q < 3 * NC; q++) e2 += (u[q] - ref[q]) * (u[q] - ref[q]);
+        const double rms = sqrt(e2 / (3 * NC));
+        fprintf(stderr, "tol %.0e: %d CG iterations (%d to round-off), rms velocity error %.3g\n", tol, its,
+                its_ref, rms);
+        assert_true(rms <= tol);
+        assert_true(its < its_ref);
+        assert_true(rms > 0);
+    }
 }
 
 /* A small sheared channel on scheme 2; returns the largest overlap and the
@@ -626,6 +710,7 @@ int main(int argc, char **argv)
         cmocka_unit_test(test_pair_plane_limit),
         cmocka_unit_test(test_pair_power),
         cmocka_unit_test(test_long_list),
+        cmocka_unit_test(test_stop_bounds_velocity_error),
         cmocka_unit_test(test_wall_balance_oblique),
         cmocka_unit_test(test_hard_inertial_fast),
         cmocka_unit_test(test_hard_jammed),

@@ -46,9 +46,15 @@ DT_REFERENCE = "dt-0.05"
 
 
 def runs():
+    """The tol-* and dt-* runs were made with the force-balance stop (lub_tol in P_ext d, builds
+    before the velocity-error stop; docs/lubrication.md): their committed results are the record,
+    and a build with the velocity-error stop reads their lub_tol as a velocity.  The vtol-* runs
+    are the velocity-error stop (lub_tol in gdot_0 d), compared with the same reference."""
     out = []
     for tol in ("1e-6", "1e-4", "1e-3", "1e-2", "3e-2", "1e-1"):
-        out.append(("tol-" + tol, "lub_tol", tol, {"integrator.lub_tol": tol}))
+        out.append(("tol-" + tol, "lub_tol (force stop, P_ext d)", tol, {"integrator.lub_tol": tol}))
+    for tol in ("2e-3", "1e-2"):
+        out.append(("vtol-" + tol, "lub_tol (velocity stop, gdot_0 d)", tol, {"integrator.lub_tol": tol}))
     # dt at lub_tol = 1e-2 (the tolerance scan's choice), against dt/t_0 = 0.05
     for dt in ("0.05", "0.2", "0.3"):
         out.append(("dt-" + dt, "dt_over_t0", dt, {"integrator.lub_tol": "1e-2", "integrator.dt_over_t0": dt}))
