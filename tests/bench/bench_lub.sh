@@ -23,8 +23,8 @@ median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END{print (NR%2)?a[(NR
 echo "# scheme 2 against scheme 1, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "revision $("$BIN" --version | awk '{print $4}' | tr -d ')'), N $N, L_x $LX, k_n/P $KN, St $ST, 1 rank, $STEPS steps, medians of $REPS alternating repetitions${SET:+, scheme 2 with $SET}"
 echo
-echo "| J | scheme 1 p-s/s | scheme 2 p-s/s | ratio (1/2) | CG its/step (mean) | CG its (max) |"
-echo "| --- | --- | --- | --- | --- | --- |"
+echo "| J | scheme 1 p-s/s | scheme 2 p-s/s | ratio (1/2) | CG its/step (mean) | CG its (max) | ratio per repetition (median; each) |"
+echo "| --- | --- | --- | --- | --- | --- | --- |"
 for J in $JS; do
     lub_packing "$BIN" "$J" > /dev/null
     one=() two=() its=() mx=()
@@ -41,7 +41,10 @@ for J in $JS; do
         done
     done
     m1=$(median "${one[@]}"); m2=$(median "${two[@]}")
-    echo "| $J | $m1 | $m2 | $(awk -v a="$m1" -v b="$m2" 'BEGIN{printf "%.1f", a / b}') | $(median "${its[@]}") | $(median "${mx[@]}") |"
+    per=$(paste -d' ' <(printf '%s\n' "${one[@]}") <(printf '%s\n' "${two[@]}") | awk '{printf "%.2f ", $1 / $2}')
+    read -ra per_a <<< "$per"
+    echo "| $J | $m1 | $m2 | $(awk -v a="$m1" -v b="$m2" 'BEGIN{printf "%.1f", a / b}') | $(median "${its[@]}") | $(median "${mx[@]}") | $(median "${per_a[@]}"); ${per% } |"
 done
 echo
-echo "p-s/s: flowing discs x steps / seconds of the stepping loop; ratio: how many times scheme 1's speed scheme 2's is (the issue asks <= 5)."
+echo "p-s/s: flowing discs x steps / seconds of the stepping loop; ratio: how many times scheme 1's speed scheme 2's is (the issue asks <= 5);"
+echo "ratio per repetition: the same of each repetition's two runs, a few seconds apart (robust where the machine's speed drifts between repetitions)."
