@@ -5,7 +5,7 @@ what a better preconditioner buys").  Reads systems dumped by a patched build
 rebuilds K (3 unknowns a disc; the free walls' y-velocities held at their start
 value, the ghosts of the one-rank periodic images mapped to their owners) and
 counts preconditioned CG iterations to the solver's own stop (root mean square
-residual <= lub_tol P_ext d) for
+velocity-error bound <= lub_tol gdot_0 d, docs/lubrication.md "Solver", Stop) for
   - block Jacobi (what the code does; the counts match its log within ~1),
   - block Jacobi + a coarse correction per cluster (connected components of the
     pairs whose translational coupling exceeds theta times the smallest diagonal):
@@ -34,10 +34,17 @@ def load(fn):
         x = np.fromfile(f, np.float64, nv)
         tol = np.fromfile(f, np.float64, 1)[0]
         gid = np.fromfile(f, np.int64, nloc)
+        err = np.fromfile(f, np.float64, 2 * n + (nv - 3 * n))  # the stop's weights 1/D
+        floor = np.fromfile(f, np.float64, 1)[0]                 # and D_min
     owner = {int(g): k for k, g in enumerate(gid[:n])}
     pj = np.array([owner.get(int(gid[j]), j) if j >= n else j for j in pj], dtype=np.int64)
+    # the solver's vectors hold each component in a run of its own (n x's, n y's, n spins, walls);
+    # here they go per disc (x, y, w)
+    b = np.r_[b[:3 * n].reshape(3, n).T.ravel(), b[3 * n:]]
+    x = np.r_[x[:3 * n].reshape(3, n).T.ravel(), x[3 * n:]]
+    stop = (np.c_[err[:n], err[:n], err[n:2 * n]].ravel(), floor)
     # the code stores blocks by columns: b[3c + r]
-    return n, np.transpose(diag, (0, 2, 1)), np.transpose(off, (0, 2, 1)), ps, pj, pw, b, x, tol
+    return n, np.transpose(diag, (0, 2, 1)), np.transpose(off, (0, 2, 1)), ps, pj, pw, b, x, tol, stop
 
 
 def system(n, diag, off, ps, pj, pw, b, x):
@@ -55,15 +62,17 @@ def system(n, diag, off, ps, pj, pw, b, x):
     return K, b, x[:3 * n].copy()
 
 
-def pcg(K, b, x, minv, tol, maxit=1000):
-    tol2 = tol * tol * len(b)
+def pcg(K, b, x, minv, tol, stop, maxit=1000):
+    """Iterations to the code's stop: r.D^-1 r <= D_min tol^2 n (docs/lubrication.md, Stop)."""
+    wgt, floor = stop
+    tol2 = tol * tol * len(b) * floor
     r = b - K @ x
-    if r @ r <= tol2:
+    if (r * r * wgt).sum() <= tol2:
         return 0
     z = minv(r); p = z.copy(); rz = r @ z
     for it in range(1, maxit + 1):
         q = K @ p; a = rz / (p @ q); x = x + a * p; r = r - a * q
-        if r @ r <= tol2:
+        if (r * r * wgt).sum() <= tol2:
             return it
         z = minv(r); rzn = r @ z; p = z + (rzn / rz) * p; rz = rzn
     return maxit
@@ -111,10 +120,10 @@ def main():
           + " | " + " | ".join(f"+ pairs, theta {t}" for t in thetas) + " | largest cluster |")
     print("| --- " * (2 + 2 * len(thetas) + 1) + "|")
     for fn in sorted(glob.glob(sys.argv[1])):
-        n, diag, off, ps, pj, pw, b, x, tol = load(fn)
+        n, diag, off, ps, pj, pw, b, x, tol, stop = load(fn)
         K, b, x = system(n, diag, off, ps, pj, pw, b, x)
         jac = block_jacobi(n, diag)
-        row = [fn.split('/')[-1], str(pcg(K, b, x, jac, tol))]
+        row = [fn.split('/')[-1], str(pcg(K, b, x, jac, tol, stop))]
         big = 0
         for t in thetas:
             a, c = strong_pairs(K, n, diag, t)
@@ -122,10 +131,11 @@ def main():
             _, lab = connected_components(G, directed=False)
             groups = [g for g in (np.where(lab == k)[0] for k in range(lab.max() + 1)) if len(g) > 1]
             big = max([big] + [len(g) for g in groups])
-            row.append(str(pcg(K, b, x, with_translations(K, n, jac, groups), tol)))
+            row.append(str(pcg(K, b, x, with_translations(K, n, jac, groups), tol, stop)))
         for t in thetas:
             a, c = strong_pairs(K, n, diag, t)
-            row.append(str(pcg(K, b, x, with_translations(K, n, jac, [np.array([i, j]) for i, j in zip(a, c)]), tol)))
+            row.append(str(pcg(K, b, x, with_translations(K, n, jac, [np.array([i, j]) for i, j in zip(a, c)]), tol,
+                               stop)))
         row.append(str(big))
         print("| " + " | ".join(row) + " |", flush=True)
 

@@ -3,8 +3,9 @@
 # preconditioner buys"): builds the current tree with dump.patch in a temporary
 # worktree, continues bench_lub.sh's prepared packings (PREP_DIR, as
 # tests/bench/bench_lub.sh makes them) 500 steps with scheme 2, dumping every
-# 50th step's system, and prints precond_study.py's tables for J = 1e-2, 1e-3.
-#   PREP_DIR=/work/lubbin/prep-old bash tests/validation/lub-precond/run.sh
+# 50th step's system, and prints precond_study.py's tables for J = 1e-2, 1e-3.  FROM (0)
+# skips that many steps first (19500: the last 500 of bench_lub.sh's 20000).
+#   PREP_DIR=/work/lubbin/prep-old [FROM=19500] bash tests/validation/lub-precond/run.sh
 set -euo pipefail
 ROOT=$(cd "$(dirname "$0")/../../.." && pwd)
 HERE=$ROOT/tests/validation/lub-precond
@@ -17,8 +18,8 @@ BIN=$tmp/wt/bin/shearcell
 phi0=$("$BIN" --print-config | sed -n 's/^phi0 = //p')
 dt=$(awk -v p="$phi0" 'BEGIN{printf "%.10g", 0.1 * 3 * 3.14159265358979 / (1 - p) / 3e4}')
 for J in 1e-2 1e-3; do
-    strain=$(awk -v d="$dt" -v j=$J 'BEGIN{printf "%.8g", 499.5 * d * j}')
-    SC_LUB_DUMP=$tmp/J$J "$BIN" --set system.n_discs=1000 --set system.length_x=32 --set contact.kn_over_P=3e4 \
+    strain=$(awk -v d="$dt" -v j=$J -v f="${FROM:-0}" 'BEGIN{printf "%.8g", (f + 499.5) * d * j}')
+    SC_LUB_DUMP=$tmp/J$J SC_LUB_DUMP_FROM=${FROM:-0} "$BIN" --set system.n_discs=1000 --set system.length_x=32 --set contact.kn_over_P=3e4 \
         --set shear.mode=steady --set output.snapshot_strain=0 --set run.progress_seconds=0 \
         --set output.checkpoint_minutes=0 --set shear.J=$J --set run.pre_strain=0 \
         --set system.start_from="$PREP_DIR/prep-1000-32-3e4-$J-0.5/checkpoint.h5" \
