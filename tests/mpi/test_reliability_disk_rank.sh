@@ -61,8 +61,8 @@ fi
 "${MPIRUN[@]}" -np 2 "$BIN" "${CASE[@]}" --set run.strain=0.3 --set output.checkpoint_minutes=1e-9 \
     --set output.dir="$TMP/r" > "$TMP/r.log" 2>&1 &
 job=$!
-for _ in $(seq 200); do [[ -f "$TMP/r/checkpoint.h5" ]] && break; sleep 0.05; done
-sleep 0.3
+# kill as soon as a checkpoint exists: on an idle machine the whole run takes ~0.3 s
+for _ in $(seq 1000); do [[ -f "$TMP/r/checkpoint.h5" ]] && break; sleep 0.01; done
 victim=$(rank_pids "$TMP/r" | tail -n 1 || true)
 [[ -n "$victim" ]] || { cat "$TMP/r.log"; fail "no rank to kill (run ended too early?)"; }
 kill -9 "$victim"
