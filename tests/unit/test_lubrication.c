@@ -430,11 +430,12 @@ static void chain_solve(double tol, double u[3 * NC], int *its)
     neighbor_build_pairs(&nl, k);
     lub_workspace w;
     memset(&w, 0, sizeof w);
-    /* inertia and drag below 1 (the bound's D_min ~ 0.2: a stop without it would allow errors
-     * ~2 tol), the pairs 10^2 .. 10^4 times stiffer */
-    lub_params lp = pair_params(1e-2, 1e-2);
-    lp.zeta = 0.5;
-    lp.zeta_r_coeff = 0.2;
+    /* inertia and drag far below 1 (the bound's D_min ~ 0.01: with D_min left out of the stop,
+     * the solve at 1e-3 ends with an error of 1.2e-3 and the test fails), the pairs 10^3 .. 10^5
+     * times stiffer */
+    lub_params lp = pair_params(1e-2, 1e-3);
+    lp.zeta = 0.01;
+    lp.zeta_r_coeff = 0.01;
     lp.tol = tol;
     lp.max_iter = 1000;
     lub_result res;
