@@ -70,11 +70,13 @@ typedef struct {
 
 typedef struct {
     int n_cap, e_cap;
-    /* the lubricated pairs of this step, per owned disc i from pair_start[i], in list (partner-id)
-     * order: partner and its wall (-1: none) */
+    /* the lubricated pairs of this step: each owned disc i's disc partners from pair_start[i] to
+     * pair_start[i + 1], in list (partner-id) order; then every disc's wall pairs, disc after disc
+     * (each disc's in list order): the row, the wall disc, its wall (0 bottom, 1 top), the block */
     int *pair_start, *pair_j;           /* n + 1; per pair */
-    int *pair_walls;                    /* n: where i's wall pairs begin (they come last) */
-    int8_t *pair_wall;
+    int n_wall_pairs, *wall_row, *wall_j;
+    int8_t *wall_id;
+    double *wall_block;                 /* 9 numbers a wall pair, as offdiag */
     /* the half list's lubricated disc-disc pairs, each once: the numbers of its blocks, and per
      * list entry the pair (index << 1 | 1 on the partner's side; -1: none) */
     int half_cap, *entry_lub;

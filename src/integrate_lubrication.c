@@ -159,7 +159,10 @@ static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
     if (n_entries > w->e_cap) {
         int c = n_entries + n_entries / 2 + 64;
         w->pair_j = grow(w->pair_j, NULL, c, sizeof(int));
-        w->pair_wall = grow(w->pair_wall, NULL, c, sizeof(int8_t));
+        w->wall_row = grow(w->wall_row, NULL, c, sizeof(int));
+        w->wall_j = grow(w->wall_j, NULL, c, sizeof(int));
+        w->wall_id = grow(w->wall_id, NULL, c, sizeof(int8_t));
+        w->wall_block = grow(w->wall_block, NULL, BLOCK * c, sizeof(double));
         w->entry_lub = grow(w->entry_lub, NULL, c, sizeof(int));
         w->offdiag = grow(w->offdiag, NULL, BLOCK * c + BLOCK_PAD, sizeof(double));
         w->e_cap = c;
@@ -181,7 +184,6 @@ static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
         w->err = grow(w->err, NULL, 2 * c + 2, sizeof(double));
         w->diag = grow(w->diag, NULL, BLOCK * c + BLOCK_PAD, sizeof(double));
         w->pair_start = grow(w->pair_start, NULL, c + 1, sizeof(int));
-        w->pair_walls = grow(w->pair_walls, NULL, c, sizeof(int));
         w->n_cap = c;
     }
     if (!w->scratch_cap) {
@@ -267,54 +269,63 @@ static void publish(lub_ctx *c, const double *v, int refresh)
     if (refresh) refresh_ghosts(c);
 }
 
-static inline double disc_mass(const lub_params *p, double a) { return p->rho * M_PI * a * a; }
-
 /* Each disc's term of <u, v> (solver vectors: see lub_workspace), in a loop that vectorises. */
 static void disc_dots(int n, const double *restrict u, const double *restrict v, double *restrict t)
 {
     for (int i = 0; i < n; i++) t[i] = u[i] * v[i] + u[n + i] * v[n + i] + u[2 * n + i] * v[2 * n + i];
 }
 
-/* out = K v (v's owned part already published to the velocity arrays): each disc's diagonal
- * block, then its lubricated partners' blocks in list (partner-id) order, so that every rank
- * sums alike.  Returns <v, K v> (exact, over all ranks). */
-static double matvec(lub_ctx *c, const double *v, double *out)
+/* The disc rows of out = K v: each disc's diagonal block times its velocity, then its
+ * lubricated partners' blocks in list (partner-id) order, so that every rank sums alike (each
+ * disc's blocks follow the last disc's; every array a restrict parameter, so that nothing is
+ * loaded again from one disc to the next). */
+static void disc_rows_times(int n, const int *restrict pair_start, const int *restrict pair_j,
+                            const double *restrict diag, const double *restrict offdiag, const double *restrict vx,
+                            const double *restrict vy, const double *restrict vw, const double *restrict v,
+                            double *restrict out)
 {
-    const disc_arrays *d = c->d;
-    const lub_workspace *w = c->w;
-    const int n_pairs = w->pair_start[c->n];
-    double *wt[2] = {w->terms, w->terms + n_pairs}, *vkv = w->terms + 2 * n_pairs;
-    int nwt[2] = {0, 0};
-    const int n = c->n;
-    const double PW[2] = {c->free_walls ? v[3 * n] : 0.0, c->free_walls ? v[3 * n + 1] : 0.0};
+    const double *o = offdiag;
+    const int *pj = pair_j;
     for (int i = 0; i < n; i++) {
-        const double pxi = v[i], pyi = v[n + i], pwi = v[2 * n + i];
-        v4d f = block_times(w->diag + BLOCK * i, pxi, pyi, pwi);
-        const int e_walls = w->pair_walls[i];
-        for (int e = w->pair_start[i]; e < e_walls; e++) {
-            const int j = w->pair_j[e];
-            f += block_times(w->offdiag + BLOCK * e, d->vx[j], d->vy[j], d->w[j]);
-        }
-        if (c->free_walls)
-            for (int e = e_walls; e < w->pair_start[i + 1]; e++) {
-                /* a wall disc moves with its wall: known x-velocity (right-hand side), unknown
-                 * y-velocity PW, no spin; the wall feels -gy, gy = the pair's y-row times
-                 * (u_i - u_wall) (its self part is minus the partner part: o_yx, o_yy, o_wy) */
-                const double *o = w->offdiag + BLOCK * e;
-                const int wall = w->pair_wall[e];
-                const double py = PW[wall];
-                f += load4(o + 3) * py;
-                wt[wall][nwt[wall]++] = o[1] * pxi + o[4] * (pyi - py) + o[5] * pwi;
-            }
+        v4d f = block_times(diag + BLOCK * i, v[i], v[n + i], v[2 * n + i]);
+        for (const int *end = pair_j + pair_start[i + 1]; pj < end; pj++, o += BLOCK)
+            f += block_times(o, vx[*pj], vy[*pj], vw[*pj]);
         out[i] = f[0];
         out[n + i] = f[1];
         out[2 * n + i] = f[2];
     }
+}
+
+/* out = K v (v's owned part already published to the velocity arrays, ghosts refreshed): the
+ * disc rows, then, with free walls, the wall pairs' terms of the unknown wall velocities and the
+ * walls' rows.  Returns <v, K v> (exact, over all ranks). */
+static double matvec(lub_ctx *c, const double *v, double *out)
+{
+    const disc_arrays *d = c->d;
+    const lub_workspace *w = c->w;
+    const int n = c->n, n_walls = w->n_wall_pairs;
+    disc_rows_times(n, w->pair_start, w->pair_j, w->diag, w->offdiag, d->vx, d->vy, d->w, v, out);
+    double *wt[2] = {w->terms, w->terms + n_walls}, *vkv = w->terms + 2 * n_walls;
+    int nwt[2] = {0, 0};
+    const double PW[2] = {c->free_walls ? v[3 * n] : 0.0, c->free_walls ? v[3 * n + 1] : 0.0};
+    if (c->free_walls)
+        for (int e = 0; e < n_walls; e++) {
+            /* a wall disc moves with its wall: known x-velocity (right-hand side), unknown
+             * y-velocity PW, no spin; the wall feels -gy, gy = the pair's y-row times
+             * (u_i - u_wall) (its self part is minus the partner part: o_yx, o_yy, o_wy) */
+            const double *o = w->wall_block + BLOCK * e;
+            const int i = w->wall_row[e], wall = w->wall_id[e];
+            const double py = PW[wall];
+            out[i] += o[3] * py;
+            out[n + i] += o[4] * py;
+            out[2 * n + i] += o[5] * py;
+            wt[wall][nwt[wall]++] = o[1] * v[i] + o[4] * (v[n + i] - py) + o[5] * v[2 * n + i];
+        }
     disc_dots(n, v, out, vkv);
-    double sum = exact_sum(vkv, c->n);
+    double sum = exact_sum(vkv, n);
     if (c->free_walls)
         for (int ww = 0; ww < 2; ww++) {
-            const int k = 3 * c->n + ww;
+            const int k = 3 * n + ww;
             out[k] = c->p->wall_zeta[ww] * PW[ww] + exact_sum(wt[ww], nwt[ww]);
             sum += v[k] * out[k];
         }
@@ -510,30 +521,91 @@ static void assemble_disc_pairs(lub_ctx *c, lub_result *res)
     }
 }
 
-/* Disc i's lubricated pairs, in list (partner-id) order: the blocks for the solve (kept
- * compactly), their self parts on the diagonal block k (xx, xy, xw, yy, yw, ww); then its wall
- * pairs (the list's last entries: wall discs have the largest ids), worked out here, with a
- * wall disc's known velocity moved to the right-hand side b. */
-static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_terms *wt, int *n_lub,
-                           lub_result *res)
+/* Every owned disc's row before its pairs, in one loop over the discs that vectorises (GCC 12
+ * needs each array written a restrict parameter of its own): inertia and drag on the diagonal
+ * (kxx = kyy, kww), the last velocity, the contact force and the fluid's flow on the right
+ * (bx, by, bw), the stop's weights (see solve): 1 / (m/dt + zeta) for a force, 1 / (I/dt +
+ * zeta_r) for a torque, and each disc's smallest stiffness (soft; that of the surface velocity
+ * a w is (I/dt + zeta_r)/a^2). */
+static void assemble_rows(const disc_arrays *d, const lub_params *p, int n, double *restrict kxx,
+                          double *restrict kyy, double *restrict kww, double *restrict bx, double *restrict by,
+                          double *restrict bw, double *restrict err_u, double *restrict err_w,
+                          double *restrict soft)
 {
-    const disc_arrays *d = c->d;
+    const double *restrict y = d->y, *restrict rad = d->rad, *restrict vx = d->vx, *restrict vy = d->vy;
+    const double *restrict spin = d->w, *restrict fx = d->fx, *restrict fy = d->fy, *restrict tq = d->tq;
+    const double inv_dt = 1.0 / p->dt, omega_f = -0.5 * p->gdot, rho_pi = p->rho * M_PI;
+    const double gdot = p->gdot, y_mid = p->y_mid, zeta = p->zeta, zr_coeff = p->zeta_r_coeff;
+    const double v0 = p->compaction_v0, rate = p->compaction_rate, y0 = p->compaction_y0;
+    for (int i = 0; i < n; i++) {
+        const double a = rad[i], yi = y[i];
+        const double mass = rho_pi * a * a, inertia = 0.5 * mass * a * a, zr = zr_coeff * a * a;
+        const double ufx = gdot * (yi - y_mid), ufy = v0 + rate * (yi - y0);
+        const double du = mass * inv_dt + zeta, dw = inertia * inv_dt + zr, dws = dw / (a * a);
+        bx[i] = mass * inv_dt * vx[i] + fx[i] + zeta * ufx;
+        by[i] = mass * inv_dt * vy[i] + fy[i] + zeta * ufy;
+        bw[i] = inertia * inv_dt * spin[i] + tq[i] + zr * omega_f;
+        kxx[i] = kyy[i] = du;
+        kww[i] = dw;
+        err_u[i] = 1.0 / du;
+        err_w[i] = 1.0 / dw;
+        soft[i] = du < dws ? du : dws;
+    }
+}
+
+/* The smallest of n positive numbers, by their bits (ordered like the values). */
+static double smallest_positive(const double *t, int n)
+{
+    uint64_t low = double_bits(HUGE_VAL);
+    for (int k = 0; k < n; k++) {
+        const uint64_t u = double_bits(t[k]);
+        low = u < low ? u : low;
+    }
+    double v;
+    memcpy(&v, &low, sizeof v);
+    return v;
+}
+
+/* Disc i's lubricated disc pairs, in list (partner-id) order: the blocks for the solve (kept
+ * compactly) and their self parts on the diagonal block (m: its xx, yy and ww from
+ * assemble_rows, the rest 0 until then), which is also stored in the matvec's layout. */
+static void assemble_disc_row(lub_ctx *c, int i, int *n_lub, lub_result *res)
+{
     const neighbor_list *nl = c->nl;
-    const lub_params *p = c->p;
     lub_workspace *w = c->w;
+    const int n_owned = c->n;
+    double *m = w->m;
+    double k[6] = {m[i], 0.0, 0.0, m[3 * n_owned + i], 0.0, m[5 * n_owned + i]}, self[6];
     const int e0 = *n_lub;
     int n = e0;
-    double self[6];
     for (int kk = nl->start[i]; kk < nl->wall_start[i]; kk++) {
         const int e = w->entry_lub[kk];
         if (e < 0) continue;
         pair_blocks(w->pair_nums + PAIR_NUMS * (e >> 1), e & 1, self, w->offdiag + BLOCK * n);
         w->pair_j[n] = nl->idx[kk];
-        w->pair_wall[n] = -1;
         for (int q = 0; q < 6; q++) k[q] += self[q];
         n++;
     }
-    w->pair_walls[i] = n;
+    res->n_pairs += n - e0;
+    *n_lub = n;
+    w->pair_start[i + 1] = n;
+    for (int q = 0; q < 6; q++) m[q * n_owned + i] = k[q];
+    store_symmetric_block(w->diag + BLOCK * i, k);
+}
+
+/* Disc i's wall pairs (the list's last entries: wall discs have the largest ids), after its
+ * disc pairs: worked out here, their blocks after the last disc's wall pairs, their self parts
+ * on the diagonal block, a wall disc's known velocity moved to the right-hand side b. */
+static void assemble_wall_row(lub_ctx *c, int i, wall_terms *wt, lub_result *res)
+{
+    const disc_arrays *d = c->d;
+    const neighbor_list *nl = c->nl;
+    const lub_params *p = c->p;
+    lub_workspace *w = c->w;
+    const int n_owned = c->n, e0 = w->n_wall_pairs;
+    double k[6], b[3], self[6];
+    for (int q = 0; q < 6; q++) k[q] = w->m[q * n_owned + i];
+    for (int q = 0; q < 3; q++) b[q] = w->b[q * n_owned + i];
     const double xi = d->x[i], yi = d->y[i], a = d->rad[i], hmax = p->hmax;
     for (int kk = nl->wall_start[i]; kk < nl->start[i + 1]; kk++) {
         const int j = nl->idx[kk];
@@ -545,13 +617,15 @@ static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_ter
         if (!(h > 0 && h < hmax)) continue;
         if (h < res->min_gap) res->min_gap = h;
         const int wall = wall_of(p, d->gid[j]);
-        double *o = w->offdiag + BLOCK * n;
+        const int e = w->n_wall_pairs++;
+        double *o = w->wall_block + BLOCK * e;
         pair_numbers(A, B, C, ci, hr, a, d->rad[j], nx, ny, num);
         pair_blocks(num, 0, self, o);
-        w->pair_j[n] = j;
-        w->pair_wall[n] = (int8_t)wall;
+        w->wall_row[e] = i;
+        w->wall_j[e] = j;
+        w->wall_id[e] = (int8_t)wall;
         for (int q = 0; q < 6; q++) k[q] += self[q];
-        n++;
+        res->n_pairs++;
         /* a wall disc (no spin) at its wall's known velocity: O times it goes to the right-hand
          * side with a minus; with a plus it is the known part of the force of i on the wall
          * (o by columns: o[3 c + r] is row r, column c) */
@@ -564,59 +638,25 @@ static void assemble_pairs(lub_ctx *c, int i, double k[6], double b[3], wall_ter
             wt->diag[wall][wt->n[wall]++] = -o[4];
         }
     }
-    res->n_pairs += n - e0;
-    *n_lub = n;
-}
-
-/* Block Jacobi (docs/lubrication.md, "Solver"): the inverse of disc i's symmetric 3x3
- * diagonal block (translation and spin together), 6 numbers a disc, each in an array of its
- * own of the n owned discs (xx, xy, xw, yy, yw, ww). */
-static void set_preconditioner_block(double *pc, int n, int i, const double k[6])
-{
-    const double xx = k[0], xy = k[1], xw = k[2], yy = k[3], yw = k[4], ww = k[5];
-    const double c00 = yy * ww - yw * yw, c01 = xw * yw - xy * ww, c02 = xy * yw - xw * yy;
-    const double inv = 1.0 / (xx * c00 + xy * c01 + xw * c02);
-    const double m[6] = {c00 * inv, c01 * inv, c02 * inv, (xx * ww - xw * xw) * inv, (xy * xw - xx * yw) * inv,
-                         (xx * yy - xy * xy) * inv};
-    for (int q = 0; q < 6; q++) pc[q * n + i] = m[q];
-}
-
-/* Disc i's row: inertia and drag on the diagonal; the last velocity, the contact force and the
- * fluid's flow on the right; then its pairs.  The solve starts from the last velocity. */
-static void assemble_disc(lub_ctx *c, int i, wall_terms *wt, int *n_lub, lub_result *res)
-{
-    const disc_arrays *d = c->d;
-    const lub_params *p = c->p;
-    lub_workspace *w = c->w;
-    const double inv_dt = 1.0 / p->dt, omega_f = -0.5 * p->gdot;
-    const double yi = d->y[i], a = d->rad[i];
-    const double mass = disc_mass(p, a), inertia = 0.5 * mass * a * a;
-    const double zr = p->zeta_r_coeff * a * a;
-    const double ufx = p->gdot * (yi - p->y_mid);
-    const double ufy = p->compaction_v0 + p->compaction_rate * (yi - p->compaction_y0);
-    const int n = c->n;
-    double b[3], k[6];
-    b[0] = mass * inv_dt * d->vx[i] + d->fx[i] + p->zeta * ufx;
-    b[1] = mass * inv_dt * d->vy[i] + d->fy[i] + p->zeta * ufy;
-    b[2] = inertia * inv_dt * d->w[i] + d->tq[i] + zr * omega_f;
-    k[0] = k[3] = mass * inv_dt + p->zeta;
-    k[1] = k[2] = k[4] = 0.0;
-    k[5] = inertia * inv_dt + zr;
-    w->pair_start[i] = *n_lub;
-    assemble_pairs(c, i, k, b, wt, n_lub, res);
+    if (w->n_wall_pairs == e0) return;
+    for (int q = 0; q < 6; q++) w->m[q * n_owned + i] = k[q];
+    for (int q = 0; q < 3; q++) w->b[q * n_owned + i] = b[q];
     store_symmetric_block(w->diag + BLOCK * i, k);
-    set_preconditioner_block(w->m, n, i, k);
-    /* the stop's weights (see solve): 1 / (m/dt + zeta) for a force, 1 / (I/dt + zeta_r) for a
-     * torque; the stiffness of the surface velocity a w is (I/dt + zeta_r)/a^2 */
-    const double du = mass * inv_dt + p->zeta, dw = inertia * inv_dt + zr;
-    w->err[i] = 1.0 / du;
-    w->err[n + i] = 1.0 / dw;
-    const double soft = fmin(du, dw / (a * a));
-    if (soft < w->err_floor) w->err_floor = soft;
-    for (int q = 0; q < 3; q++) w->b[q * n + i] = b[q];
-    w->x[i] = d->vx[i];
-    w->x[n + i] = d->vy[i];
-    w->x[2 * n + i] = d->w[i];
+}
+
+/* Block Jacobi (docs/lubrication.md, "Solver"): each disc's symmetric 3x3 diagonal block
+ * (translation and spin together) replaced by its inverse, in a loop over the discs that
+ * vectorises (each array a restrict parameter of its own, as GCC 12 needs). */
+static void invert_diagonal(int n, double *restrict mxx, double *restrict mxy, double *restrict mxw,
+                            double *restrict myy, double *restrict myw, double *restrict mww)
+{
+    for (int i = 0; i < n; i++) {
+        const double xx = mxx[i], xy = mxy[i], xw = mxw[i], yy = myy[i], yw = myw[i], ww = mww[i];
+        const double c00 = yy * ww - yw * yw, c01 = xw * yw - xy * ww, c02 = xy * yw - xw * yy;
+        const double inv = 1.0 / (xx * c00 + xy * c01 + xw * c02);
+        mxx[i] = c00 * inv, mxy[i] = c01 * inv, mxw[i] = c02 * inv;
+        myy[i] = (xx * ww - xw * xw) * inv, myw[i] = (xy * xw - xx * yw) * inv, mww[i] = (xx * yy - xy * xy) * inv;
+    }
 }
 
 /* Free walls: each wall's row (its y-velocity is an unknown) from the exact sums of its pairs'
@@ -651,10 +691,24 @@ static void assemble(lub_ctx *c, lub_result *res)
     }
     for (int k = 0; k < n_local; k++) w->inv_rad[k] = 1.0 / c->d->rad[k];
     assemble_disc_pairs(c, res);
+    /* each row before its pairs, then its disc pairs, then its wall pairs: m holds the diagonal
+     * blocks (xx, xy, xw, yy, yw, ww) until they are inverted, q the discs' smallest stiffnesses
+     * until the solve's first matvec; the solve starts from the last velocity */
+    const int n = c->n;
+    double *m = w->m;
+    assemble_rows(c->d, c->p, n, m, m + 3 * n, m + 5 * n, w->b, w->b + n, w->b + 2 * n, w->err, w->err + n, w->q);
+    memcpy(w->x, c->d->vx, (size_t)n * sizeof *w->x);
+    memcpy(w->x + n, c->d->vy, (size_t)n * sizeof *w->x);
+    memcpy(w->x + 2 * n, c->d->w, (size_t)n * sizeof *w->x);
+    w->err_floor = smallest_positive(w->q, n);
     int n_lub = 0;
-    w->err_floor = HUGE_VAL;
-    for (int i = 0; i < c->n; i++) assemble_disc(c, i, &wt, &n_lub, res);
-    w->pair_start[c->n] = n_lub;
+    w->pair_start[0] = 0;
+    for (int i = 0; i < n; i++) assemble_disc_row(c, i, &n_lub, res);
+    w->n_wall_pairs = 0;
+    const neighbor_list *nl = c->nl;
+    for (int i = 0; i < n; i++)
+        if (nl->wall_start[i] < nl->start[i + 1]) assemble_wall_row(c, i, &wt, res);
+    invert_diagonal(n, m, m + n, m + 2 * n, m + 3 * n, m + 4 * n, m + 5 * n);
     /* the number past the last block that its last column's 4-wide load reaches */
     w->offdiag[BLOCK * n_lub] = w->diag[BLOCK * c->n] = 0.0;
     if (c->free_walls) assemble_walls(c, &wt);
@@ -718,6 +772,31 @@ static void add_pair_stress(sample_accum *sample, double yi, double a, double aj
     sample->v[ACC_SYY] += fixed_from_double(gy * ly, &sample->overflow);
 }
 
+/* Pair (i, j)'s lubrication force at u^{n+1} (j a disc of wall `wall`, or -1: a disc): on the
+ * wall, and in the bulk stress on a sample step (sample not NULL); overflow set when a
+ * wall-force sum overflows. */
+static void pair_force(const lub_ctx *c, int i, int j, int wall, const double VW[2], sample_accum *sample,
+                       lub_result *res, int *overflow)
+{
+    const disc_arrays *d = c->d;
+    const lub_params *p = c->p;
+    const double a = d->rad[i];
+    double vjx, vjy, wj;
+    partner_velocity(d, j, wall, p->wall_vx, VW, &vjx, &vjy, &wj);
+    const double dx = periodic_dx(d->x[j] - d->x[i], p->length_x), dy = d->y[j] - d->y[i];
+    double nx, ny, h, ci, hr, A, B, C;
+    pair_geometry(dx, dy, dx * dx + dy * dy, a + d->rad[j], c->w->inv_rad[i], c->w->inv_rad[j], p->hmin, &nx, &ny,
+                  &h, &ci, &hr, &A, &B, &C);
+    double gx, gy, gw; /* (gx, gy): force exerted by i on j */
+    pair_resistance(A, B, C, ci, hr, a, d->rad[j], nx, ny, d->vx[i] - vjx, d->vy[i] - vjy, d->w[i], wj, &gx, &gy,
+                    &gw);
+    if (wall >= 0) {
+        res->wall_force[2 * wall] += fixed_from_double(gx, overflow);
+        res->wall_force[2 * wall + 1] += fixed_from_double(gy, overflow);
+    }
+    if (sample) add_pair_stress(sample, d->y[i], a, d->rad[j], h, nx, ny, gx, gy);
+}
+
 /* The solution everywhere (ghosts too), then the lubrication forces at u^{n+1}: on the walls,
  * and in the bulk stress on a sample step.  Returns 1 when a wall-force sum overflowed. */
 static int apply_solution(lub_ctx *c, sample_accum *sample, lub_result *res)
@@ -733,28 +812,15 @@ static int apply_solution(lub_ctx *c, sample_accum *sample, lub_result *res)
     res->wall_vy[0] = VW[0];
     res->wall_vy[1] = VW[1];
     int overflow = 0;
-    for (int i = 0; i < c->n; i++) {
-        const double a = d->rad[i];
-        const int64_t gi = d->gid[i];
-        for (int e = sample ? w->pair_start[i] : w->pair_walls[i]; e < w->pair_start[i + 1]; e++) {
-            const int j = w->pair_j[e], wall = w->pair_wall[e];
-            double vjx, vjy, wj;
-            partner_velocity(d, j, wall, p->wall_vx, VW, &vjx, &vjy, &wj);
-            const double dx = periodic_dx(d->x[j] - d->x[i], p->length_x), dy = d->y[j] - d->y[i];
-            double nx, ny, h, ci, hr, A, B, C;
-            pair_geometry(dx, dy, dx * dx + dy * dy, a + d->rad[j], w->inv_rad[i], w->inv_rad[j], p->hmin, &nx,
-                          &ny, &h, &ci, &hr, &A, &B, &C);
-            double gx, gy, gw; /* (gx, gy): force exerted by i on j */
-            pair_resistance(A, B, C, ci, hr, a, d->rad[j], nx, ny, d->vx[i] - vjx, d->vy[i] - vjy, d->w[i], wj,
-                            &gx, &gy, &gw);
-            if (wall >= 0) {
-                res->wall_force[2 * wall] += fixed_from_double(gx, &overflow);
-                res->wall_force[2 * wall + 1] += fixed_from_double(gy, &overflow);
+    if (sample)
+        for (int i = 0; i < c->n; i++)
+            for (int e = w->pair_start[i]; e < w->pair_start[i + 1]; e++) {
+                const int j = w->pair_j[e];
+                if (d->gid[i] < d->gid[j]) /* each pair once */
+                    pair_force(c, i, j, -1, VW, sample, res, &overflow);
             }
-            if (sample && gi < d->gid[j]) /* each pair once; walls are never owners */
-                add_pair_stress(sample, d->y[i], a, d->rad[j], h, nx, ny, gx, gy);
-        }
-    }
+    for (int e = 0; e < w->n_wall_pairs; e++) /* walls are never owners: each pair once */
+        pair_force(c, w->wall_row[e], w->wall_j[e], w->wall_id[e], VW, sample, res, &overflow);
     return overflow;
 }
 

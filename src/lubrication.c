@@ -9,7 +9,7 @@ void lub_workspace_free(lub_workspace *w)
 {
     free(w->A); free(w->B); free(w->C); free(w->ci); free(w->hr); free(w->nx); free(w->ny); free(w->h);
     free(w->x); free(w->r); free(w->z); free(w->p); free(w->q); free(w->b); free(w->m);
-    free(w->pair_start); free(w->pair_walls); free(w->pair_j); free(w->pair_wall); free(w->diag); free(w->err); free(w->offdiag);
+    free(w->pair_start); free(w->pair_j); free(w->wall_row); free(w->wall_j); free(w->wall_id); free(w->wall_block); free(w->diag); free(w->err); free(w->offdiag);
     free(w->terms); free(w->inv_rad); free(w->scratch_j); free(w->entry_lub); free(w->pair_nums);
     memset(w, 0, sizeof *w);
 }
