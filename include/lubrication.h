@@ -81,8 +81,10 @@ typedef struct {
      * list entry the pair (index << 1 | 1 on the partner's side; -1: none) */
     int half_cap, *entry_lub;
     double *pair_nums;
-    /* a chunk of pair candidates while they are assembled: coefficients, normal, gap, rolling weights */
+    /* a chunk of pair candidates while they are assembled: separation, r^2, a_i + a_j, inverse
+     * radii; then coefficients, normal, gap, rolling weights */
     int scratch_cap, *scratch_j;
+    double *dx, *dy, *rr2, *touch, *inv_ai, *inv_aj;
     double *A, *B, *C, *nx, *ny, *h, *ci, *hr;
     double *inv_rad;                    /* 1/a of every local disc (owned, ghosts, walls) */
     int local_cap;

@@ -25,10 +25,10 @@ static inline v4d load4(const double *p)
     return v;
 }
 
-/* Sums over all ranks of m term arrays t[q][0..n), exactly: each term is quantised at 2^-40 of
+/* Sums over all ranks of m term arrays t[q][0..n[q]), exactly: each term is quantised at 2^-40 of
  * the largest term of its array anywhere (a global max, order-free), then summed as integers;
  * one reduction of each kind for all m sums.  NaN or inf anywhere gives NaN on every rank. */
-enum { MAX_SUMS = 2 };
+enum { MAX_SUMS = 4 };
 /* x + 1.5 * 2^52 for |x| < 2^51 is a double whose ulp is 1: its bits minus those of 1.5 * 2^52
  * are x rounded to the nearest integer (ties to even), as llrint gives it, in integer
  * arithmetic that vectorises (sums in uint64_t: wrap-around, exact for a true sum below 2^63) */
@@ -83,11 +83,11 @@ static uint64_t quantised_sum(const double *t, int n, double scale)
     return sum;
 }
 
-static void exact_sums(const double *const *t, int n, int m, double *out)
+static void exact_sums(const double *const *t, const int *n, int m, double *out)
 {
     double mx[MAX_SUMS];
     for (int q = 0; q < m; q++) {
-        const int64_t top = largest_magnitude_bits(t[q], n);
+        const int64_t top = largest_magnitude_bits(t[q], n[q]);
         mx[q] = top >= (int64_t)0x7ff0000000000000LL ? HUGE_VAL : 0.0;
         if (top < (int64_t)0x7ff0000000000000LL) memcpy(&mx[q], &top, sizeof top);
     }
@@ -101,21 +101,14 @@ static void exact_sums(const double *const *t, int n, int m, double *out)
         e[q] = ilogb(mx[q]);
         if (40 - e[q] <= 1000) {
             /* t * 2^(40-e) is what ldexp gives (a power of two, in range) and |it| < 2^41 */
-            s[q] = (int64_t)quantised_sum(t[q], n, ldexp(1.0, 40 - e[q]));
+            s[q] = (int64_t)quantised_sum(t[q], n[q], ldexp(1.0, 40 - e[q]));
         } else {
-            for (int k = 0; k < n; k++) s[q] += (int64_t)llrint(ldexp(t[q][k], 40 - e[q]));
+            for (int k = 0; k < n[q]; k++) s[q] += (int64_t)llrint(ldexp(t[q][k], 40 - e[q]));
         }
     }
     par_sum_i64(s, m);
     for (int q = 0; q < m; q++)
         out[q] = !isfinite(mx[q]) ? NAN : mx[q] == 0 ? 0.0 : ldexp((double)s[q], e[q] - 40);
-}
-
-static double exact_sum(const double *t, int n)
-{
-    double s;
-    exact_sums(&t, n, 1, &s);
-    return s;
 }
 
 /* A 3x3 block of the solve's matrix is stored by columns (9 numbers), and a block times a
@@ -187,8 +180,9 @@ static void reserve(lub_workspace *w, const neighbor_list *nl, int n)
         w->n_cap = c;
     }
     if (!w->scratch_cap) {
-        double **a[8] = {&w->A, &w->B, &w->C, &w->ci, &w->hr, &w->nx, &w->ny, &w->h};
-        for (int k = 0; k < 8; k++) *a[k] = grow(*a[k], NULL, PAIR_CHUNK, sizeof(double));
+        double **a[14] = {&w->A, &w->B, &w->C, &w->ci, &w->hr, &w->nx, &w->ny, &w->h,
+                          &w->dx, &w->dy, &w->rr2, &w->touch, &w->inv_ai, &w->inv_aj};
+        for (int k = 0; k < 14; k++) *a[k] = grow(*a[k], NULL, PAIR_CHUNK, sizeof(double));
         w->scratch_j = grow(w->scratch_j, NULL, PAIR_CHUNK, sizeof(int));
         w->scratch_cap = PAIR_CHUNK;
     }
@@ -322,11 +316,16 @@ static double matvec(lub_ctx *c, const double *v, double *out)
             wt[wall][nwt[wall]++] = o[1] * v[i] + o[4] * (v[n + i] - py) + o[5] * v[2 * n + i];
         }
     disc_dots(n, v, out, vkv);
-    double sum = exact_sum(vkv, n);
+    /* one exact sum of each kind for <v, K v> and, with free walls, the walls' pair terms */
+    const double *terms[3] = {vkv, wt[0], wt[1]};
+    const int n_terms[3] = {n, nwt[0], nwt[1]};
+    double sums[3];
+    exact_sums(terms, n_terms, c->free_walls ? 3 : 1, sums);
+    double sum = sums[0];
     if (c->free_walls)
         for (int ww = 0; ww < 2; ww++) {
             const int k = 3 * n + ww;
-            out[k] = c->p->wall_zeta[ww] * PW[ww] + exact_sum(wt[ww], nwt[ww]);
+            out[k] = c->p->wall_zeta[ww] * PW[ww] + sums[1 + ww];
             sum += v[k] * out[k];
         }
     return sum;
@@ -371,7 +370,8 @@ static void update_residual(lub_ctx *c, double alpha, double *rz, double *rr)
             r[k] -= alpha * q[k];
         }
     block_jacobi(n, m, w->err, r, z, t[0], t[1]);
-    exact_sums((const double *const *)t, n, 2, s);
+    const int n_terms[2] = {n, n};
+    exact_sums((const double *const *)t, n_terms, 2, s);
     for (int k = 3 * n; k < c->nv; k++) {
         z[k] = m[6 * n + (k - 3 * n)] * r[k];
         s[0] += r[k] * z[k];
@@ -476,11 +476,26 @@ static inline int within_reach(double rr2, double touch, double hmax)
     return rr2 > touch * touch && rr2 < reach * reach;
 }
 
+/* The gap, normal, rolling weights and coefficients (pair_geometry) of m candidates from their
+ * separations, r^2, a_i + a_j and inverse radii: a loop that vectorises (every array a restrict
+ * parameter of its own, as GCC 12 needs), so that the square roots and divisions of four pairs
+ * go at once.  The same operations on each pair as pair_geometry alone: the same bits. */
+__attribute__((noinline)) static void pair_geometries(
+    int m, const double *restrict dx, const double *restrict dy, const double *restrict rr2,
+    const double *restrict touch, const double *restrict inv_ai, const double *restrict inv_aj, double hmin,
+    double *restrict nx, double *restrict ny, double *restrict h, double *restrict ci, double *restrict hr,
+    double *restrict A, double *restrict B, double *restrict C)
+{
+    for (int e = 0; e < m; e++)
+        pair_geometry(dx[e], dy[e], rr2[e], touch[e], inv_ai[e], inv_aj[e], hmin, &nx[e], &ny[e], &h[e], &ci[e],
+                      &hr[e], &A[e], &B[e], &C[e]);
+}
+
 /* Every lubricated pair of the half list (disc-disc pairs, each once, from its first disc's
- * side), a chunk of pairs at a time in three passes, so that the square roots and divisions of
- * many pairs overlap: the candidates within reach; their gap, normal and coefficients (GCC 12
- * does not vectorise this loop: it cannot prove the in-place accesses consecutive); then, for those with 0 < h < h_max (the test again on h itself), their
- * numbers, and each side's list entry marked with the pair (entry_lub: index << 1 | side). */
+ * side), a chunk of pairs at a time in three passes: the candidates within reach; their gap,
+ * normal and coefficients (pair_geometries); then, for those with 0 < h < h_max (the test again
+ * on h itself), their numbers, and each side's list entry marked with the pair (entry_lub:
+ * index << 1 | side). */
 static void assemble_disc_pairs(lub_ctx *c, lub_result *res)
 {
     const disc_arrays *d = c->d;
@@ -488,7 +503,6 @@ static void assemble_disc_pairs(lub_ctx *c, lub_result *res)
     const lub_params *p = c->p;
     lub_workspace *w = c->w;
     const double hmin = p->hmin, hmax = p->hmax;
-    /* pass 1 keeps dx, dy, r^2, a_i + a_j, 1/a_i and 1/a_j in nx, ny, h, A, ci, hr */
     double *restrict nx = w->nx, *restrict ny = w->ny, *restrict h = w->h, *restrict A = w->A;
     double *restrict B = w->B, *restrict C = w->C, *restrict ci = w->ci, *restrict hr = w->hr;
     memset(w->entry_lub, 0xff, (size_t)nl->start[c->n] * sizeof *w->entry_lub); /* -1: none */
@@ -502,12 +516,11 @@ static void assemble_disc_pairs(lub_ctx *c, lub_result *res)
             const double rr2 = dx * dx + dy * dy, touch = d->rad[i] + d->rad[j];
             if (!within_reach(rr2, touch, hmax)) continue;
             w->scratch_j[m] = k;
-            nx[m] = dx, ny[m] = dy, h[m] = rr2, A[m] = touch, ci[m] = w->inv_rad[i], hr[m] = w->inv_rad[j];
+            w->dx[m] = dx, w->dy[m] = dy, w->rr2[m] = rr2, w->touch[m] = touch;
+            w->inv_ai[m] = w->inv_rad[i], w->inv_aj[m] = w->inv_rad[j];
             m++;
         }
-        for (int e = 0; e < m; e++)
-            pair_geometry(nx[e], ny[e], h[e], A[e], ci[e], hr[e], hmin, &nx[e], &ny[e], &h[e], &ci[e], &hr[e], &A[e],
-                          &B[e], &C[e]);
+        pair_geometries(m, w->dx, w->dy, w->rr2, w->touch, w->inv_ai, w->inv_aj, hmin, nx, ny, h, ci, hr, A, B, C);
         for (int e = 0; e < m; e++) {
             if (!(h[e] > 0 && h[e] < hmax)) continue; /* at the reach by rounding */
             const int k = w->scratch_j[e];
@@ -666,10 +679,14 @@ static void assemble_walls(lub_ctx *c, const wall_terms *wt)
     const int n = c->n;
     const lub_params *p = c->p;
     lub_workspace *w = c->w;
+    const double *terms[4] = {wt->force[0], wt->force[1], wt->diag[0], wt->diag[1]};
+    const int n_terms[4] = {wt->n[0], wt->n[1], wt->n[0], wt->n[1]};
+    double sums[4]; /* one exact sum of each kind for all four */
+    exact_sums(terms, n_terms, 4, sums);
     for (int ww = 0; ww < 2; ww++) {
         /* sign: zeta_w V - F_lub,y(unknowns) = F_c,y -/+ P L + F_lub,y(known) */
-        w->b[3 * n + ww] = p->wall_rhs[ww] + exact_sum(wt->force[ww], wt->n[ww]);
-        w->m[6 * n + ww] = 1.0 / (p->wall_zeta[ww] + exact_sum(wt->diag[ww], wt->n[ww]));
+        w->b[3 * n + ww] = p->wall_rhs[ww] + sums[ww];
+        w->m[6 * n + ww] = 1.0 / (p->wall_zeta[ww] + sums[2 + ww]);
         w->err[2 * n + ww] = 1.0 / p->wall_zeta[ww];
         if (p->wall_zeta[ww] < w->err_floor) w->err_floor = p->wall_zeta[ww];
         w->x[3 * n + ww] = p->wall_vy[ww];

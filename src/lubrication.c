@@ -7,6 +7,7 @@
 
 void lub_workspace_free(lub_workspace *w)
 {
+    free(w->dx); free(w->dy); free(w->rr2); free(w->touch); free(w->inv_ai); free(w->inv_aj);
     free(w->A); free(w->B); free(w->C); free(w->ci); free(w->hr); free(w->nx); free(w->ny); free(w->h);
     free(w->x); free(w->r); free(w->z); free(w->p); free(w->q); free(w->b); free(w->m);
     free(w->pair_start); free(w->pair_j); free(w->wall_row); free(w->wall_j); free(w->wall_id); free(w->wall_block); free(w->diag); free(w->err); free(w->offdiag);
