@@ -271,8 +271,8 @@ static void disc_dots(int n, const double *restrict u, const double *restrict v,
 
 /* The disc rows of out = K v: each disc's diagonal block times its velocity, then its
  * lubricated partners' blocks in list (partner-id) order, so that every rank sums alike (each
- * disc's blocks follow the last disc's; every array a restrict parameter, so that nothing is
- * loaded again from one disc to the next). */
+ * disc's blocks follow the last disc's, so one run of blocks is walked; every array a restrict
+ * parameter, so that a store to out does not make the compiler load the others' addresses again). */
 static void disc_rows_times(int n, const int *restrict pair_start, const int *restrict pair_j,
                             const double *restrict diag, const double *restrict offdiag, const double *restrict vx,
                             const double *restrict vy, const double *restrict vw, const double *restrict v,
