@@ -18,6 +18,7 @@ tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 PREP_DIR=${PREP_DIR:-$tmp}
 source "$ROOT/tests/bench/lub_runs.sh"
 LUB_WRAP=("${LUB_MPIRUN[@]}" -np 1)
+spread=()
 median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END{print (NR%2)?a[(NR+1)/2]:(a[NR/2]+a[NR/2+1])/2}'; }
 
 echo "# scheme 2 against scheme 1, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
@@ -44,7 +45,12 @@ for J in $JS; do
     per=$(paste -d' ' <(printf '%s\n' "${one[@]}") <(printf '%s\n' "${two[@]}") | awk '{printf "%.2f ", $1 / $2}')
     read -ra per_a <<< "$per"
     echo "| $J | $m1 | $m2 | $(awk -v a="$m1" -v b="$m2" 'BEGIN{printf "%.1f", a / b}') | $(median "${its[@]}") | $(median "${mx[@]}") | $(median "${per_a[@]}"); ${per% } |"
+    spread+=("$J $(printf '%s\n' "${per_a[@]}" | sort -g | awk 'NR == 1 {lo = $1} {hi = $1} END {printf "%.2f", hi / lo}')")
 done
 echo
+echo "spread of the per-repetition ratios (largest / smallest): $(printf 'J %s, ' "${spread[@]}" | sed 's/, $//')"
+if printf '%s\n' "${spread[@]}" | awk '$2 > 1.15 {bad = 1} END {exit !bad}'; then
+    echo "WARNING: a spread above 1.15: the machine's speed moved between the runs of a repetition; measure again"
+fi
 echo "p-s/s: flowing discs x steps / seconds of the stepping loop; ratio: how many times scheme 1's speed scheme 2's is (the issue asks <= 5);"
 echo "ratio per repetition: the same of each repetition's two runs, a few seconds apart (robust where the machine's speed drifts between repetitions)."
