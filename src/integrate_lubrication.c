@@ -331,6 +331,19 @@ static double matvec(lub_ctx *c, const double *v, double *out)
     return sum;
 }
 
+/* One disc's block Jacobi: z = M^-1 r (m: the inverse of its diagonal block, symmetric), and its
+ * terms of <r, z> and of the stop's weighted <r, r> (1/D: err_u for a force, err_w a torque). */
+static inline void jacobi_disc(double rx, double ry, double rw, double mxx, double mxy, double mxw, double myy,
+                               double myw, double mww, double err_u, double err_w, double *zx, double *zy,
+                               double *zw, double *rz, double *rr)
+{
+    *zx = mxx * rx + mxy * ry + mxw * rw;
+    *zy = mxy * rx + myy * ry + myw * rw;
+    *zw = mxw * rx + myw * ry + mww * rw;
+    *rz = rx * *zx + ry * *zy + rw * *zw;
+    *rr = (rx * rx + ry * ry) * err_u + rw * rw * err_w; /* r.D^-1 r */
+}
+
 /* z = M^-1 r by block Jacobi, the inverse of each disc's symmetric 3x3 diagonal block (m: see
  * lub_workspace), and each disc's terms of <r, z> and of the stop's weighted <r, r> (err: see
  * solve).  A loop over the discs that vectorises (with every component an array of its own, and
@@ -343,14 +356,31 @@ static void block_jacobi(int n, const double *restrict m, const double *restrict
     const double *restrict myy = m + 3 * n, *restrict myw = m + 4 * n, *restrict mww = m + 5 * n;
     const double *restrict r_x = r, *restrict r_y = r + n, *restrict r_w = r + 2 * n;
     double *restrict z_x = z, *restrict z_y = z + n, *restrict z_w = z + 2 * n;
+    for (int i = 0; i < n; i++)
+        jacobi_disc(r_x[i], r_y[i], r_w[i], mxx[i], mxy[i], mxw[i], myy[i], myw[i], mww[i], err_u[i], err_w[i],
+                    &z_x[i], &z_y[i], &z_w[i], &rz[i], &rr[i]);
+}
+
+/* block_jacobi after x += alpha p and r -= alpha q, in the same loop over the discs (one pass
+ * over r instead of two): the same operations, and it vectorises as block_jacobi does. */
+static void step_and_precondition(int n, double alpha, double *restrict x, const double *restrict p,
+                                  const double *restrict q, double *restrict r, const double *restrict m,
+                                  const double *restrict err, double *restrict z, double *restrict rz,
+                                  double *restrict rr)
+{
+    const double *restrict err_u = err, *restrict err_w = err + n;
+    const double *restrict mxx = m, *restrict mxy = m + n, *restrict mxw = m + 2 * n;
+    const double *restrict myy = m + 3 * n, *restrict myw = m + 4 * n, *restrict mww = m + 5 * n;
+    double *restrict z_x = z, *restrict z_y = z + n, *restrict z_w = z + 2 * n;
     for (int i = 0; i < n; i++) {
-        const double rx = r_x[i], ry = r_y[i], rw = r_w[i];
-        const double zx = mxx[i] * rx + mxy[i] * ry + mxw[i] * rw;
-        const double zy = mxy[i] * rx + myy[i] * ry + myw[i] * rw;
-        const double zw = mxw[i] * rx + myw[i] * ry + mww[i] * rw;
-        z_x[i] = zx, z_y[i] = zy, z_w[i] = zw;
-        rz[i] = rx * zx + ry * zy + rw * zw;
-        rr[i] = (rx * rx + ry * ry) * err_u[i] + rw * rw * err_w[i]; /* r.D^-1 r */
+        x[i] += alpha * p[i];
+        x[n + i] += alpha * p[n + i];
+        x[2 * n + i] += alpha * p[2 * n + i];
+        const double rx = r[i] - alpha * q[i], ry = r[n + i] - alpha * q[n + i];
+        const double rw = r[2 * n + i] - alpha * q[2 * n + i];
+        r[i] = rx, r[n + i] = ry, r[2 * n + i] = rw;
+        jacobi_disc(rx, ry, rw, mxx[i], mxy[i], mxw[i], myy[i], myw[i], mww[i], err_u[i], err_w[i], &z_x[i], &z_y[i],
+                    &z_w[i], &rz[i], &rr[i]);
     }
 }
 
@@ -364,12 +394,15 @@ static void update_residual(lub_ctx *c, double alpha, double *rz, double *rr)
     double *restrict x = w->x, *restrict r = w->r, *restrict z = w->z;
     const double *restrict pp = w->p, *restrict q = w->q, *restrict m = w->m;
     double *t[2] = {w->terms, w->terms + n}, s[2];
-    if (alpha != 0.0)
-        for (int k = 0; k < c->nv; k++) {
+    if (alpha != 0.0) {
+        step_and_precondition(n, alpha, x, pp, q, r, m, w->err, z, t[0], t[1]);
+        for (int k = 3 * n; k < c->nv; k++) {
             x[k] += alpha * pp[k];
             r[k] -= alpha * q[k];
         }
-    block_jacobi(n, m, w->err, r, z, t[0], t[1]);
+    } else {
+        block_jacobi(n, m, w->err, r, z, t[0], t[1]);
+    }
     const int n_terms[2] = {n, n};
     exact_sums((const double *const *)t, n_terms, 2, s);
     for (int k = 3 * n; k < c->nv; k++) {
