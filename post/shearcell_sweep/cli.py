@@ -23,6 +23,9 @@ from .spec import CONFIG_NAME, EQ_CAP, SweepError, parse_ini_text, post_command,
 
 # measured on the development machine (docs/workflow.md): 1 rank, N = 300..500
 DEFAULT_SPEED = 6.0e6
+# scheme 2 (integrator.scheme = lubrication) costs this many times scheme 1 a particle-step: the
+# bound issue 21 set and docs/lubrication.md measures under (4.2 .. 4.9 at N = 1000, St = 0.01)
+LUBRICATION_COST_RATIO = 5.0
 
 
 def _indices(text):
@@ -246,6 +249,14 @@ def pre_shear_range(cfg):
     return first, first + math.ceil((cap - first) / every - 1e-9) * every
 
 
+def point_speed(cfg, speed, lubrication_speed=None):
+    """Particle-steps/s of a point: `speed` for scheme 1, `lubrication_speed` (default `speed` /
+    LUBRICATION_COST_RATIO) for scheme 2."""
+    if cfg.get("integrator.scheme", "overdamped") != "lubrication":
+        return speed
+    return lubrication_speed or speed / LUBRICATION_COST_RATIO
+
+
 def point_cost(cfg, speed):
     """(steps, seconds) of a point at `speed` particle-steps/s, each a (least, most) pair.
 
@@ -314,7 +325,7 @@ def cmd_cost(a):
     total, longest, disk = [0.0, 0.0], [0.0, 0.0], [0, 0]
     for p in sd.points:
         try:
-            steps, sec = point_cost(p["config"], speed)
+            steps, sec = point_cost(p["config"], point_speed(p["config"], speed, a.lubrication_speed))
         except KeyError as e:
             raise SweepError(f"{sd.path}: point {p['name']} lacks {e} in sweep.json: expand it again") from None
         try:
@@ -331,7 +342,10 @@ def cmd_cost(a):
                   f"{_range(*sec, _hms):>20s}  time series {_range(*size[1], _mb) if size else '?'}")
     ranks = a.ranks or sd.ranks
     ranged = total[1] != total[0]
-    print(f"{sd.name}: {len(sd.points)} point(s), {_range(*total, _hms)} at {speed:.3g} particle-steps/s per run "
+    lub = [p for p in sd.points if point_speed(p["config"], 1.0) != 1.0]
+    lub_note = (f" ({len(lub)} lubricated at {point_speed(lub[0]['config'], speed, a.lubrication_speed):.3g})"
+                if lub else "")
+    print(f"{sd.name}: {len(sd.points)} point(s), {_range(*total, _hms)} at {speed:.3g}{lub_note} particle-steps/s per run "
           f"({ranks} rank(s) each: {_range(total[0] * ranks / 3600, total[1] * ranks / 3600, lambda x: f'{x:.3g}')}"
           f" core-h); longest point {_range(*longest, _hms)}; time series {_range(*disk, _mb)} in all")
     if ranged:
@@ -390,7 +404,7 @@ def cost_measured(sd, a):
             continue
         r = _measured_row(p)
         try:
-            _steps, sec = point_cost(p["config"], speed)
+            _steps, sec = point_cost(p["config"], point_speed(p["config"], speed, a.lubrication_speed))
             r["predicted_s"] = [round(x, 3) for x in sec]
             r["predicted_pre_strain"] = list(pre_shear_range(p["config"]))
         except (KeyError, ValueError):
@@ -478,6 +492,9 @@ def build_parser():
     p = sub.add_parser("cost", help="estimated (or with --measured, measured) run time of every point")
     common(p)
     p.add_argument("--speed", type=float, help=f"particle-steps/s of one run (default {DEFAULT_SPEED:g})")
+    p.add_argument("--lubrication-speed", type=float,
+                   help=f"particle-steps/s of one integrator.scheme = lubrication run (default --speed / "
+                        f"{LUBRICATION_COST_RATIO:g}, docs/lubrication.md)")
     p.add_argument("--ranks", type=int)
     p.add_argument("-q", "--quiet", action="store_true")
     p.add_argument("--measured", action="store_true",

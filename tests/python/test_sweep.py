@@ -456,3 +456,37 @@ output.snapshot_strain = 0
     assert size == written
     p = sweep_cli("cost", tmp_path / "out", "--speed", "1e7")
     assert p.returncode == 0 and f"time series {size / 1e6:.3g} MB" in p.stdout, p.stdout + p.stderr
+
+
+def test_cost_prices_lubrication_apart(tmp_path):
+    """cost prices an integrator.scheme = lubrication point at --lubrication-speed, by default
+    --speed / LUBRICATION_COST_RATIO, and a scheme-1 point of the same strain at --speed."""
+    from shearcell_sweep.cli import LUBRICATION_COST_RATIO
+    f = tmp_path / "schemes.ini"
+    f.write_text(f"""[sweep]
+name = schemes
+out = {tmp_path / 'out'}
+ranks = 1
+measure_strain = 1
+
+[grid]
+integrator.scheme = overdamped, lubrication
+J = 0.01
+
+[set]
+system.n_discs = 200
+system.length_x = 16
+run.pre_strain = 1
+""")
+
+    def seconds(*speeds):
+        p = sweep_cli("cost", f, *speeds)
+        assert p.returncode == 0, p.stdout + p.stderr
+        rows = [line.split("steps")[1].split("time series")[0].strip() for line in p.stdout.splitlines()
+                if line.lstrip().startswith("[")]
+        return [float(r.split()[0]) * {"s": 1, "min": 60, "h": 3600}[r.split()[1]] for r in rows]
+
+    od, lub = seconds("--speed", "1e6")
+    assert lub / od == pytest.approx(LUBRICATION_COST_RATIO, rel=0.02)
+    od2, lub2 = seconds("--speed", "1e6", "--lubrication-speed", "5e5")
+    assert od2 == pytest.approx(od) and lub2 / od2 == pytest.approx(2.0, rel=0.02)
