@@ -249,12 +249,17 @@ def pre_shear_range(cfg):
     return first, first + math.ceil((cap - first) / every - 1e-9) * every
 
 
-def point_speed(cfg, speed, lubrication_speed=None):
-    """Particle-steps/s of a point: `speed` for scheme 1, `lubrication_speed` (default `speed` /
-    LUBRICATION_COST_RATIO) for scheme 2."""
-    if cfg.get("integrator.scheme", "overdamped") != "lubrication":
-        return speed
-    return lubrication_speed or speed / LUBRICATION_COST_RATIO
+def _lubricated(cfg):
+    return cfg.get("integrator.scheme", "overdamped") == "lubrication"
+
+
+def _speeds(sd, a):
+    """(scheme-1 speed, scheme-2 speed, the summary line's words for them) of `cost`: --speed, and
+    --lubrication-speed or --speed / LUBRICATION_COST_RATIO."""
+    speed = a.speed or DEFAULT_SPEED
+    lub_speed = a.lubrication_speed or speed / LUBRICATION_COST_RATIO
+    n_lub = sum(_lubricated(p["config"]) for p in sd.points)
+    return speed, lub_speed, f"{speed:.3g}" + (f" ({n_lub} lubricated at {lub_speed:.3g})" if n_lub else "")
 
 
 def point_cost(cfg, speed):
@@ -321,11 +326,11 @@ def cmd_cost(a):
     sd = resolve(a.sweep, a.out, expand_file=not a.measured)
     if a.measured:
         return cost_measured(sd, a)
-    speed = a.speed or DEFAULT_SPEED
+    speed, lub_speed, speed_words = _speeds(sd, a)
     total, longest, disk = [0.0, 0.0], [0.0, 0.0], [0, 0]
     for p in sd.points:
         try:
-            steps, sec = point_cost(p["config"], point_speed(p["config"], speed, a.lubrication_speed))
+            steps, sec = point_cost(p["config"], lub_speed if _lubricated(p["config"]) else speed)
         except KeyError as e:
             raise SweepError(f"{sd.path}: point {p['name']} lacks {e} in sweep.json: expand it again") from None
         try:
@@ -342,10 +347,7 @@ def cmd_cost(a):
                   f"{_range(*sec, _hms):>20s}  time series {_range(*size[1], _mb) if size else '?'}")
     ranks = a.ranks or sd.ranks
     ranged = total[1] != total[0]
-    lub = [p for p in sd.points if point_speed(p["config"], 1.0) != 1.0]
-    lub_note = (f" ({len(lub)} lubricated at {point_speed(lub[0]['config'], speed, a.lubrication_speed):.3g})"
-                if lub else "")
-    print(f"{sd.name}: {len(sd.points)} point(s), {_range(*total, _hms)} at {speed:.3g}{lub_note} particle-steps/s per run "
+    print(f"{sd.name}: {len(sd.points)} point(s), {_range(*total, _hms)} at {speed_words} particle-steps/s per run "
           f"({ranks} rank(s) each: {_range(total[0] * ranks / 3600, total[1] * ranks / 3600, lambda x: f'{x:.3g}')}"
           f" core-h); longest point {_range(*longest, _hms)}; time series {_range(*disk, _mb)} in all")
     if ranged:
@@ -395,7 +397,7 @@ def _measured_row(p):
 def cost_measured(sd, a):
     """cost --measured: wall and CPU time (sum of wall_s x ranks over attempts.jsonl) and the
     equilibration strain of every done point, next to the prediction at --speed."""
-    speed = a.speed or DEFAULT_SPEED
+    speed, lub_speed, speed_words = _speeds(sd, a)
     states = sweep_states(sd)
     rows, missing = [], []
     for p in sd.points:
@@ -404,7 +406,7 @@ def cost_measured(sd, a):
             continue
         r = _measured_row(p)
         try:
-            _steps, sec = point_cost(p["config"], point_speed(p["config"], speed, a.lubrication_speed))
+            _steps, sec = point_cost(p["config"], lub_speed if _lubricated(p["config"]) else speed)
             r["predicted_s"] = [round(x, 3) for x in sec]
             r["predicted_pre_strain"] = list(pre_shear_range(p["config"]))
         except (KeyError, ValueError):
@@ -413,8 +415,8 @@ def cost_measured(sd, a):
     tot = {"wall_s": sum(r["wall_s"] for r in rows), "cpu_s": sum(r["cpu_s"] for r in rows),
            "predicted_s": [sum(r["predicted_s"][k] for r in rows if r["predicted_s"]) for k in (0, 1)]}
     if a.json:
-        print(json.dumps({"sweep": sd.name, "speed": speed, "points": rows, "not_finished": missing,
-                          "total": tot}, indent=1))
+        print(json.dumps({"sweep": sd.name, "speed": speed, "lubrication_speed": lub_speed, "points": rows,
+                          "not_finished": missing, "total": tot}, indent=1))
         return 0
     for r in rows:
         eq = f"{r['equilibration_strain']:.4g}" + (" (run.pre_strain)" if r["equilibration_source"] != "timeseries.h5"
@@ -425,7 +427,7 @@ def cost_measured(sd, a):
     for m in missing:
         print(f"  [{m['index']:3d}] {m['name']:<40s} not finished ({m['state']})")
     print(f"{sd.name}: {len(rows)} finished point(s): wall {_hms(tot['wall_s'])}, cpu {tot['cpu_s'] / 3600:.3g} "
-          f"core-h; predicted {_range(*tot['predicted_s'], _hms)} at {speed:.3g} particle-steps/s per run; "
+          f"core-h; predicted {_range(*tot['predicted_s'], _hms)} at {speed_words} particle-steps/s per run; "
           f"{len(missing)} not finished")
     return 0
 

@@ -415,8 +415,8 @@ def write_chains_txt(out, points):
 
 
 COST_KEYS = ("system.n_discs", "system.length_x", "shear.mode", "shear.J", "shear.gamma0", "contact.mu_p",
-             "contact.kn_over_P", "fluid.phi0", "integrator.scheme", "integrator.dt_over_t0", "run.pre_strain", "run.strain",
-             "system.seed", START_FROM, "run.equilibrate", EQ_CAP, "run.sample_strain")
+             "contact.kn_over_P", "fluid.phi0", "integrator.scheme", "integrator.dt_over_t0", "run.pre_strain",
+             "run.strain", "system.seed", START_FROM, "run.equilibrate", EQ_CAP, "run.sample_strain")
 
 
 def _atomic_write(path, text):
