@@ -321,7 +321,10 @@ int equil_restore(equilibrator *e, int64_t window, int64_t n_seen, int decided, 
         return 1;
     }
     const int64_t m = n_seen < window ? n_seen : window;
-    if (n_rows != m || window_start < 0 || (decided && window_start + window > n_seen)) {
+    /* After the decision the window may have grown (--restart --set run.strain) and a
+     * checkpoint taken part-way through that extension holds fewer than
+     * window_start + window samples: only a start beyond the samples seen is impossible. */
+    if (n_rows != m || window_start < 0 || (decided && window_start > n_seen)) {
         snprintf(msg, msg_len, "the checkpoint's run.equilibrate state is inconsistent (%lld rows for %lld samples, "
                                "window %lld from sample %lld)", (long long)n_rows, (long long)n_seen,
                  (long long)window, (long long)window_start);

@@ -8,7 +8,8 @@
 #  - SIGUSR1 (forwarded by mpirun) in the middle of the equilibration, then a
 #    restart: bitwise the uninterrupted run (1 rank against 2 then 1); the saved
 #    state refuses another run.strain;
-#  - a decided run extended with --restart --set run.strain measures on;
+#  - a decided run extended with --restart --set run.strain measures on, and an
+#    extension stopped part-way (SIGUSR1) restarts bitwise to the same end;
 #  - with the compaction flow on (run.pre_strain = 1) the trajectory is a
 #    plain run's with that pre-shear (the flow stops at run.pre_strain);
 #  - a start that is still compacting at the cap: exit 0, the cap message,
@@ -82,6 +83,24 @@ a, b = (h5py.File(f"{d}/timeseries.h5").attrs for d in sys.argv[1:3])
 for k in ("equilibrated", "equilibration_strain", "equilibration_tests", "pre_shear_end_time", "measure_end_time"):
     assert a[k] == b[k], (k, a[k], b[k])
 PYEOF
+
+# a decided run extended with --restart --set run.strain and stopped part-way through
+# the extension (SIGUSR1) restarts and ends bitwise as the uninterrupted extension
+cp -r "$TMP/full" "$TMP/x1" && cp -r "$TMP/full" "$TMP/x2"
+expect_rc 0 "$TMP/x1.log" "$BIN" --restart "$TMP/x1/checkpoint.h5" --set output.dir="$TMP/x1" --set run.strain=12
+"$BIN" --restart "$TMP/x2/checkpoint.h5" --set output.dir="$TMP/x2" --set run.strain=12 \
+    --set run.progress_seconds=0.1 > "$TMP/x2.log" 2>&1 &
+job=$!
+for _ in $(seq 1 600); do grep -q "^shearcell: strain " "$TMP/x2.log" && break; sleep 0.1; done
+kill -USR1 $job
+set +e; wait $job; rc=$?; set -e
+[[ $rc -eq 75 ]] || { cat "$TMP/x2.log"; fail "SIGUSR1 during the extension gave exit code $rc, expected 75"; }
+"$PY" -c "import h5py, sys; e = h5py.File(sys.argv[1])['equilibrate'].attrs
+assert e['decided'] == 1 and e['n_seen'] < e['window_start'] + e['window'], dict(e)" "$TMP/x2/checkpoint.h5" \
+    || fail "the signal did not land part-way through the extension"
+expect_rc 0 "$TMP/x2b.log" "$BIN" --restart "$TMP/x2/checkpoint.h5"
+"$PY" "$ROOT/tests/mpi/h5_equal.py" "$TMP/x1/timeseries.h5" "$TMP/x2/timeseries.h5" --min-rows 300 \
+    || fail "an extension interrupted and restarted differs from the uninterrupted extension"
 
 # a decided run continues its window with --restart --set run.strain
 expect_rc 0 "$TMP/ext.log" "$BIN" --restart "$TMP/full/checkpoint.h5" --set run.strain=5

@@ -224,6 +224,44 @@ static void test_restore_continues(void **state)
     equil_free(c);
 }
 
+/* A decided run extended with --restart --set run.strain (the window grows
+ * from 120 to 240 samples) and stopped again half-way: its checkpoint holds
+ * fewer samples than window_start + window, and restoring it continues the
+ * extension to the end of the grown window. A window start beyond the
+ * samples seen is still refused. */
+static void test_restore_mid_extension(void **state)
+{
+    (void)state;
+    shear_schedule sc;
+    equilibrator *a = default_plan(150, &sc);
+    ts_rng r = {7};
+    int at = -1;
+    feed(a, 0, 100000, 600, 0.01, &r, &at);
+    assert_true(a->decided && a->equilibrated);
+    sc_config c = ts_default_config();
+    c.equilibrate = 1;
+    c.pre_strain_max = 150;
+    c.strain *= 2;
+    shear_schedule_init(&sc, &c);
+    sc.steps_per_sample = 1;
+    sc.dt = 1.0;
+    equilibrator *ext = equil_create(&c, &sc);
+    assert_int_equal(ext->window, 240);
+    const int64_t n_seen = a->window_start + 180, m = 240; /* 60 samples short of the grown window's end */
+    double *rows[EQUIL_N_Q];
+    for (int q = 0; q < EQUIL_N_Q; q++) rows[q] = calloc((size_t)m, sizeof(double));
+    char msg[512];
+    assert_int_equal(equil_restore(ext, 240, n_seen, 1, 1, a->n_tests, a->window_start, rows, m, msg, sizeof msg), 0);
+    equil_schedule(ext, &sc);
+    assert_int_equal(sc.n_pre_samples, a->window_start);
+    assert_int_equal(sc.n_samples, a->window_start + 240);
+    assert_int_equal(equil_restore(ext, 240, n_seen, 1, 1, a->n_tests, n_seen + 1, rows, m, msg, sizeof msg), 1);
+    assert_non_null(strstr(msg, "inconsistent"));
+    for (int q = 0; q < EQUIL_N_Q; q++) free(rows[q]);
+    equil_free(a);
+    equil_free(ext);
+}
+
 /* Steady shear: error blocks of ~1 strain as numpy.linspace(0, W, nb+1).round()
  * (half to even): W = 450 samples of 0.01 gives 4 blocks at 0, 112, 225, 338, 450. */
 static void test_steady_blocks(void **state)
@@ -307,6 +345,7 @@ int main(void)
         cmocka_unit_test(test_decides_first_steady_window),
         cmocka_unit_test(test_cap),
         cmocka_unit_test(test_restore_continues),
+        cmocka_unit_test(test_restore_mid_extension),
         cmocka_unit_test(test_steady_blocks),
         cmocka_unit_test(test_samples_to_strain),
     };
