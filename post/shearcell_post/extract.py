@@ -4,13 +4,14 @@ are made from (docs/post.md, "Small records").
 <name>.json    the `summary --json` of the run, plus `extract` (name, source,
                options), `samples_per_period`, `pre_strain`, `equilibration`
                (root attributes equilibr* and start_from* when present) and
-               `cost` (from attempts.jsonl or run-record.txt);
+               `cost` (from attempts.jsonl and the runs by hand in run-record.txt);
 <name>.ts.csv  the last TS_PERIODS whole periods of the window (steady: the last
                TS_STRAIN absolute strain) of TS_COLUMNS at every sample.
 """
 
 from __future__ import annotations
 
+import datetime
 import json
 import math
 import os
@@ -49,16 +50,46 @@ def _point_info(run_dir):
         return None, os.path.basename(d), d
 
 
+def _record_runs(d):
+    """The runs in run-record.txt (written by shearcell itself on every start and
+    restart): (start datetime, ranks, wall_s) for each that ended."""
+    rec = os.path.join(d, "run-record.txt")
+    runs, started = [], None
+    if os.path.isfile(rec):
+        with open(rec) as fh:
+            for line in fh:
+                m = re.match(r"(?:start|restart) (\S+) .*?\branks=(\d+)", line)
+                if m:
+                    started = (_when(m.group(1)), int(m.group(2)))
+                    continue
+                m = re.match(r"end \S+ exit=-?\d+ wall_s=([0-9.eE+-]+)", line)
+                if m and started:
+                    runs.append((started[0], started[1], float(m.group(1))))
+                    started = None
+    return runs
+
+
+def _when(stamp):
+    try:
+        return datetime.datetime.fromisoformat(str(stamp).replace("Z", "+00:00"))
+    except ValueError:
+        return None
+
+
 def run_cost(d):
     """Wall and core seconds of every finished attempt of the run in directory d:
-    attempts.jsonl (the sweep tool's records) if present, else the end lines of
-    run-record.txt. core_s = sum of wall_s x ranks (cores held, not CPU time
-    measured). None when neither file exists."""
+    attempts.jsonl (the sweep tool's records), plus the runs of run-record.txt
+    that no attempt accounts for (a run continued by hand, e.g. a longer
+    window: an attempt accounts for a record run that started within 10 s of
+    it); with no attempts.jsonl, run-record.txt alone. core_s = sum of wall_s x
+    ranks (cores held, not CPU time measured). None when neither file exists."""
     att = os.path.join(d, "attempts.jsonl")
+    runs = _record_runs(d)
     if os.path.isfile(att):
         wall = core = 0.0
         n = 0
         speed = None
+        starts = []
         with open(att) as fh:
             for line in fh:
                 try:
@@ -72,25 +103,18 @@ def run_cost(d):
                 wall += w
                 core += w * int(a.get("ranks") or 1)
                 speed = a.get("particle_steps_per_s") or speed
-        return {"source": "attempts.jsonl", "n_attempts": n, "wall_s": wall, "cpu_s": core,
-                "particle_steps_per_s": speed}
-    rec = os.path.join(d, "run-record.txt")
-    if os.path.isfile(rec):
-        wall = core = 0.0
-        n, ranks = 0, 1
-        with open(rec) as fh:
-            for line in fh:
-                m = re.match(r"(start|restart) \S+ .*?\branks=(\d+)", line)
-                if m:
-                    ranks = int(m.group(2))
-                    continue
-                m = re.match(r"end \S+ exit=-?\d+ wall_s=([0-9.eE+-]+)", line)
-                if m:
-                    n += 1
-                    wall += float(m.group(1))
-                    core += float(m.group(1)) * ranks
-        return {"source": "run-record.txt", "n_attempts": n, "wall_s": wall, "cpu_s": core,
-                "particle_steps_per_s": None}
+                starts.append(_when(a.get("start")))
+        by_hand = [r for r in runs if r[0] is not None and
+                   not any(t is not None and abs((t - r[0]).total_seconds()) <= 10 for t in starts)]
+        for _, ranks, w in by_hand:
+            n += 1
+            wall += w
+            core += w * ranks
+        source = "attempts.jsonl + run-record.txt" if by_hand else "attempts.jsonl"
+        return {"source": source, "n_attempts": n, "wall_s": wall, "cpu_s": core, "particle_steps_per_s": speed}
+    if os.path.isfile(os.path.join(d, "run-record.txt")):
+        return {"source": "run-record.txt", "n_attempts": len(runs), "wall_s": sum(r[2] for r in runs),
+                "cpu_s": sum(r[2] * r[1] for r in runs), "particle_steps_per_s": None}
     return None
 
 

@@ -284,7 +284,8 @@ def markdown(study, prow, frows, target_J=3e-3, J_factor=3.0):
               "strain = absolute strain of the measured window; pre-shear = absolute strain sheared "
               "before it in this run; equilibration = the run's `equilibration_strain` attribute "
               "(automatic equilibration), chained = strain of the run it started from; wall and "
-              "core seconds (wall × ranks) from the run's attempts.jsonl or run-record.txt.", ""]
+              "core seconds (wall × ranks) from the run's attempts.jsonl and the runs by hand in its "
+              "run-record.txt (or run-record.txt alone).", ""]
         tw = tc = 0.0
         run_rows = []
         for r in recs:

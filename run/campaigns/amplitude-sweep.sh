@@ -6,6 +6,8 @@
 #   run/campaigns/amplitude-sweep.sh status | cost | gather
 #   run/campaigns/amplitude-sweep.sh paper    # small results -> run/campaigns/results/,
 #                                             # figures + table -> docs/paper/
+#                                             # (run/campaigns/from-strain.txt: points
+#                                             # measured on the end of a continued run)
 #   run/campaigns/amplitude-sweep.sh links    # save each chain's last done state -> run/campaigns/links/
 #
 # A chain continues from its last done point's checkpoint.h5, which lives
@@ -35,6 +37,7 @@ shift || true
 sweeps=()
 for p in $PARTS; do sweeps+=("run/campaigns/amplitude-$p.ini"); done
 LINKS=${LINKS:-run/campaigns/links}
+FROM_STRAIN=run/campaigns/from-strain.txt  # points measured on the end of a continued run
 LINK_FILES="checkpoint.h5 run.json attempts.jsonl run-record.txt run.ini config.ini point.json"
 LINK_TS_MAX_MB=${LINK_TS_MAX_MB:-16}
 points_in() {  # sweep name, state -> "point" lines of its points in that state
@@ -84,7 +87,10 @@ paper)
         [ "$name" = amplitude-size ] && continue
         dirs=()
         while read -r point; do  # restored links have no time series: their records are kept
-            [ -f "sweeps/$name/$point/timeseries.h5" ] && dirs+=("sweeps/$name/$point")
+            [ -f "sweeps/$name/$point/timeseries.h5" ] || continue
+            skip=$(awk -v p="$name/$point" '$1 == p {print $2}' "$FROM_STRAIN")
+            if [ -n "$skip" ]; then bin/shearcell-post extract "sweeps/$name/$point" --from-strain "$skip" -o "$RESULTS/$name"
+            else dirs+=("sweeps/$name/$point"); fi
         done < <(done_points "$name")
         [ ${#dirs[@]} -gt 0 ] && bin/shearcell-post extract "${dirs[@]}" -o "$RESULTS/$name"
     done

@@ -2,6 +2,7 @@
 outside their own sweep directory (system.start_from into the committed run/campaigns/links/)
 is there in a checkout, so a fresh clone can run them."""
 import glob
+import json
 import os
 
 import pytest
@@ -45,3 +46,19 @@ def test_campaign_status_works_before_anything_is_expanded():
             links = len(glob.glob(os.path.join(REPO, "run", "campaigns", "links", f"amplitude-{p}", "*", "")))
             assert f"amplitude-{p}: not started on this machine ({links} points in run/campaigns/links" in out.stdout
             assert not os.path.exists(os.path.join(REPO, "sweeps", f"amplitude-{p}", "sweep.json"))
+
+
+def test_from_strain_points_recorded_so():
+    # every point that `amplitude-sweep.sh paper` measures on the end of a continued run has its
+    # chain state in links and a committed record measured with that --from-strain
+    path = os.path.join(REPO, "run", "campaigns", "from-strain.txt")
+    entries = [ln.split() for ln in open(path) if ln.strip() and not ln.startswith("#")]
+    assert entries
+    for where, skip in entries:
+        sweep, point = where.split("/")
+        assert os.path.isdir(os.path.join(REPO, "run", "campaigns", "links", sweep, point)), where
+        records = [json.load(open(f)) for f in glob.glob(os.path.join(REPO, "run", "campaigns", "results", sweep, "*.json"))]
+        mine = [r for r in records if r["run"] == point]
+        assert len(mine) == 1, (where, len(mine))
+        assert mine[0]["from_strain"] == float(skip), (where, mine[0]["from_strain"])
+        assert mine[0]["steady_state"] is True, where

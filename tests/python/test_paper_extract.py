@@ -89,6 +89,25 @@ def test_extract_steady_last_strain_and_run_record_cost(tmp_path):
     assert len(rows) == 100 and s[-1] - s[0] == pytest.approx(0.99)   # the last 1 strain
 
 
+def test_cost_counts_runs_by_hand(tmp_path):
+    # a point run by the sweep tool and then continued by hand (a longer window): the hand run,
+    # in run-record.txt only, is added to the attempts; the tool's own run is not counted twice
+    run = tmp_path / "p022"
+    write_run(run, gamma0=10.0, J=1.2e-3, periods=3, samples_per_period=SPP, n_discs=500)
+    (run / "attempts.jsonl").write_text(json.dumps({"start": "2026-01-01T00:00:00+00:00", "wall_s": 60.5,
+                                                    "ranks": 1, "particle_steps_per_s": 4e7}) + "\n")
+    (run / "run-record.txt").write_text(
+        "start 2026-01-01T00:00:01Z host=h ranks=1 pid=1 version=0.1.0 revision=x cwd=/ cmd: shearcell\n"
+        "end 2026-01-01T00:01:00Z exit=0 wall_s=60.000\n"
+        "restart 2026-01-02T00:00:00Z host=h ranks=2 pid=2 version=0.1.0 revision=x cwd=/ cmd: shearcell --restart\n"
+        "end 2026-01-02T00:10:00Z exit=0 wall_s=600.000\n")
+    small = tmp_path / "small"
+    assert cli("extract", run, "-o", small, "--name", "dir").returncode == 0
+    cost = json.loads((small / "p022.json").read_text())["cost"]
+    assert cost == {"source": "attempts.jsonl + run-record.txt", "n_attempts": 2, "wall_s": 660.5,
+                    "cpu_s": 1260.5, "particle_steps_per_s": 4e7}
+
+
 def test_extract_never_overwrites_another_runs_record(tmp_path):
     a, b = tmp_path / "a", tmp_path / "b"
     write_run(a, periods=3, gamma0=0.33)
