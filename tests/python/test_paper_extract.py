@@ -21,6 +21,17 @@ def _sweep_files(d, walls=(100.0, 50.5), ranks=(1, 2)):
         fh.write("not json\n")
 
 
+def _run_record(d, *runs):
+    """run-record.txt as shearcell writes it: (start, ranks, end, exit, wall_s) per run, the
+    first a start and the others restarts."""
+    lines = []
+    for i, (start, ranks, end, rc, wall) in enumerate(runs):
+        lines.append(f"{'restart' if i else 'start'} {start} host=h ranks={ranks} pid={i + 1} version=0.1.0 "
+                     f"revision=x cwd=/ cmd: shearcell\n")
+        lines.append(f"end {end} exit={rc} wall_s={wall:.3f}\n")
+    (d / "run-record.txt").write_text("".join(lines))
+
+
 def test_extract_oscillatory_fields_and_size(tmp_path):
     run = tmp_path / "p003_g10"
 
@@ -72,11 +83,8 @@ def test_extract_oscillatory_fields_and_size(tmp_path):
 def test_extract_steady_last_strain_and_run_record_cost(tmp_path):
     run = tmp_path / "st"
     write_run(run, "steady", J=2e-3, samples=1500, sample_strain=0.01)
-    (run / "run-record.txt").write_text(
-        "start 2026-01-01T00:00:00Z host=h ranks=2 pid=1 version=0.1.0 revision=x cwd=/ cmd: shearcell\n"
-        "end 2026-01-01T00:01:00Z exit=75 wall_s=60.000\n"
-        "restart 2026-01-01T00:02:00Z host=h ranks=1 pid=2 version=0.1.0 revision=x cwd=/ cmd: shearcell\n"
-        "end 2026-01-01T00:03:00Z exit=0 wall_s=40.000\n")
+    _run_record(run, ("2026-01-01T00:00:00Z", 2, "2026-01-01T00:01:00Z", 75, 60.0),
+                ("2026-01-01T00:02:00Z", 1, "2026-01-01T00:03:00Z", 0, 40.0))
     small = tmp_path / "small"
     assert cli("extract", run, "-o", small, "--name", "dir").returncode == 0
     rec = json.loads((small / "st.json").read_text())
@@ -96,11 +104,8 @@ def test_cost_counts_runs_by_hand(tmp_path):
     write_run(run, gamma0=10.0, J=1.2e-3, periods=3, samples_per_period=SPP, n_discs=500)
     (run / "attempts.jsonl").write_text(json.dumps({"start": "2026-01-01T00:00:00+00:00", "wall_s": 60.5,
                                                     "ranks": 1, "particle_steps_per_s": 4e7}) + "\n")
-    (run / "run-record.txt").write_text(
-        "start 2026-01-01T00:00:01Z host=h ranks=1 pid=1 version=0.1.0 revision=x cwd=/ cmd: shearcell\n"
-        "end 2026-01-01T00:01:00Z exit=0 wall_s=60.000\n"
-        "restart 2026-01-02T00:00:00Z host=h ranks=2 pid=2 version=0.1.0 revision=x cwd=/ cmd: shearcell --restart\n"
-        "end 2026-01-02T00:10:00Z exit=0 wall_s=600.000\n")
+    _run_record(run, ("2026-01-01T00:00:01Z", 1, "2026-01-01T00:01:00Z", 0, 60.0),
+                ("2026-01-02T00:00:00Z", 2, "2026-01-02T00:10:00Z", 0, 600.0))
     small = tmp_path / "small"
     assert cli("extract", run, "-o", small, "--name", "dir").returncode == 0
     cost = json.loads((small / "p022.json").read_text())["cost"]
