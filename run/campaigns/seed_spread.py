@@ -5,7 +5,8 @@ A reversible state repeats itself period after period, so the jackknife errors o
 say how exactly it repeats, not how another packing prepared the same way would differ (docs/
 paper.md, "Equilibration"). This groups the extract records of the given directories by
 (mu_p, gamma_0, peak J), prints each record and, for a group of two or more, the mean, the
-standard deviation over the records and that deviation over the median block error.
+standard deviation over the records and that deviation over the median block error; steady is
+the stored statistics judged by the current rule (shearcell_post.steady.recheck).
     seed_spread.py RECORD_DIR_OR_JSON [...]
 """
 import glob
@@ -14,6 +15,9 @@ import os
 import sys
 
 import numpy as np
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "post"))
+from shearcell_post import steady  # noqa: E402
 
 QUANTITIES = ("J_prime", "mu_abs", "mu_dprime", "phi", "Z")
 
@@ -51,7 +55,7 @@ def main(paths):
         for name, r in recs:
             cells = [f"{r[q]:.5g} ± {r[q + '_err']:.1g}" for q in QUANTITIES]
             print(f"| {mu_p:g} | {g0:g} | {J:g} | {name} | " + " | ".join(cells)
-                  + f" | {'yes' if r['steady_state'] else 'no'} |")
+                  + f" | {'yes' if steady.recheck(r['steady_checks'])[0] else 'no'} |")  # the current rule
         if len(recs) > 1:
             s = spread(recs)
             print(f"| {mu_p:g} | {g0:g} | {J:g} | mean ± sd ({len(recs)}) | "
