@@ -20,7 +20,7 @@ import numpy as np  # noqa: E402
 from matplotlib.lines import Line2D  # noqa: E402
 
 from . import published  # noqa: E402
-from .fits import J_MAX, NAMES, SIGNS  # noqa: E402
+from .fits import J_MAX, NAMES, SIGNS, TANH_NAMES  # noqa: E402
 from .paper import FABRIC_GAMMA0, LISSAJOUS_GAMMA0, STUDY_GAMMA0, g0_label, same  # noqa: E402
 from .plots import MARKERS, RC, WIDTH  # noqa: E402
 
@@ -310,9 +310,11 @@ def _all_points(ax, study, mu_p, xq, yq, leg, groups=None, **kw):
     return n
 
 
-def _c_panel(ax, study, mu_p, get, ylabel):
-    """A J' -> 0 limit against gamma_0 (steady shear: a band at the right)."""
-    n = 0
+def _c_panel(ax, study, mu_p, get, ylabel, get_free=None):
+    """A J' -> 0 limit against gamma_0 (steady shear: a band at the right). With get_free, get
+    is the fit with the steady exponents (filled, the axis scaled to it) and get_free the
+    free-exponent fit (open, shifted right by 15 %; its error bars may leave the axis)."""
+    n, ys = 0, []
     for g0 in study.groups(mu_p):
         v = get(g0)
         if v is None:
@@ -324,7 +326,23 @@ def _c_panel(ax, study, mu_p, get, ylabel):
             ax.axhline(y, color="k", lw=0.7, label="steady shear")
         else:
             ax.errorbar([g0], [y], yerr=[e or 0], marker=mk, color=col, ls="", capsize=1.2, markersize=3.2)
+        ys += [y - (e or 0), y + (e or 0)]
         n += 1
+    if get_free is not None:
+        first = True
+        for g0 in study.groups(mu_p):
+            v = get_free(g0) if g0 is not None else None
+            if v is None:
+                continue
+            col, mk = style(g0)
+            ax.errorbar([g0 * 1.15], [v[0]], yerr=[v[1] or 0], marker=mk, color=col, mfc="none", ls="",
+                        capsize=1.0, markersize=3.0, alpha=0.6, lw=0.6,
+                        label="free exponent (open)" if first else None)
+            first = False
+        if ys:
+            lo, hi = min(ys), max(ys)
+            pad = 0.25 * (hi - lo) + 1e-3 * max(abs(lo), abs(hi))
+            ax.set_ylim(lo - pad, hi + pad)
     _log(ax)
     ax.set_xlabel(r"$\gamma_0$")
     ax.set_ylabel(ylabel)
@@ -333,9 +351,9 @@ def _c_panel(ax, study, mu_p, get, ylabel):
     return n
 
 
-def _fit_param(study, mu_p, kind, name):
+def _fit_param(study, mu_p, kind, name, variant="fits"):
     def get(g0):
-        f = study.fit(mu_p, g0, kind)
+        f = study.fit(mu_p, g0, kind, variant)
         return (f["params"][name], f["errors"][name]) if f and f["ok"] else None
     return get
 
@@ -347,11 +365,12 @@ def _tanh_curve(ax, t, label, **kw):
 
 
 def _campaign_tanh(ax, study, mu_p, kind):
-    t = study.tanh(mu_p, kind)
-    if t and t["ok"]:
-        p = [t["params"][k] for k in ("mu_c_SS", "k_1", "k_2")] if kind == "mu" else \
-            [t["params"][k] for k in ("Z_c_SS", "c_1", "c_2")]
-        _tanh_curve(ax, p, "tanh fit", color="C3", lw=0.8)
+    """The tanh fits across gamma_0 of the steady-exponent y_c (solid) and the free ones (dotted)."""
+    for variant, label, ls in (("tanh_steady_n", "tanh fit (steady exponents)", "-"),
+                               ("tanh", "tanh fit (free exponents)", ":")):
+        t = study.tanh(mu_p, kind, variant)
+        if t and t["ok"]:
+            _tanh_curve(ax, [t["params"][k] for k in TANH_NAMES[kind]], label, color="C3", lw=0.8, ls=ls)
 
 
 def _steady_fit_curve(study, mu_p, kind):
@@ -430,8 +449,8 @@ def _jamming_figure(study, mu_p, kind, yq, ylab, clab, c_published, zoom=False, 
             ax.set_xlim(right=1.5 * J_MAX)
             ax.set_ylabel(ylab + r" ($J'<10^{-2}$: fits)")
         ax = axs[-1]
-        get = _fit_param(study, mu_p, kind, NAMES[kind][0])
-        _c_panel(ax, study, mu_p, get, clab)
+        _c_panel(ax, study, mu_p, _fit_param(study, mu_p, kind, NAMES[kind][0], "fits_steady_n"),
+                 clab + " (steady exponents)", get_free=_fit_param(study, mu_p, kind, NAMES[kind][0]))
         if tanh_kind:
             _campaign_tanh(ax, study, mu_p, tanh_kind)
         if same(mu_p, published.MU_P):

@@ -293,3 +293,24 @@ def test_equal_J_table_in_the_markdown(campaign):
     # the synthetic gamma_0 = 10 group has a point at J' = 1e-3 exactly: |mu*| there is its law's value
     mu = float(row[header.index("\\|mu*\\| at 0.001")].split("±")[0])
     assert mu == pytest.approx(laws(10.0, 1e-3)["mu"], rel=2e-3)
+
+
+def test_c_panel_scales_to_the_steady_exponent_fits():
+    # a free-exponent fit with a huge error (an undetermined exponent) must not flatten the panel:
+    # the axis follows the steady-exponent values, the free ones are drawn open beside them
+    import matplotlib.pyplot as plt
+    from shearcell_post import paper_figures
+
+    class Study:
+        def groups(self, mu_p):
+            return [None, 10.0, 0.033]
+    steady_n = {None: (0.256, 0.004), 10.0: (0.266, 0.004), 0.033: (0.294, 0.006)}
+    free = {10.0: (0.27, 0.01), 0.033: (0.0, 250.0)}
+    fig, ax = plt.subplots()
+    assert paper_figures._c_panel(ax, Study(), 0.4, steady_n.get, "y", get_free=free.get) == 3
+    lo, hi = ax.get_ylim()
+    assert 0.2 < lo < 0.252 and 0.30 < hi < 0.35
+    xs = sorted(float(x) for line in ax.lines for x in np.atleast_1d(line.get_xdata()) if line.get_marker() not in
+                (None, "None", ""))
+    assert 0.033 in xs and 10.0 in xs and pytest.approx(0.033 * 1.15) in xs and pytest.approx(11.5) in xs
+    plt.close(fig)
