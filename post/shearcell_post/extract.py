@@ -84,12 +84,14 @@ def run_cost(d):
     it); with no attempts.jsonl, run-record.txt alone. core_s = sum of wall_s x
     ranks (cores held, not CPU time measured). None when neither file exists."""
     att = os.path.join(d, "attempts.jsonl")
-    runs = _record_runs(d)
-    if os.path.isfile(att):
-        wall = core = 0.0
-        n = 0
-        speed = None
-        starts = []
+    have_attempts = os.path.isfile(att)
+    if not have_attempts and not os.path.isfile(os.path.join(d, "run-record.txt")):
+        return None
+    wall = core = 0.0
+    n = 0
+    speed = None
+    starts = []
+    if have_attempts:
         with open(att) as fh:
             for line in fh:
                 try:
@@ -104,18 +106,17 @@ def run_cost(d):
                 core += w * int(a.get("ranks") or 1)
                 speed = a.get("particle_steps_per_s") or speed
                 starts.append(_when(a.get("start")))
-        by_hand = [r for r in runs if r[0] is not None and
-                   not any(t is not None and abs((t - r[0]).total_seconds()) <= 10 for t in starts)]
-        for _, ranks, w in by_hand:
-            n += 1
-            wall += w
-            core += w * ranks
-        source = "attempts.jsonl + run-record.txt" if by_hand else "attempts.jsonl"
-        return {"source": source, "n_attempts": n, "wall_s": wall, "cpu_s": core, "particle_steps_per_s": speed}
-    if os.path.isfile(os.path.join(d, "run-record.txt")):
-        return {"source": "run-record.txt", "n_attempts": len(runs), "wall_s": sum(r[2] for r in runs),
-                "cpu_s": sum(r[2] * r[1] for r in runs), "particle_steps_per_s": None}
-    return None
+    # without attempts every record run counts; with them, those no attempt started beside
+    # (a run whose start cannot be read is then taken as the tool's, not counted twice)
+    by_hand = [r for r in _record_runs(d) if not have_attempts or (r[0] is not None and not any(
+        t is not None and abs((t - r[0]).total_seconds()) <= 10 for t in starts))]
+    for _, ranks, w in by_hand:
+        n += 1
+        wall += w
+        core += w * ranks
+    source = ("attempts.jsonl + run-record.txt" if by_hand else "attempts.jsonl") if have_attempts \
+        else "run-record.txt"
+    return {"source": source, "n_attempts": n, "wall_s": wall, "cpu_s": core, "particle_steps_per_s": speed}
 
 
 def _optional_attrs(path):
