@@ -33,9 +33,11 @@ ATTR_SKIP = ("start_from_config",)  # a whole configuration: not needed in the s
 
 
 def stable_name(s):
-    """mu<mu_p>_g<gamma0>|steady_J<J input>_N<N>, e.g. mu0.4_g0.33_J0.0038_N500."""
+    """[lub_]mu<mu_p>_g<gamma0>|steady_J<J input>_N<N>, e.g. mu0.4_g0.33_J0.0038_N500; lub_ for
+    integrator.scheme = lubrication (records of older summaries, without the key: overdamped)."""
     g = "steady" if s["mode"] == "steady" else f"g{s['gamma0']:g}"
-    return f"mu{s['mu_p']:g}_{g}_J{s['J_input']:.3g}_N{s['N']}"
+    lub = "lub_" if s.get("scheme") == "lubrication" else ""
+    return f"{lub}mu{s['mu_p']:g}_{g}_J{s['J_input']:.3g}_N{s['N']}"
 
 
 def _point_info(run_dir):

@@ -62,6 +62,18 @@ class Run:
     def mode(self) -> str:
         return self.attrs["mode"]
 
+    def config(self, key: str, default=None):
+        """'section.name' of the run's configuration (the root attribute config, every key as
+        INI); default when the file has no config or the key is not in it."""
+        import configparser
+        cp = configparser.ConfigParser(interpolation=None)
+        try:
+            cp.read_string(self.attrs.get("config") or "")
+        except configparser.Error:
+            return default
+        section, _, name = key.partition(".")
+        return cp.get(section, name, fallback=default)
+
     @property
     def name(self) -> str:
         d = os.path.dirname(os.path.abspath(self.path))

@@ -1,4 +1,4 @@
-"""Command line: shearcell-sweep {expand,run,status,slurm,gather,cost}.
+"""Command line: shearcell-sweep {expand,run,status,slurm,gather,cost,links}.
 
 SWEEP is a sweep file (expanded into its `out` directory first, or --out) or an
 already expanded sweep directory (holding sweep.json).
@@ -17,9 +17,9 @@ import os
 import subprocess
 import sys
 
-from . import EXIT_RUNTIME, EXIT_USAGE, __version__
+from . import EXIT_RUNTIME, EXIT_USAGE, __version__, links
 from .local import ATTEMPTS, RUN_JSON, read_json, run_queue, sweep_states
-from .spec import CONFIG_NAME, EQ_CAP, SweepError, parse_ini_text, post_command, resolve
+from .spec import CONFIG_NAME, EQ_CAP, Sweep, SweepDir, SweepError, parse_ini_text, post_command, resolve
 
 # measured on the development machine (docs/workflow.md): 1 rank, N = 300..500
 DEFAULT_SPEED = 6.0e6
@@ -211,6 +211,26 @@ def cmd_gather(a):
     print(f"  fits    {os.path.join(res, 'fit.json')} ({n_fits} fit(s) ok)")
     print(f"  figures {figs} ({len(report['figures'])} file(s))")
     return rc_all
+
+
+def cmd_links(a):
+    if a.action == "save":
+        sd = resolve(a.sweep, a.out, expand_file=False)
+        running = {p["index"] for p, st, _rec in _status_rows(sd) if st == "running"}
+        saved = links.save(sd, a.root, ts_max_mb=a.ts_max_mb, running=running)
+        print(f"{sd.name}: {len(saved)} point(s) saved in {os.path.join(a.root, sd.name)}")
+        return 0
+    # restore: into the sweep directory as the sweep file names it, expanded or not (`run` expands
+    # it afterwards with SHEARCELL_BIN; expanding here would take bin/shearcell's configuration)
+    if os.path.isdir(a.sweep):
+        sd = SweepDir(a.sweep)
+        name, path = sd.name, sd.path
+    else:
+        sw = Sweep(a.sweep)
+        name, path = sw.name, os.path.abspath(a.out or sw.out)
+    restored = links.restore(name, path, a.root)
+    print(f"{name}: {len(restored)} point(s) restored from {os.path.join(a.root, name)}")
+    return 0
 
 
 def _true(v):
@@ -490,6 +510,15 @@ def build_parser():
     p.add_argument("--per-run", action="store_true", help="also the per-run figures")
     p.add_argument("-v", "--verbose", action="store_true", help="show shearcell-post notes")
     p.set_defaults(func=cmd_gather)
+
+    p = sub.add_parser("links", help="save the done and checkpointed points' small state (committable) into "
+                                     "ROOT/NAME, or restore it into a new sweep directory")
+    p.add_argument("action", choices=("save", "restore"))
+    common(p)
+    p.add_argument("root", help="links directory (e.g. run/campaigns/links)")
+    p.add_argument("--ts-max-mb", type=float, default=16.0,
+                   help="save: a checkpointed point's time series over this size is not saved (default 16)")
+    p.set_defaults(func=cmd_links)
 
     p = sub.add_parser("cost", help="estimated (or with --measured, measured) run time of every point")
     common(p)

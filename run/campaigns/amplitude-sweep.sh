@@ -11,14 +11,11 @@
 #   run/campaigns/amplitude-sweep.sh links    # save each chain's last done state -> run/campaigns/links/
 #
 # A chain continues from its last done point's checkpoint.h5, which lives
-# in sweeps/ (not in git). `links` copies every done point's records (so a
-# new checkout's queue skips it) and the last one's checkpoint, not the time
-# series (the small results are in results/), into run/campaigns/links/,
-# which is committed; with them each point stopped with a checkpoint (Ctrl-C
-# first: a running point is left out), with its time series so far (unless that
-# is over LINK_TS_MAX_MB, 16 by default: such a point restarts from its chain). `run` puts
-# them back into a fresh sweeps/ first, so a new checkout resumes every chain
-# where it stopped, a stopped point from its checkpoint.
+# in sweeps/ (not in git). `links` saves what a new checkout needs to resume
+# every chain where it stopped into run/campaigns/links/, which is committed
+# (`shearcell-sweep links save`, post/shearcell_sweep/links.py; LINK_TS_MAX_MB,
+# 16 by default, is its --ts-max-mb); `run` puts it back into a fresh sweeps/
+# first (`shearcell-sweep links restore`).
 #
 # `run` goes through the sweep files in PARTS order (steady first: the
 # baseline; then the large and the small amplitudes; then the size check; then the two
@@ -38,7 +35,6 @@ sweeps=()
 for p in $PARTS; do sweeps+=("run/campaigns/amplitude-$p.ini"); done
 LINKS=${LINKS:-run/campaigns/links}
 FROM_STRAIN=run/campaigns/from-strain.txt  # points measured on the end of a continued run
-LINK_FILES="checkpoint.h5 run.json attempts.jsonl run-record.txt run.ini config.ini point.json"
 LINK_TS_MAX_MB=${LINK_TS_MAX_MB:-16}
 points_in() {  # sweep name, state -> "point" lines of its points in that state
     [ -f "sweeps/$1/sweep.json" ] || return 0
@@ -55,14 +51,7 @@ run)
     # this session's group as well, so that foreground work keeps the machine
     if [ -w /proc/self/autogroup ]; then echo "${NICE:-10}" > /proc/self/autogroup 2>/dev/null || true; fi
     for s in "${sweeps[@]}"; do
-        name=$(basename "$s" .ini)
-        for d in "$LINKS/$name"/*/; do  # restore saved chain states that sweeps/ lacks
-            [ -d "$d" ] || continue
-            point=$(basename "$d")
-            [ -e "sweeps/$name/$point/run.json" ] && continue
-            mkdir -p "sweeps/$name/$point" && cp "$d"/* "sweeps/$name/$point/"
-            echo "restored $name/$point from $LINKS"
-        done
+        bin/shearcell-sweep links restore "$s" "$LINKS"  # saved chain states that sweeps/ lacks
         echo "== $s"
         nice -n "${NICE:-10}" bin/shearcell-sweep run "$s" -j "${JOBS:-2}" "$@"
     done ;;
@@ -96,50 +85,7 @@ paper)
     done
     bin/shearcell-post paper "$RESULTS"/* -o "$FIGURES" --format png,pdf ;;
 links)
-    for s in "${sweeps[@]}"; do
-        name=$(basename "$s" .ini)
-        [ -f "sweeps/$name/chains.txt" ] || continue
-        done_list=$(done_points "$name")
-        checkpointed=$(points_in "$name" checkpointed)
-        while read -r -a chain; do
-            last=
-            for d in "${chain[@]}"; do
-                p=$(basename "$d")
-                grep -qx "$p" <<< "$done_list" && last=$p
-            done
-            for d in "${chain[@]}"; do  # every done point's records; the checkpoint of the last only
-                p=$(basename "$d")
-                grep -qx "$p" <<< "$done_list" || continue
-                rm -rf "${LINKS:?}/$name/$p" && mkdir -p "$LINKS/$name/$p"
-                for f in $LINK_FILES; do
-                    [ "$f" = checkpoint.h5 ] && [ "$p" != "$last" ] && continue
-                    cp "sweeps/$name/$p/$f" "$LINKS/$name/$p/"
-                done
-            done
-            if [ -n "$last" ]; then echo "saved $name: chain up to $last"; fi
-            # each point of the chain stopped with a checkpoint (Ctrl-C, or the session's end):
-            # its checkpoint and its time series so far, so that a new checkout resumes it there
-            for d in "${chain[@]}"; do
-                p=$(basename "$d")
-                grep -qx "$p" <<< "$checkpointed" || continue
-                rm -rf "${LINKS:?}/$name/$p"
-                # a restart needs the whole time series so far; one too large for git (the
-                # smallest amplitudes sample 60 times a period) is not linked, and the point
-                # restarts from its chain's last done state in a new checkout
-                ts_mb=$(( $(stat -c %s "sweeps/$name/$p/timeseries.h5" 2>/dev/null || echo 0) / 1048576 ))
-                if [ "$ts_mb" -gt "$LINK_TS_MAX_MB" ]; then
-                    echo "not saved $name: $p, checkpointed, but its time series is $ts_mb MB" \
-                         "(LINK_TS_MAX_MB=$LINK_TS_MAX_MB): a new checkout restarts it from the chain"
-                    continue
-                fi
-                mkdir -p "$LINKS/$name/$p"
-                for f in $LINK_FILES timeseries.h5; do
-                    [ -f "sweeps/$name/$p/$f" ] && cp "sweeps/$name/$p/$f" "$LINKS/$name/$p/"
-                done
-                echo "saved $name: $p, checkpointed (resumes from it)"
-            done
-        done < "sweeps/$name/chains.txt"
-    done ;;
+    for s in "${sweeps[@]}"; do bin/shearcell-sweep links save "$s" "$LINKS" --ts-max-mb "$LINK_TS_MAX_MB"; done ;;
 *)
     echo "usage: $0 run|status|cost|gather|paper|links" >&2; exit 2 ;;
 esac

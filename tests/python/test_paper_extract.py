@@ -136,3 +136,20 @@ def test_extract_bad_run(tmp_path):
     write_run(tmp_path / "ok", periods=2)
     p = cli("extract", tmp_path / "empty", tmp_path / "ok", "-o", tmp_path / "small", "--skip-bad")
     assert p.returncode == 0 and "skipped" in p.stderr and len(p.stdout.split()) == 2
+
+
+def test_scheme_in_the_summary_and_the_stable_name(tmp_path):
+    """integrator.scheme from the run's configuration: the summary says it, and the stable name of
+    a lubricated run starts with lub_, so that the two schemes' records of one (mu_p, J, N) do not
+    share a name; a configuration without the key is the engine's default, overdamped."""
+    runs = {}
+    for name, config in (("od", None), ("lub", "[integrator]\nscheme = lubrication\n")):
+        runs[name] = tmp_path / name
+        write_run(runs[name], "steady", J=2e-3, samples=1500, sample_strain=0.01,
+                  attrs={"config": config} if config else None)
+    small = tmp_path / "small"
+    p = cli("extract", runs["od"], runs["lub"], "-o", small)
+    assert p.returncode == 0, p.stderr
+    od = json.loads((small / "mu0.4_steady_J0.002_N1000.json").read_text())
+    lub = json.loads((small / "lub_mu0.4_steady_J0.002_N1000.json").read_text())
+    assert (od["scheme"], lub["scheme"]) == ("overdamped", "lubrication")

@@ -542,3 +542,49 @@ def test_real_measure_periods_with_equilibrate(tmp_path):
     assert p.returncode == 0, p.stderr
     pts = manifest(tmp_path / "mp")["points"]
     assert [float(q["config"]["run.strain"]) for q in pts] == [8.0, 4.0]
+
+
+def test_links_save_and_restore_resume_a_chain_elsewhere(tmp_path):
+    """`links save` keeps what a new checkout needs: the done point's records and (last done of
+    its chain) checkpoint, the stopped point's checkpoint and time series, nothing of the pending
+    one; `links restore` into another sweep directory resumes the chain where it stopped there
+    and never writes over a point that has its own state."""
+    env = fake_env(tmp_path, FAKE_SLOW=A[1], FAKE_SLOW_S=30)
+    f, out = write_chain(tmp_path, grid="mu_p = 0.4\nJ = 0.1, 0.05, 0.02")
+    rc, o = interrupt([sys.executable, "-m", "shearcell_sweep", "run", f, "-j", "1"],
+                      dict(os.environ, PYTHONPATH=POST, **env), lambda: started(tmp_path, A[1]), "point 1 to start")
+    assert rc == 75, o
+    root = tmp_path / "links"
+    p = sweep_cli("links", "save", f, root, "--ts-max-mb", "0")  # the stopped point's series is too large
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert f"not saved ch: {A[1]}" in p.stdout
+    assert sorted(os.listdir(root / "ch")) == [A[0]]
+    p = sweep_cli("links", "save", f, root)
+    assert p.returncode == 0, p.stdout + p.stderr
+    saved = {n: sorted(os.listdir(root / "ch" / n)) for n in os.listdir(root / "ch")}
+    assert set(saved) == {A[0], A[1]}, saved
+    assert "checkpoint.h5" in saved[A[0]] and "timeseries.h5" not in saved[A[0]]
+    assert {"checkpoint.h5", "timeseries.h5", "run.json", "config.ini"} <= set(saved[A[1]])
+    assert (root / "ch" / A[1] / "checkpoint.h5").read_text().startswith("partial")
+
+    out2 = tmp_path / "elsewhere"
+    p = sweep_cli("links", "restore", f, root, "--out", out2)
+    assert p.returncode == 0 and "2 point(s) restored" in p.stdout, p.stdout + p.stderr
+    env.pop("FAKE_SLOW")
+    n_before = len(events(tmp_path))
+    p = sweep_cli("run", f, "--out", out2, "-j", "1", env=env)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert f"[0] {A[0]}: done, skipped" in p.stdout
+    new = [(e["point"], e["event"]) for e in events(tmp_path)[n_before:] if e["event"] in ("start", "restart")]
+    assert new == [(A[1], "restart"), (A[2], "start")], new  # from the stopped point's own checkpoint
+    assert set(states(out2).values()) == {"done"}
+    assert (out2 / A[2] / "checkpoint.h5").read_text().startswith("final")
+    # a second restore writes over nothing: every point there has its own run.json
+    before = (out2 / A[1] / "checkpoint.h5").read_text()
+    p = sweep_cli("links", "restore", f, root, "--out", out2)
+    assert "0 point(s) restored" in p.stdout
+    assert (out2 / A[1] / "checkpoint.h5").read_text() == before
+    # once the chain is done, only its last point keeps a checkpoint
+    p = sweep_cli("links", "save", out2, root)
+    assert p.returncode == 0, p.stdout + p.stderr
+    assert [n for n in sorted(os.listdir(root / "ch")) if (root / "ch" / n / "checkpoint.h5").exists()] == [A[2]]
