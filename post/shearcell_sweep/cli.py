@@ -23,9 +23,10 @@ from .spec import CONFIG_NAME, EQ_CAP, Sweep, SweepDir, SweepError, parse_ini_te
 
 # measured on the development machine (docs/workflow.md): 1 rank, N = 300..500
 DEFAULT_SPEED = 6.0e6
-# scheme 2 (integrator.scheme = lubrication) costs this many times scheme 1 a particle-step: the
-# bound issue 21 set and docs/lubrication.md measures under (4.2 .. 4.9 at N = 1000, St = 0.01)
-LUBRICATION_COST_RATIO = 5.0
+# scheme 2 (integrator.scheme = lubrication) costs this many times scheme 1 a particle-step, each
+# on its own steady state (docs/lubrication.md, "Session 24": 6.5 and 7.2 at J = 3e-3 and 1e-2,
+# N = 1000, St = 0.01, in instructions; 4.2 .. 4.9 in seconds on the same packings, issue 21's measure)
+LUBRICATION_COST_RATIO = 7.0
 
 
 def _indices(text):
