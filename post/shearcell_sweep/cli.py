@@ -215,22 +215,25 @@ def cmd_gather(a):
 
 
 def cmd_links(a):
-    if a.action == "save":
-        sd = resolve(a.sweep, a.out, expand_file=False)
-        running = {p["index"] for p, st, _rec in _status_rows(sd) if st == "running"}
-        saved = links.save(sd, a.root, ts_max_mb=a.ts_max_mb, running=running)
-        print(f"{sd.name}: {len(saved)} point(s) saved in {os.path.join(a.root, sd.name)}")
-        return 0
-    # restore: into the sweep directory as the sweep file names it, expanded or not (`run` expands
-    # it afterwards with SHEARCELL_BIN; expanding here would take bin/shearcell's configuration)
+    # the sweep directory as the sweep file names it, expanded or not (restore comes before `run`,
+    # which expands it with SHEARCELL_BIN; expanding here would take bin/shearcell's configuration)
     if os.path.isdir(a.sweep):
         sd = SweepDir(a.sweep)
         name, path = sd.name, sd.path
     else:
         sw = Sweep(a.sweep)
         name, path = sw.name, os.path.abspath(a.out or sw.out)
-    restored = links.restore(name, path, a.root)
-    print(f"{name}: {len(restored)} point(s) restored from {os.path.join(a.root, name)}")
+    if a.action == "restore":
+        restored = links.restore(name, path, a.root)
+        print(f"{name}: {len(restored)} point(s) restored from {os.path.join(a.root, name)}")
+        return 0
+    if not os.path.isfile(os.path.join(path, "sweep.json")):
+        print(f"{name}: not expanded in {path} (not run here): nothing to save")
+        return 0
+    sd = SweepDir(path)
+    running = {p["index"] for p, st, _rec in _status_rows(sd) if st == "running"}
+    saved = links.save(sd, a.root, ts_max_mb=a.ts_max_mb, running=running)
+    print(f"{name}: {len(saved)} point(s) saved in {os.path.join(a.root, name)}")
     return 0
 
 

@@ -584,6 +584,9 @@ def test_links_save_and_restore_resume_a_chain_elsewhere(tmp_path):
     p = sweep_cli("links", "restore", f, root, "--out", out2)
     assert "0 point(s) restored" in p.stdout
     assert (out2 / A[1] / "checkpoint.h5").read_text() == before
+    # a sweep not run here (no sweep directory) has nothing to save, and says so
+    p = sweep_cli("links", "save", f, root, "--out", tmp_path / "never-run")
+    assert p.returncode == 0 and "nothing to save" in p.stdout, p.stdout + p.stderr
     # once the chain is done, only its last point keeps a checkpoint
     p = sweep_cli("links", "save", out2, root)
     assert p.returncode == 0, p.stdout + p.stderr
