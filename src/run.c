@@ -13,13 +13,6 @@
 #include "parallel.h"
 #include "signals.h"
 
-static void format_hms(double seconds, char *out, size_t n)
-{
-    if (seconds < 0 || seconds > 1e8) seconds = 0;
-    long s = (long)(seconds + 0.5);
-    snprintf(out, n, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
-}
-
 /* Flushes the time series (rank 0) and writes the checkpoint for the state
  * after s->step steps, n_rows samples. */
 static int write_checkpoint(simulation *s, timeseries_writer *tw, const char *out_dir, int64_t n_rows,
@@ -257,7 +250,7 @@ int run_shear(simulation *s, timeseries_writer *tw, const char *out_dir, snapsho
                 double done = shear_abs_strain(sc, t), frac = done / (strain_total > 0 ? strain_total : 1);
                 double rate = (double)(n - n_first) / (now - t0);
                 char eta[32], equil[160] = "";
-                format_hms((double)(total_steps - n) / (rate > 0 ? rate : 1), eta, sizeof eta);
+                timers_format_hms(rate > 0 ? (double)(total_steps - n) / rate : -1.0, eta, sizeof eta);
                 if (s->eq) equil_progress(s->eq, sc, equil, sizeof equil);
                 fprintf(stderr, "shearcell: strain %.3f/%.3f%s (%4.1f%%)  %.3g steps/s  %.3g particle-steps/s  ETA %s  H %.3f%s%s\n",
                         done, strain_total, s->eq && !s->eq->decided ? " at most" : "", 100 * frac, rate,

@@ -23,3 +23,13 @@ void timers_report(const timers *t, double loop_seconds)
                     TIMER_NAMES[k], mn, avg, mx, loop_seconds > 0 ? 100.0 * avg / loop_seconds : 0.0);
     }
 }
+
+void timers_format_hms(double seconds, char *out, size_t n)
+{
+    if (!(seconds >= 0 && seconds <= 1e8)) { /* NaN fails both */
+        snprintf(out, n, "unknown");
+        return;
+    }
+    long s = (long)(seconds + 0.5);
+    snprintf(out, n, "%ld:%02ld:%02ld", s / 3600, (s / 60) % 60, s % 60);
+}
