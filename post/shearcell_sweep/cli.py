@@ -224,6 +224,9 @@ def cmd_links(a):
         sw = Sweep(a.sweep)
         name, path = sw.name, os.path.abspath(a.out or sw.out)
     if a.action == "restore":
+        if not os.path.isdir(a.root):
+            raise SweepError(f"links restore: ROOT {a.root!r} is not a directory (give the directory "
+                             "`links save` wrote, e.g. run/campaigns/links)")
         restored = links.restore(name, path, a.root)
         print(f"{name}: {len(restored)} point(s) restored from {os.path.join(a.root, name)}")
         return 0

@@ -568,6 +568,8 @@ def test_links_save_and_restore_resume_a_chain_elsewhere(tmp_path):
     assert (root / "ch" / A[1] / "checkpoint.h5").read_text().startswith("partial")
 
     out2 = tmp_path / "elsewhere"
+    p = sweep_cli("links", "restore", f, tmp_path / "no-such-links", "--out", out2)  # a mistyped ROOT
+    assert p.returncode == 2 and "no-such-links" in p.stderr and not out2.exists(), p.stdout + p.stderr
     p = sweep_cli("links", "restore", f, root, "--out", out2)
     assert p.returncode == 0 and "2 point(s) restored" in p.stdout, p.stdout + p.stderr
     env.pop("FAKE_SLOW")
