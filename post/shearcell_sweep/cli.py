@@ -18,7 +18,7 @@ import subprocess
 import sys
 
 from . import EXIT_RUNTIME, EXIT_USAGE, __version__, links
-from .local import ATTEMPTS, RUN_JSON, read_json, run_queue, sweep_states
+from .local import ATTEMPTS, CHECKPOINT, RUN_JSON, read_json, run_queue, sweep_states
 from .spec import CONFIG_NAME, EQ_CAP, Sweep, SweepDir, SweepError, parse_ini_text, post_command, resolve
 
 # measured on the development machine (docs/workflow.md): 1 rank, N = 300..500
@@ -77,14 +77,31 @@ def _locked(d):
         os.close(fd)
 
 
+def checkpoint_strain(d):
+    """Absolute strain of the point's checkpoint.h5 (its root attribute strain), None when there is
+    none or it cannot be read (e.g. being written)."""
+    path = os.path.join(d, CHECKPOINT)
+    if not os.path.isfile(path):
+        return None
+    try:
+        import h5py  # only when a point has a checkpoint: status stays fast otherwise
+        with h5py.File(path, "r") as f:
+            return float(f.attrs["strain"])
+    except (OSError, KeyError, ValueError, TypeError):
+        return None
+
+
 def cmd_status(a):
     sd = resolve(a.sweep, a.out, expand_file=False)
     rows = _status_rows(sd)
+    # where a stopped or running point has got to: a run spanning sessions resumes from there
+    at = {p["index"]: checkpoint_strain(p["path"]) for p, st, _ in rows if st in ("checkpointed", "running")}
     if a.json:
         print(json.dumps([{"index": p["index"], "name": p["name"], "state": st,
                            "exit_status": rec.get("exit_status"), "n_attempts": rec.get("n_attempts", 0),
                            "total_wall_s": rec.get("total_wall_s"), "chain": p.get("chain", p["index"]),
-                           "link": p.get("link", 0), "previous": p.get("previous")}
+                           "link": p.get("link", 0), "previous": p.get("previous"),
+                           "checkpoint_strain": at.get(p["index"])}
                           for p, st, rec in rows], indent=1))
         return 0
     counts = {}
@@ -92,8 +109,10 @@ def cmd_status(a):
         counts[st] = counts.get(st, 0) + 1
         wall = rec.get("total_wall_s")
         prev = p.get("previous")
+        strain = at.get(p["index"])
         print(f"  [{p['index']:3d}] {p['name']:<40s} {st:<12s} attempts {rec.get('n_attempts', 0)}"
-              + (f"  wall {wall:.1f} s" if wall else "") + (f"  after [{prev}]" if prev is not None else ""))
+              + (f"  wall {wall:.1f} s" if wall else "") + (f"  after [{prev}]" if prev is not None else "")
+              + (f"  checkpoint at strain {strain:.4g}" if strain is not None else ""))
     print(f"{sd.name}: " + ", ".join(f"{n} {k}" for k, n in sorted(counts.items())))
     return 0
 

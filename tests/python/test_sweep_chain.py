@@ -593,3 +593,22 @@ def test_links_save_and_restore_resume_a_chain_elsewhere(tmp_path):
     p = sweep_cli("links", "save", out2, root)
     assert p.returncode == 0, p.stdout + p.stderr
     assert [n for n in sorted(os.listdir(root / "ch")) if (root / "ch" / n / "checkpoint.h5").exists()] == [A[2]]
+
+
+def test_status_shows_where_a_stopped_point_got_to(tmp_path):
+    """status names the absolute strain of a checkpointed point's checkpoint.h5 (its root attribute
+    strain), in text and JSON; a checkpoint it cannot read (the fake's text one) shows nothing."""
+    env = fake_env(tmp_path, FAKE_SLOW=A[1], FAKE_SLOW_S=30)
+    f, out = write_chain(tmp_path, grid="mu_p = 0.4\nJ = 0.1, 0.05, 0.02")
+    rc, o = interrupt([sys.executable, "-m", "shearcell_sweep", "run", f, "-j", "1"],
+                      dict(os.environ, PYTHONPATH=POST, **env), lambda: started(tmp_path, A[1]), "point 1 to start")
+    assert rc == 75, o
+    p = sweep_cli("status", out, "--json")
+    assert [r["checkpoint_strain"] for r in json.loads(p.stdout)] == [None, None, None]  # unreadable, or none
+    with h5py.File(out / A[1] / "checkpoint.h5", "w") as h:
+        h.attrs["strain"] = 16.767
+    p = sweep_cli("status", out)
+    line = [ln for ln in p.stdout.splitlines() if A[1] in ln][0]
+    assert "checkpointed" in line and "checkpoint at strain 16.77" in line, p.stdout
+    p = sweep_cli("status", out, "--json")
+    assert [r["checkpoint_strain"] for r in json.loads(p.stdout)] == [None, 16.767, None]
