@@ -9,7 +9,8 @@ DIR: the records of run/campaigns/lub-steady.ini and lub-osc.ini (`shearcell-pos
 of each done point; defaults run/campaigns/results/lub-steady and lub-osc). Writes
 OUTDIR/lub-tables.md (default docs/lubrication) and, unless --no-figure,
 OUTDIR/flow-curve.png and .pdf: mu, phi and Z against the bulk J for both schemes, with
-MODEL.md's steady laws (frictional, J < 1e-2). Steady is each record's stored statistics
+MODEL.md's steady laws (frictional, J < 1e-2); OUTDIR/osc-lissajous.png and .pdf: the
+oscillatory records' stress against strain and rate over their last two periods. Steady is each record's stored statistics
 judged by the current rule (shearcell_post.steady.recheck). Oscillatory mu-based averages
 of a lubricated point divide by the instantaneous bulk P, which the lubrication stress takes to
 zero or below near the reversals (docs/lubrication.md): such a record's count of those
@@ -149,6 +150,38 @@ def figure(recs, outdir):
     return out
 
 
+def lissajous(recs, record_dir, outdir):
+    """sigma_xy against gamma/gamma_0 and against gdot/gdot_0 over each oscillatory record's last two
+    periods (its .ts.csv), both schemes in one panel per gamma_0: osc-lissajous.png and .pdf."""
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from shearcell_post import extract
+    amps = sorted({r["gamma0"] for r in recs}, reverse=True)
+    if not amps:
+        return []
+    fig, axes = plt.subplots(2, len(amps), figsize=(4.2 * len(amps), 7), constrained_layout=True, squeeze=False)
+    for col, g0 in enumerate(amps):
+        for r in sorted((r for r in recs if r["gamma0"] == g0), key=order):
+            ts = extract.read_ts(os.path.join(record_dir, r["timeseries_csv"]["file"]))
+            style = dict(color="C0" if r["scheme"] == "overdamped" else "C3", lw=0.8, label=LABEL[r["scheme"]])
+            axes[0][col].plot(ts["gamma"] / g0, ts["sigma_xy"], **style)
+            axes[1][col].plot(ts["gdot"] / r["gdot0"], ts["sigma_xy"], **style)
+        axes[0][col].set_title(rf"$\gamma_0$ = {g0:g}, peak J 3.8e-3 (last two periods)", fontsize=9)
+        axes[0][col].set_xlabel(r"$\gamma/\gamma_0$")
+        axes[1][col].set_xlabel(r"$\dot\gamma/\dot\gamma_0$")
+        for row in (0, 1):
+            axes[row][col].set_ylabel(r"$\sigma_{xy}/P_{ext}$")
+        axes[0][col].legend(fontsize=7)
+    out = []
+    for ext in ("png", "pdf"):
+        p = os.path.join(outdir, f"osc-lissajous.{ext}")
+        fig.savefig(p, dpi=120, metadata={"CreationDate": None} if ext == "pdf" else None)
+        out.append(p)
+    plt.close(fig)
+    return out
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--steady", default=os.path.join(REPO, "run", "campaigns", "results", "lub-steady"))
@@ -165,8 +198,8 @@ def main(argv=None):
     with open(path, "w") as fh:
         fh.write(tables(st, osc))
     print(path)
-    if not a.no_figure and st:
-        for p in figure(st, a.output):
+    if not a.no_figure:
+        for p in (figure(st, a.output) if st else []) + lissajous(osc, a.osc, a.output):
             print(p)
     return 0
 
