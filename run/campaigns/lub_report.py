@@ -117,6 +117,18 @@ def tables(steady_recs, osc_recs):
     return "\n".join(lines) + "\n"
 
 
+def save(fig, outdir, stem):
+    """fig as outdir/stem.png and .pdf (no creation date: the same bits from the same records)."""
+    import matplotlib.pyplot as plt
+    out = []
+    for ext in ("png", "pdf"):
+        p = os.path.join(outdir, f"{stem}.{ext}")
+        fig.savefig(p, dpi=120, metadata={"CreationDate": None} if ext == "pdf" else None)
+        out.append(p)
+    plt.close(fig)
+    return out
+
+
 def figure(recs, outdir):
     import matplotlib
     matplotlib.use("Agg")
@@ -141,13 +153,7 @@ def figure(recs, outdir):
             ax.set_yscale("log")
     axes[0].legend(fontsize=7)
     fig.suptitle("Frictional steady flow curve with and without lubrication (N = 1000, k_n/P = 3e4)", fontsize=10)
-    out = []
-    for ext in ("png", "pdf"):
-        p = os.path.join(outdir, f"flow-curve.{ext}")
-        fig.savefig(p, dpi=120, metadata={"CreationDate": None} if ext == "pdf" else None)
-        out.append(p)
-    plt.close(fig)
-    return out
+    return save(fig, outdir, "flow-curve")
 
 
 def lissajous(recs, record_dir, outdir):
@@ -173,13 +179,7 @@ def lissajous(recs, record_dir, outdir):
         for row in (0, 1):
             axes[row][col].set_ylabel(r"$\sigma_{xy}/P_{ext}$")
         axes[0][col].legend(fontsize=7)
-    out = []
-    for ext in ("png", "pdf"):
-        p = os.path.join(outdir, f"osc-lissajous.{ext}")
-        fig.savefig(p, dpi=120, metadata={"CreationDate": None} if ext == "pdf" else None)
-        out.append(p)
-    plt.close(fig)
-    return out
+    return save(fig, outdir, "osc-lissajous")
 
 
 def main(argv=None):
