@@ -46,3 +46,15 @@ def test_unsteady_and_nonpositive_P_are_marked(tmp_path):
     assert len(steady_row) == 1 and "| **no** |" in steady_row[0]
     osc_row = [ln for ln in md.splitlines() if ln.startswith("| lubrication | 0.33 |")]
     assert len(osc_row) == 1 and osc_row[0].count("(P <= 0 in 17 samples)") == 2
+
+
+def test_figures_from_the_committed_records(tmp_path):
+    """The flow-curve and Lissajous figures are drawn from the committed records (PNG and PDF)."""
+    out = tmp_path / "fig"
+    p = subprocess.run([sys.executable, SCRIPT, "-o", str(out)], capture_output=True, text=True, timeout=300,
+                       env=dict(os.environ, MPLBACKEND="Agg"))
+    assert p.returncode == 0, p.stderr
+    for stem in ("flow-curve", "osc-lissajous"):
+        for ext in ("png", "pdf"):
+            f = out / f"{stem}.{ext}"
+            assert f.is_file() and f.stat().st_size > 10000, f
