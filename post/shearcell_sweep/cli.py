@@ -440,6 +440,23 @@ def _measured_row(p):
             "equilibrated": equilibrated, "particle_steps_per_s": speeds[-1] if speeds else None}
 
 
+def _left(p, state, speed):
+    """A point not done: its state and, when it has a checkpoint, the strain that has reached and the
+    predicted time left at `speed` ((least, most): the rest of point_cost's strain range)."""
+    m = {"index": p["index"], "name": p["name"], "state": state}
+    at = checkpoint_strain(p["path"]) if state in ("checkpointed", "running") else None
+    if at is None:
+        return m
+    m["checkpoint_strain"] = at
+    try:
+        _steps, sec = point_cost(p["config"], speed)
+        totals = [pre + window_strain(p["config"]) for pre in pre_shear_range(p["config"])]
+    except (KeyError, ValueError):
+        return m
+    m["left_s"] = [round(t_s * max(0.0, 1.0 - at / total), 3) for t_s, total in zip(sec, totals)]
+    return m
+
+
 def cost_measured(sd, a):
     """cost --measured: wall and CPU time (sum of wall_s x ranks over attempts.jsonl) and the
     equilibration strain of every done point, next to the prediction at --speed."""
@@ -448,7 +465,7 @@ def cost_measured(sd, a):
     rows, missing = [], []
     for p in sd.points:
         if states[p["index"]] != "done":
-            missing.append({"index": p["index"], "name": p["name"], "state": states[p["index"]]})
+            missing.append(_left(p, states[p["index"]], lub_speed if _lubricated(p["config"]) else speed))
             continue
         r = _measured_row(p)
         try:
@@ -471,7 +488,10 @@ def cost_measured(sd, a):
         print(f"  [{r['index']:3d}] {r['name']:<40s} wall {_hms(r['wall_s']):>9s}  cpu {_hms(r['cpu_s']):>9s}  "
               f"attempts {r['attempts']}  equilibration strain {eq}  predicted {pred}")
     for m in missing:
-        print(f"  [{m['index']:3d}] {m['name']:<40s} not finished ({m['state']})")
+        at = m.get("checkpoint_strain")
+        left = (f" at strain {at:.4g}: {_range(*m['left_s'], _hms)} left" if m.get("left_s") else
+                f" at strain {at:.4g}" if at is not None else "")
+        print(f"  [{m['index']:3d}] {m['name']:<40s} not finished ({m['state']}{left})")
     print(f"{sd.name}: {len(rows)} finished point(s): wall {_hms(tot['wall_s'])}, cpu {tot['cpu_s'] / 3600:.3g} "
           f"core-h; predicted {_range(*tot['predicted_s'], _hms)} at {speed_words} particle-steps/s per run; "
           f"{len(missing)} not finished")

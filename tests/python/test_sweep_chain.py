@@ -612,3 +612,13 @@ def test_status_shows_where_a_stopped_point_got_to(tmp_path):
     assert "checkpointed" in line and "checkpoint at strain 16.77" in line, p.stdout
     p = sweep_cli("status", out, "--json")
     assert [r["checkpoint_strain"] for r in json.loads(p.stdout)] == [None, 16.767, None]
+    # cost --measured: the time left from there, the rest of the point's predicted strain (1 + 4 here)
+    with h5py.File(out / A[1] / "checkpoint.h5", "w") as h:
+        h.attrs["strain"] = 2.5
+    p = sweep_cli("cost", out, "--measured", "--json", "--speed", "1e6")
+    left = {m["name"]: m for m in json.loads(p.stdout)["not_finished"]}
+    from shearcell_sweep.cli import point_cost
+    full = point_cost(SweepDir(out).points[1]["config"], 1e6)[1]
+    assert left[A[1]]["checkpoint_strain"] == 2.5
+    assert left[A[1]]["left_s"] == pytest.approx([x / 2 for x in full], rel=1e-6)
+    assert "left_s" not in left[A[2]]  # pending: no checkpoint
