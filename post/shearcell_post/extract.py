@@ -3,8 +3,9 @@ are made from (docs/post.md, "Small records").
 
 <name>.json    the `summary --json` of the run, plus `extract` (name, source,
                options), `samples_per_period`, `pre_strain`, `equilibration`
-               (root attributes equilibr* and start_from* when present) and
-               `cost` (from attempts.jsonl and the runs by hand in run-record.txt);
+               (root attributes equilibr* and start_from* when present),
+               `cost` (from attempts.jsonl and the runs by hand in run-record.txt) and
+               `solver` (scheme 2's CG iterations from shearcell.log, else null);
 <name>.ts.csv  the last TS_PERIODS whole periods of the window (steady: the last
                TS_STRAIN absolute strain) of TS_COLUMNS at every sample.
 """
@@ -76,6 +77,24 @@ def _when(stamp):
         return datetime.datetime.fromisoformat(str(stamp).replace("Z", "+00:00"))
     except ValueError:
         return None
+
+
+SOLVER_LINE = re.compile(r"lubrication solver: ([0-9.]+) CG iterations per step \(mean\), ([0-9]+) at most")
+
+
+def solver_stats(d):
+    """Scheme 2's CG iterations from the run's log (d/shearcell.log, where the sweep tool collects
+    each run's stderr; bin/shearcell prints the line at the end of every run, a restart included):
+    {"cg_per_step": [mean of each run], "cg_max": most in any step}, or None (no such line: scheme
+    1, or a run by hand without that log)."""
+    try:
+        with open(os.path.join(d, "shearcell.log")) as fh:
+            found = [(float(m.group(1)), int(m.group(2))) for m in map(SOLVER_LINE.search, fh) if m]
+    except OSError:
+        return None
+    if not found:
+        return None
+    return {"cg_per_step": [x for x, _ in found], "cg_max": max(y for _, y in found)}
 
 
 def run_cost(d):
@@ -179,6 +198,7 @@ def build(run_dir, block_strain=1.0, p_tol=0.01, from_strain=0.0, name_from="par
         "measured_from_strain": float(run.data["strain_abs"][meas[0]]),
     }
     rec["cost"] = run_cost(d)
+    rec["solver"] = solver_stats(d)
     rec["timeseries_csv"] = {"file": f"{name}.ts.csv", "columns": list(TS_COLUMNS), "rows": int(len(rows)),
                              **ts_info}
     return name, sanitize(rec), ts

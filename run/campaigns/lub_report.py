@@ -73,6 +73,14 @@ def strain(r):
     return f"{pre:.3g} + {r['strain_used']:.3g}"
 
 
+def cg(r):
+    """Scheme 2's CG iterations a step (the mean of each run; the most in any step), from the record."""
+    sv = r.get("solver")
+    if not sv:
+        return ""
+    return ", ".join(f"{x:.2f}" for x in sv["cg_per_step"]) + f" ({sv['cg_max']})"
+
+
 def order(r):
     return (SCHEMES.index(r.get("scheme", "overdamped")), -r["J_input"], -r.get("gamma0", 0.0))
 
@@ -82,25 +90,26 @@ def steady_cell(r):
 
 
 def steady_table(recs):
-    rows = ["| scheme | J (imposed) | J (bulk) | mu | phi | Z | steady | pre-shear + measured strain | wall time | build | record |",
-            "| --- " * 11 + "|"]
+    rows = ["| scheme | J (imposed) | J (bulk) | mu | phi | Z | steady | pre-shear + measured strain | wall time | "
+            "CG its/step (most) | build | record |",
+            "| --- " * 12 + "|"]
     for r in sorted(recs, key=order):
         rows.append(f"| {r['scheme']} | {r['J_input']:g} | {pm(r, 'J')} | {pm(r, 'mu')} | {pm(r, 'phi')} | "
-                    f"{pm(r, 'Z')} | {steady_cell(r)} | {strain(r)} | {cost(r)} | {r['code_revision']} | "
+                    f"{pm(r, 'Z')} | {steady_cell(r)} | {strain(r)} | {cost(r)} | {cg(r)} | {r['code_revision']} | "
                     f"`{os.path.basename(r['_file'])}` |")
     return rows
 
 
 def osc_table(recs):
     rows = ["| scheme | gamma_0 | J' | \\|eta*\\|/eta_f | eta'/eta_f | eta''/eta_f | \\|mu*\\| | phi | Z | steady | "
-            "pre-shear + measured strain | wall time | build | record |",
-            "| --- " * 14 + "|"]
+            "pre-shear + measured strain | wall time | CG its/step (most) | build | record |",
+            "| --- " * 15 + "|"]
     for r in sorted(recs, key=order):
         bad = nonpositive_P(r)
         mark = f" (P <= 0 in {bad} samples)" if bad else ""
         rows.append(f"| {r['scheme']} | {r['gamma0']:g} | {pm(r, 'J_prime')}{mark} | {pm(r, 'eta_abs')} | "
                     f"{pm(r, 'eta_prime')} | {pm(r, 'eta_dprime')} | {pm(r, 'mu_abs')}{mark} | {pm(r, 'phi')} | "
-                    f"{pm(r, 'Z')} | {steady_cell(r)} | {strain(r)} | {cost(r)} | {r['code_revision']} | "
+                    f"{pm(r, 'Z')} | {steady_cell(r)} | {strain(r)} | {cost(r)} | {cg(r)} | {r['code_revision']} | "
                     f"`{os.path.basename(r['_file'])}` |")
     return rows
 

@@ -153,3 +153,21 @@ def test_scheme_in_the_summary_and_the_stable_name(tmp_path):
     od = json.loads((small / "mu0.4_steady_J0.002_N1000.json").read_text())
     lub = json.loads((small / "lub_mu0.4_steady_J0.002_N1000.json").read_text())
     assert (od["scheme"], lub["scheme"]) == ("overdamped", "lubrication")
+
+
+def test_solver_iterations_from_the_log(tmp_path):
+    """A lubricated run's record keeps the CG iterations bin/shearcell printed at the end of each
+    run (shearcell.log, every run and restart); without such a line the field is null."""
+    run = tmp_path / "lub"
+    write_run(run, "steady", J=2e-3, samples=1500, sample_strain=0.01,
+              attrs={"config": "[integrator]\nscheme = lubrication\n"})
+    (run / "shearcell.log").write_text(
+        "shearcell: lubrication solver: 5.81 CG iterations per step (mean), 18 at most\n"
+        "particle-steps/s: 6e6\n"
+        "shearcell: lubrication solver: 5.24 CG iterations per step (mean), 12 at most\n")
+    plain = tmp_path / "od"
+    write_run(plain, "steady", J=2e-3, samples=1500, sample_strain=0.01)
+    small = tmp_path / "small"
+    assert cli("extract", run, plain, "-o", small, "--name", "dir").returncode == 0
+    assert json.loads((small / "lub.json").read_text())["solver"] == {"cg_per_step": [5.81, 5.24], "cg_max": 18}
+    assert json.loads((small / "od.json").read_text())["solver"] is None
