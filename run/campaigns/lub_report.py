@@ -18,7 +18,6 @@ samples is shown, and its J' and |mu*| are marked.
 """
 import argparse
 import glob
-import json
 import os
 import re
 import sys
@@ -27,26 +26,22 @@ import numpy as np
 
 REPO = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
 sys.path.insert(0, os.path.join(REPO, "post"))
-from shearcell_post import published, steady  # noqa: E402
+from shearcell_post import paper, published  # noqa: E402
 
 SCHEMES = ("overdamped", "lubrication")
 LABEL = {"overdamped": "scheme 1 (overdamped)", "lubrication": "scheme 2 (lubrication, St = 0.01)"}
 
 
 def load(d):
-    """[record] of the extract records in d, each with its file name."""
-    recs = []
-    for f in sorted(glob.glob(os.path.join(d, "*.json"))):
-        with open(f) as fh:
-            r = json.load(fh)
-        if isinstance(r, dict) and (r.get("extract") or {}).get("schema") == "shearcell-extract":
-            r["_file"] = os.path.relpath(f, REPO)
-            recs.append(r)
-    return recs
+    """The extract records in d, read by shearcell_post.paper.load (schema and version checked,
+    the steady verdict by the current rule, the .ts.csv on demand): [Record]; [] when d has none."""
+    if not glob.glob(os.path.join(d, "*.json")):
+        return []
+    return paper.load([d])
 
 
 def pm(r, k, fmt=".4g"):
-    v, e = r.get(k), r.get(k + "_err")
+    v, e = r.rec.get(k), r.rec.get(k + "_err")
     if v is None:
         return ""
     return f"{v:{fmt}} ± {e:.2g}" if e is not None else f"{v:{fmt}}"
@@ -54,7 +49,7 @@ def pm(r, k, fmt=".4g"):
 
 def nonpositive_P(r):
     """Samples with bulk P <= 0 in the window (the summary's note), 0 when none."""
-    for n in r.get("notes") or []:
+    for n in r.rec.get("notes") or []:
         m = re.match(r"(\d+) sample\(s\) with bulk P <= 0", n)
         if m:
             return int(m.group(1))
@@ -62,31 +57,31 @@ def nonpositive_P(r):
 
 
 def cost(r):
-    c = r.get("cost") or {}
+    c = r.rec.get("cost") or {}
     w = c.get("wall_s")
     return f"{w:.0f} s" if w is not None else ""
 
 
 def strain(r):
-    eq = r.get("equilibration") or {}
-    pre = eq.get("measured_from_strain", r.get("pre_strain"))
-    return f"{pre:.3g} + {r['strain_used']:.3g}"
+    eq = r.rec.get("equilibration") or {}
+    pre = eq.get("measured_from_strain", r.rec.get("pre_strain"))
+    return f"{pre:.3g} + {r.rec['strain_used']:.3g}"
 
 
 def cg(r):
     """Scheme 2's CG iterations a step (the mean of each run; the most in any step), from the record."""
-    sv = r.get("solver")
+    sv = r.rec.get("solver")
     if not sv:
         return ""
     return ", ".join(f"{x:.2f}" for x in sv["cg_per_step"]) + f" ({sv['cg_max']})"
 
 
 def order(r):
-    return (SCHEMES.index(r.get("scheme", "overdamped")), -r["J_input"], -r.get("gamma0", 0.0))
+    return (SCHEMES.index(r.rec.get("scheme", "overdamped")), -r.rec["J_input"], -r.rec.get("gamma0", 0.0))
 
 
 def steady_cell(r):
-    return "yes" if steady.recheck(r["steady_checks"])[0] else "**no**"
+    return "yes" if r.ok else "**no**"
 
 
 def steady_table(recs):
@@ -94,9 +89,9 @@ def steady_table(recs):
             "CG its/step (most) | build | record |",
             "| --- " * 12 + "|"]
     for r in sorted(recs, key=order):
-        rows.append(f"| {r['scheme']} | {r['J_input']:g} | {pm(r, 'J')} | {pm(r, 'mu')} | {pm(r, 'phi')} | "
-                    f"{pm(r, 'Z')} | {steady_cell(r)} | {strain(r)} | {cost(r)} | {cg(r)} | {r['code_revision']} | "
-                    f"`{os.path.basename(r['_file'])}` |")
+        rows.append(f"| {r.rec['scheme']} | {r.rec['J_input']:g} | {pm(r, 'J')} | {pm(r, 'mu')} | {pm(r, 'phi')} | "
+                    f"{pm(r, 'Z')} | {steady_cell(r)} | {strain(r)} | {cost(r)} | {cg(r)} | {r.rec['code_revision']} | "
+                    f"`{r.name}.json` |")
     return rows
 
 
@@ -107,10 +102,10 @@ def osc_table(recs):
     for r in sorted(recs, key=order):
         bad = nonpositive_P(r)
         mark = f" (P <= 0 in {bad} samples)" if bad else ""
-        rows.append(f"| {r['scheme']} | {r['gamma0']:g} | {pm(r, 'J_prime')}{mark} | {pm(r, 'eta_abs')} | "
+        rows.append(f"| {r.rec['scheme']} | {r.rec['gamma0']:g} | {pm(r, 'J_prime')}{mark} | {pm(r, 'eta_abs')} | "
                     f"{pm(r, 'eta_prime')} | {pm(r, 'eta_dprime')} | {pm(r, 'mu_abs')}{mark} | {pm(r, 'phi')} | "
-                    f"{pm(r, 'Z')} | {steady_cell(r)} | {strain(r)} | {cost(r)} | {cg(r)} | {r['code_revision']} | "
-                    f"`{os.path.basename(r['_file'])}` |")
+                    f"{pm(r, 'Z')} | {steady_cell(r)} | {strain(r)} | {cost(r)} | {cg(r)} | {r.rec['code_revision']} | "
+                    f"`{r.name}.json` |")
     return rows
 
 
@@ -147,12 +142,12 @@ def figure(recs, outdir):
     for ax, (k, law, lab) in zip(axes, (("mu", published.mu_ref, r"$\mu$"), ("phi", published.phi_ref, r"$\phi$"),
                                         ("Z", published.Z_ref, r"$Z$"))):
         for scheme, style in zip(SCHEMES, (dict(marker="o", color="C0"), dict(marker="s", color="C3"))):
-            rs = sorted((r for r in recs if r["scheme"] == scheme), key=lambda r: r["J"])
+            rs = sorted((r for r in recs if r.rec["scheme"] == scheme), key=lambda r: r.rec["J"])
             if not rs:
                 continue
-            ok = [steady.recheck(r["steady_checks"])[0] for r in rs]
-            J = np.array([r["J"] for r in rs])
-            ax.errorbar(J, [r[k] for r in rs], xerr=[r["J_err"] or 0 for r in rs], yerr=[r[k + "_err"] or 0 for r in rs],
+            ok = [r.ok for r in rs]
+            J = np.array([r.rec["J"] for r in rs])
+            ax.errorbar(J, [r.rec[k] for r in rs], xerr=[r.rec["J_err"] or 0 for r in rs], yerr=[r.rec[k + "_err"] or 0 for r in rs],
                         ls="-", label=LABEL[scheme], **style, mfc="none" if not all(ok) else style["color"])
         ax.plot(Jl, law(Jl), "k--", lw=1, label="MODEL.md steady law (J < 1e-2)")
         ax.set_xscale("log")
@@ -165,23 +160,22 @@ def figure(recs, outdir):
     return save(fig, outdir, "flow-curve")
 
 
-def lissajous(recs, record_dir, outdir):
+def lissajous(recs, outdir):
     """sigma_xy against gamma/gamma_0 and against gdot/gdot_0 over each oscillatory record's last two
     periods (its .ts.csv), both schemes in one panel per gamma_0: osc-lissajous.png and .pdf."""
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from shearcell_post import extract
-    amps = sorted({r["gamma0"] for r in recs}, reverse=True)
+    amps = sorted({r.rec["gamma0"] for r in recs}, reverse=True)
     if not amps:
         return []
     fig, axes = plt.subplots(2, len(amps), figsize=(4.2 * len(amps), 7), constrained_layout=True, squeeze=False)
     for col, g0 in enumerate(amps):
-        for r in sorted((r for r in recs if r["gamma0"] == g0), key=order):
-            ts = extract.read_ts(os.path.join(record_dir, r["timeseries_csv"]["file"]))
-            style = dict(color="C0" if r["scheme"] == "overdamped" else "C3", lw=0.8, label=LABEL[r["scheme"]])
+        for r in sorted((r for r in recs if r.rec["gamma0"] == g0), key=order):
+            ts = r.ts()
+            style = dict(color="C0" if r.rec["scheme"] == "overdamped" else "C3", lw=0.8, label=LABEL[r.rec["scheme"]])
             axes[0][col].plot(ts["gamma"] / g0, ts["sigma_xy"], **style)
-            axes[1][col].plot(ts["gdot"] / r["gdot0"], ts["sigma_xy"], **style)
+            axes[1][col].plot(ts["gdot"] / r.rec["gdot0"], ts["sigma_xy"], **style)
         axes[0][col].set_title(rf"$\gamma_0$ = {g0:g}, peak J 3.8e-3 (last two periods)", fontsize=9)
         axes[0][col].set_xlabel(r"$\gamma/\gamma_0$")
         axes[1][col].set_xlabel(r"$\dot\gamma/\dot\gamma_0$")
@@ -208,7 +202,7 @@ def main(argv=None):
         fh.write(tables(st, osc))
     print(path)
     if not a.no_figure:
-        for p in (figure(st, a.output) if st else []) + lissajous(osc, a.osc, a.output):
+        for p in (figure(st, a.output) if st else []) + lissajous(osc, a.output):
             print(p)
     return 0
 
