@@ -42,6 +42,8 @@ def summarize(run_dir, block_strain=1.0, p_tol=steady.P_TOL, alpha=steady.ALPHA,
         "n_samples_measured": win.n_measured, "n_samples_used": win.n,
         "trimmed": win.trimmed, "trimmed_samples": win.trimmed_samples,
         "n_error_blocks": len(win.blocks), "from_strain": float(from_strain or 0.0),
+        # oscillatory mu', mu'' and J' take sigma/P and gdot/P as 0 at these samples
+        "n_samples_P_nonpositive": int(np.count_nonzero(run.data["P"][win.rows] <= 0)),
     }
     if osc:
         vals, errs = averages.oscillatory_averages(run, win, notes)

@@ -19,7 +19,6 @@ samples is shown, and its J' and |mu*| are marked.
 import argparse
 import glob
 import os
-import re
 import sys
 
 import numpy as np
@@ -45,15 +44,6 @@ def pm(r, k, fmt=".4g"):
     if v is None:
         return ""
     return f"{v:{fmt}} ± {e:.2g}" if e is not None else f"{v:{fmt}}"
-
-
-def nonpositive_P(r):
-    """Samples with bulk P <= 0 in the window (the summary's note), 0 when none."""
-    for n in r.rec.get("notes") or []:
-        m = re.match(r"(\d+) sample\(s\) with bulk P <= 0", n)
-        if m:
-            return int(m.group(1))
-    return 0
 
 
 def cost(r):
@@ -85,13 +75,13 @@ def steady_cell(r):
 
 
 def steady_table(recs):
-    rows = ["| scheme | J (imposed) | J (bulk) | mu | phi | Z | steady | pre-shear + measured strain | wall time | "
-            "CG its/step (most) | build | record |",
-            "| --- " * 12 + "|"]
+    rows = ["| scheme | J (imposed) | J (bulk) | mu | phi | Z | samples with P <= 0 | steady | "
+            "pre-shear + measured strain | wall time | CG its/step (most) | build | record |",
+            "| --- " * 13 + "|"]
     for r in sorted(recs, key=order):
         rows.append(f"| {r.rec['scheme']} | {r.rec['J_input']:g} | {pm(r, 'J')} | {pm(r, 'mu')} | {pm(r, 'phi')} | "
-                    f"{pm(r, 'Z')} | {steady_cell(r)} | {strain(r)} | {cost(r)} | {cg(r)} | {r.rec['code_revision']} | "
-                    f"`{r.name}.json` |")
+                    f"{pm(r, 'Z')} | {r.rec['n_samples_P_nonpositive']} of {r.rec['n_samples_used']} | {steady_cell(r)} | "
+                    f"{strain(r)} | {cost(r)} | {cg(r)} | {r.rec['code_revision']} | `{r.name}.json` |")
     return rows
 
 
@@ -100,7 +90,7 @@ def osc_table(recs):
             "pre-shear + measured strain | wall time | CG its/step (most) | build | record |",
             "| --- " * 15 + "|"]
     for r in sorted(recs, key=order):
-        bad = nonpositive_P(r)
+        bad = r.rec["n_samples_P_nonpositive"]
         mark = f" (P <= 0 in {bad} samples)" if bad else ""
         rows.append(f"| {r.rec['scheme']} | {r.rec['gamma0']:g} | {pm(r, 'J_prime')}{mark} | {pm(r, 'eta_abs')} | "
                     f"{pm(r, 'eta_prime')} | {pm(r, 'eta_dprime')} | {pm(r, 'mu_abs')}{mark} | {pm(r, 'phi')} | "

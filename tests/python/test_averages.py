@@ -116,3 +116,26 @@ def test_errors_reflect_period_to_period_scatter(tmp_path):
     assert r["eta_prime_err"] > 0 and r["eta_dprime_err"] > 0
     assert abs(r["eta_prime"] - A / GDOT0) < 4 * r["eta_prime_err"]
     assert abs(r["eta_dprime"]) < 4 * r["eta_dprime_err"]
+
+
+def test_nonpositive_P_samples_are_counted_and_taken_as_zero(tmp_path):
+    """Lubrication can take the bulk P to 0 or below at the reversals: the summary counts the
+    window's samples with P <= 0 (n_samples_P_nonpositive), and mu' takes sigma/P as 0 there,
+    as docs/post.md says.  Samples at theta = pi/2 (+- one sample) of each period get P = -1."""
+    spp, periods = 60, 5
+
+    def fields(s):
+        k = np.arange(len(s["theta"])) % spp
+        P = np.where(np.abs(k - spp // 4) <= 1, -1.0, 1.0)
+        return {"P": P, "sigma_xy": 0.3 * np.cos(s["theta"]) * np.abs(P)}
+
+    write_run(tmp_path, J=J, gamma0=GAMMA0, periods=periods, samples_per_period=spp, fields=fields)
+    r = summarize(tmp_path)
+    assert r["n_samples_P_nonpositive"] == 3 * periods
+    th = 2 * math.pi * np.arange(spp) / spp
+    c = np.cos(th)
+    keep = np.abs(np.arange(spp) - spp // 4) > 1
+    assert r["mu_prime"] == pytest.approx(0.3 * np.sum((c * c)[keep]) / np.sum(np.abs(c)), rel=1e-12)
+    assert any(n.startswith(f"{3 * periods} sample(s) with bulk P <= 0") for n in r["notes"])
+    write_run(tmp_path / "clean", J=J, gamma0=GAMMA0, periods=periods)
+    assert summarize(tmp_path / "clean")["n_samples_P_nonpositive"] == 0
