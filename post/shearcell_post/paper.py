@@ -242,7 +242,17 @@ def make(dirs, outdir, formats, ts_gamma0=(10.0, 0.33, 0.0033), target_J=3e-3, J
     from . import paper_figures, paper_table
     if not target_J > 0 or not J_factor >= 1:
         raise BadInput(f"--target-J {target_J!r} must be > 0 and --J-factor {J_factor!r} >= 1")
-    study = Study(load(dirs, log))
+    records = load(dirs, log)
+    # the study's fits pool every record of a (mu_p, gamma_0): one integrator's, never two
+    schemes = {}
+    for r in records:
+        schemes.setdefault(r.rec.get("scheme", "overdamped"), []).append(r)
+    if len(schemes) > 1:
+        raise BadInput("records of more than one integrator.scheme ("
+                       + "; ".join(f"{k}: {len(v)}, e.g. {v[0].dir}/{v[0].name}.json"
+                                   for k, v in sorted(schemes.items()))
+                       + "): the study's fits would pool them; give one scheme's directories")
+    study = Study(records)
     os.makedirs(outdir, exist_ok=True)
     opts = paper_figures.Options(ts_gamma0=tuple(ts_gamma0), target_J=target_J, J_factor=J_factor)
     frictions = list(FRICTIONS) + sorted({r.mu_p for r in study.records

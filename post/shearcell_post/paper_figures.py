@@ -39,7 +39,9 @@ def save(fig, outdir, stem, formats):
     paths = []
     for fmt in formats:
         p = os.path.join(outdir, f"{stem}.{fmt}")
-        fig.savefig(p, format=fmt, bbox_inches="tight", pad_inches=0.03)
+        # no creation date in a PDF: the same records give the same bytes
+        fig.savefig(p, format=fmt, bbox_inches="tight", pad_inches=0.03,
+                    metadata={"CreationDate": None} if fmt == "pdf" else None)
         paths.append(p)
     plt.close(fig)
     return paths

@@ -83,7 +83,13 @@ paper)
         done < <(done_points "$name")
         [ ${#dirs[@]} -gt 0 ] && bin/shearcell-post extract "${dirs[@]}" -o "$RESULTS/$name"
     done
-    bin/shearcell-post paper "$RESULTS"/* -o "$FIGURES" --format png,pdf ;;
+    # this study's records only: $RESULTS holds other campaigns' too (lub-*, another scheme)
+    results=()
+    for d in "$RESULTS"/*/; do  # in name order, as the committed paper.json lists them
+        name=$(basename "$d")
+        [[ " ${sweeps[*]} " == *" run/campaigns/$name.ini "* ]] && results+=("$RESULTS/$name")
+    done
+    bin/shearcell-post paper "${results[@]}" -o "$FIGURES" --format png,pdf ;;
 links)
     for s in "${sweeps[@]}"; do bin/shearcell-sweep links save "$s" "$LINKS" --ts-max-mb "$LINK_TS_MAX_MB"; done ;;
 *)

@@ -118,6 +118,8 @@ def test_every_figure_png_pdf(campaign):
     for f in FIGS:
         _check(out / f"mu0.4_{f}.png", b"\x89PNG")
         _check(out / f"mu0.4_{f}.pdf", b"%PDF")
+        # no creation date: the committed figures change only when their records do
+        assert b"/CreationDate" not in (out / f"mu0.4_{f}.pdf").read_bytes()
     made = {f["name"] for f in campaign["json"]["figures"] if f["made"]}
     assert {f"mu0.4_{f}" for f in FIGS} <= made
     listed = set(campaign["proc"].stdout.split())
@@ -212,6 +214,23 @@ def test_paper_without_records_is_bad_input(tmp_path):
     (tmp_path / "empty").mkdir()
     p = cli("paper", tmp_path / "empty", "-o", tmp_path / "o")
     assert p.returncode == 2 and "no extract record" in p.stderr
+
+
+def test_records_of_two_schemes_are_refused(campaign, tmp_path):
+    """The study pools every record of a (mu_p, gamma_0) in its fits: a lubricated record among
+    overdamped ones (results/ holds both campaigns) is refused by name, and nothing is written."""
+    lub = tmp_path / "lub"
+    lub.mkdir()
+    src = sorted(campaign["small"].glob("*.json"))[0]
+    rec = json.loads(src.read_text())
+    rec["scheme"] = "lubrication"
+    rec["extract"]["name"] = "lub_" + rec["extract"]["name"]
+    (lub / ("lub_" + src.name)).write_text(json.dumps(rec))
+    p = cli("paper", campaign["small"], lub, "-o", tmp_path / "o")
+    assert p.returncode == 2 and "more than one integrator.scheme" in p.stderr, p.stderr
+    assert "lubrication: 1" in p.stderr and f"lub_{src.name}" in p.stderr
+    assert not (tmp_path / "o").exists()
+    assert cli("paper", lub, "-o", tmp_path / "o").returncode == 0  # one scheme alone is a study
 
 
 def test_quasi_steady_structure_follows_the_cycle(tmp_path):
