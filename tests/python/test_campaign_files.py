@@ -62,3 +62,21 @@ def test_from_strain_points_recorded_so():
         assert len(mine) == 1, (where, len(mine))
         assert mine[0]["from_strain"] == float(skip), (where, mine[0]["from_strain"])
         assert mine[0]["steady_state"] is True, where
+
+
+def test_campaign_paper_takes_its_own_sweeps_records_only(tmp_path):
+    # run/campaigns/results/ also holds the lubricated campaigns' records (another scheme, which
+    # `paper` refuses to pool): `amplitude-sweep.sh paper` gives it its own sweeps' directories
+    import shutil
+    import subprocess
+    results = tmp_path / "results"
+    for sweep in ("amplitude-steady", "lub-steady"):
+        shutil.copytree(os.path.join(REPO, "run", "campaigns", "results", sweep), results / sweep)
+    script = os.path.join(REPO, "run", "campaigns", "amplitude-sweep.sh")
+    out = subprocess.run([script, "paper"], capture_output=True, text=True, timeout=600,
+                         env=dict(os.environ, PARTS="steady", RESULTS=str(results),
+                                  FIGURES=str(tmp_path / "fig"), MPLBACKEND="Agg"))
+    assert out.returncode == 0, out.stderr
+    paper = json.loads((tmp_path / "fig" / "paper.json").read_text())
+    assert paper["inputs"] == [os.path.normpath(str(results / "amplitude-steady"))]
+    assert paper["points"] and not any(p["name"].startswith("lub_") for p in paper["points"])
