@@ -111,22 +111,9 @@ def tables(steady_recs, osc_recs):
     return "\n".join(lines) + "\n"
 
 
-def save(fig, outdir, stem):
-    """fig as outdir/stem.png and .pdf (no creation date: the same bits from the same records)."""
-    import matplotlib.pyplot as plt
-    out = []
-    for ext in ("png", "pdf"):
-        p = os.path.join(outdir, f"{stem}.{ext}")
-        fig.savefig(p, dpi=120, metadata={"CreationDate": None} if ext == "pdf" else None)
-        out.append(p)
-    plt.close(fig)
-    return out
-
-
 def figure(recs, outdir):
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from shearcell_post import paper_figures  # matplotlib, Agg, and save()
+    plt = paper_figures.plt
     fig, axes = plt.subplots(1, 3, figsize=(12, 3.8), constrained_layout=True)
     Jl = np.logspace(-4, -2, 50)
     for ax, (k, law, lab) in zip(axes, (("mu", published.mu_ref, r"$\mu$"), ("phi", published.phi_ref, r"$\phi$"),
@@ -147,15 +134,14 @@ def figure(recs, outdir):
             ax.set_yscale("log")
     axes[0].legend(fontsize=7)
     fig.suptitle("Frictional steady flow curve with and without lubrication (N = 1000, k_n/P = 3e4)", fontsize=10)
-    return save(fig, outdir, "flow-curve")
+    return paper_figures.save(fig, outdir, "flow-curve", ("png", "pdf"))
 
 
 def lissajous(recs, outdir):
     """sigma_xy against gamma/gamma_0 and against gdot/gdot_0 over each oscillatory record's last two
     periods (its .ts.csv), both schemes in one panel per gamma_0: osc-lissajous.png and .pdf."""
-    import matplotlib
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    from shearcell_post import paper_figures  # matplotlib, Agg, and save()
+    plt = paper_figures.plt
     amps = sorted({r.rec["gamma0"] for r in recs}, reverse=True)
     if not amps:
         return []
@@ -172,7 +158,7 @@ def lissajous(recs, outdir):
         for row in (0, 1):
             axes[row][col].set_ylabel(r"$\sigma_{xy}/P_{ext}$")
         axes[0][col].legend(fontsize=7)
-    return save(fig, outdir, "osc-lissajous")
+    return paper_figures.save(fig, outdir, "osc-lissajous", ("png", "pdf"))
 
 
 def main(argv=None):
