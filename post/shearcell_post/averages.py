@@ -197,10 +197,10 @@ def _column(run, name, rows):
     return run.data[name][rows]
 
 
-def _safe_ratio(num, den, notes, what):
+def _safe_ratio(num, den):
+    """num/den, and 0 where den <= 0 (the summary counts those samples:
+    n_samples_P_nonpositive)."""
     bad = den <= 0
-    if np.any(bad):
-        notes.append(f"{int(bad.sum())} sample(s) with bulk P <= 0: {what} taken as 0 there")
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(bad, 0.0, num / np.where(bad, 1.0, den))
 
@@ -211,7 +211,7 @@ def structure_weights(gdot, gamma, omega):
     return np.abs(gdot) + np.abs(omega * gamma)
 
 
-def oscillatory_averages(run: Run, win: Window, notes: list):
+def oscillatory_averages(run: Run, win: Window):
     """MODEL.md "Oscillation averages" over whole periods."""
     r = win.rows
     omega = run.attrs["omega"]
@@ -219,8 +219,8 @@ def oscillatory_averages(run: Run, win: Window, notes: list):
     P = _column(run, "P", r)
     gd = _column(run, "gdot", r)
     ga = _column(run, "gamma", r)
-    sP = _safe_ratio(sig, P, notes, "sigma/P")
-    gP = _safe_ratio(gd, P, notes, "gdot/P")
+    sP = _safe_ratio(sig, P)
+    gP = _safe_ratio(gd, P)
     w = structure_weights(gd, ga, omega)
     integ = {
         "sg": sig * gd, "gg": gd * gd, "sy": sig * ga, "yy": ga * ga,
@@ -248,7 +248,7 @@ def oscillatory_averages(run: Run, win: Window, notes: list):
     return jackknife(block_sums(integ, win.blocks), est)
 
 
-def steady_averages(run: Run, win: Window, notes: list):
+def steady_averages(run: Run, win: Window):
     """MODEL.md steady shear: mu = <sigma>/<P>, J = eta_f gdot/<P>, eta = mu/J."""
     r = win.rows
     integ = {

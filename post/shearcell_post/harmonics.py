@@ -95,6 +95,6 @@ def harmonics(run, win, notes):
     gam, gd = run.data["gamma"][r], run.data["gdot"][r]
     if spp >= 8:
         out.update(chebyshev(sig, gam, gd, a["gamma0"], a["omega"], win.blocks))
-        out.update(chebyshev(_safe_ratio(sig, P, [], "sigma/P"), gam, gd, a["gamma0"], a["omega"],
+        out.update(chebyshev(_safe_ratio(sig, P), gam, gd, a["gamma0"], a["omega"],
                              win.blocks, suffix="_mu"))
     return out

@@ -65,10 +65,10 @@ def bulk_and_wall(run_dir):
     out = []
     for r in (run, walls):
         if run.mode == "oscillatory":
-            v, _ = averages.oscillatory_averages(r, win, [])
+            v, _ = averages.oscillatory_averages(r, win)
             out.append((float(v["mu_prime"]), float(v["mu_dprime"]), float(v["J_prime"])))
         else:
-            v, _ = averages.steady_averages(r, win, [])
+            v, _ = averages.steady_averages(r, win)
             out.append((float(v["mu"]), 0.0, float(v["J"])))
     return run, out[0], out[1]
 

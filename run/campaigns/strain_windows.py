@@ -22,7 +22,7 @@ def windows(path, width):
         rows = win.rows[b0:b1]
         periods = [(i, i + spp) for i in range(0, b1 - b0, spp)]
         sub = dataclasses.replace(win, rows=rows, blocks=periods, drift_blocks=periods)
-        vals, _ = averages.oscillatory_averages(run, sub, [])
+        vals, _ = averages.oscillatory_averages(run, sub)
         strain = run.data["strain_abs"][rows]
         yield dict(vals, **{"from": strain[0], "to": strain[-1]})
 

@@ -136,6 +136,10 @@ def test_nonpositive_P_samples_are_counted_and_taken_as_zero(tmp_path):
     c = np.cos(th)
     keep = np.abs(np.arange(spp) - spp // 4) > 1
     assert r["mu_prime"] == pytest.approx(0.3 * np.sum((c * c)[keep]) / np.sum(np.abs(c)), rel=1e-12)
-    assert any(n.startswith(f"{3 * periods} sample(s) with bulk P <= 0") for n in r["notes"])
+    # one note, with the field's count
+    assert [n for n in r["notes"] if "P <= 0" in n] == [
+        f"{3 * periods} sample(s) with bulk P <= 0: sigma/P and gdot/P taken as 0 there"]
     write_run(tmp_path / "clean", J=J, gamma0=GAMMA0, periods=periods)
-    assert summarize(tmp_path / "clean")["n_samples_P_nonpositive"] == 0
+    clean = summarize(tmp_path / "clean")
+    assert clean["n_samples_P_nonpositive"] == 0
+    assert not [n for n in clean["notes"] if "P <= 0" in n]

@@ -98,9 +98,8 @@ def test_the_walls_give_the_bulk_friction_scaled_by_their_share(tmp_path, mode):
     run, bulk, walls = definitions_check.bulk_and_wall(str(tmp_path / mode))
     assert walls == pytest.approx(bulk, rel=1e-12)
     # the bulk numbers are the summary's own (shearcell-post's window and MODEL.md's averages)
-    notes = []
     values, _ = (averages.oscillatory_averages if mode == "oscillatory" else averages.steady_averages)(
-        run, averages.select_window(run), notes)
+        run, averages.select_window(run))
     mu = "mu_prime" if mode == "oscillatory" else "mu"
     assert bulk[0] == pytest.approx(values[mu], rel=1e-12)
     if mode == "oscillatory":
