@@ -19,11 +19,7 @@ PREP_DIR=${PREP_DIR:-$tmp}
 source "$ROOT/tests/bench/lub_runs.sh"
 LUB_WRAP=("${LUB_MPIRUN[@]}" -np 1)
 spread=()
-median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END{print (NR%2)?a[(NR+1)/2]:(a[NR/2]+a[NR/2+1])/2}'; }
-
-echo "# scheme 2 against scheme 1, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
-echo "revision $("$BIN" --version | awk '{print $4}' | tr -d ')'), N $N, L_x $LX, k_n/P $KN, St $ST, 1 rank, $STEPS steps, medians of $REPS alternating repetitions${SET:+, scheme 2 with $SET}"
-echo
+lub_header "$BIN" "scheme 2 against scheme 1" "1 rank, $STEPS steps, medians of $REPS alternating repetitions${SET:+, scheme 2 with $SET}"
 echo "| J | scheme 1 p-s/s | scheme 2 p-s/s | ratio (1/2) | CG its/step (mean) | CG its (max) | ratio per repetition (median; each) |"
 echo "| --- | --- | --- | --- | --- | --- | --- |"
 for J in $JS; do
@@ -41,10 +37,10 @@ for J in $JS; do
             rm -rf "$out"
         done
     done
-    m1=$(median "${one[@]}"); m2=$(median "${two[@]}")
+    m1=$(lub_median "${one[@]}"); m2=$(lub_median "${two[@]}")
     per=$(paste -d' ' <(printf '%s\n' "${one[@]}") <(printf '%s\n' "${two[@]}") | awk '{printf "%.2f ", $1 / $2}')
     read -ra per_a <<< "$per"
-    echo "| $J | $m1 | $m2 | $(awk -v a="$m1" -v b="$m2" 'BEGIN{printf "%.1f", a / b}') | $(median "${its[@]}") | $(median "${mx[@]}") | $(median "${per_a[@]}"); ${per% } |"
+    echo "| $J | $m1 | $m2 | $(awk -v a="$m1" -v b="$m2" 'BEGIN{printf "%.1f", a / b}') | $(lub_median "${its[@]}") | $(lub_median "${mx[@]}") | $(lub_median "${per_a[@]}"); ${per% } |"
     spread+=("$J $(printf '%s\n' "${per_a[@]}" | sort -g | awk 'NR == 1 {lo = $1} {hi = $1} END {printf "%.2f", hi / lo}')")
 done
 echo

@@ -13,11 +13,7 @@ JS=${JS:-"1e-3 1e-2"}; SCHEME=${SCHEME:-lubrication}; STEPS=${STEPS:-20000}; REP
 tmp=$(mktemp -d); trap 'rm -rf "$tmp"' EXIT
 PREP_DIR=${PREP_DIR:-$tmp}
 source "$ROOT/tests/bench/lub_runs.sh"
-median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END{print (NR%2)?a[(NR+1)/2]:(a[NR/2]+a[NR/2+1])/2}'; }
-
-echo "# $SCHEME on 1 and 2 ranks, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
-echo "revision $("$BIN" --version | awk '{print $4}' | tr -d ')'), N $N, L_x $LX, k_n/P $KN, St $ST, $STEPS steps, medians of $REPS alternating repetitions"
-echo
+lub_header "$BIN" "$SCHEME on 1 and 2 ranks" "$STEPS steps, medians of $REPS alternating repetitions"
 echo "| J | 1 rank p-s/s | 2 ranks p-s/s | speed-up (median; each) | CG its/step |"
 echo "| --- | --- | --- | --- | --- |"
 for J in $JS; do
@@ -33,7 +29,7 @@ for J in $JS; do
         done
         up+=("$(awk -v a="${one[-1]}" -v b="${two[-1]}" 'BEGIN{printf "%.2f", b / a}')")
     done
-    echo "| $J | $(median "${one[@]}") | $(median "${two[@]}") | $(median "${up[@]}"); ${up[*]} | $(median "${its[@]:-}") |"
+    echo "| $J | $(lub_median "${one[@]}") | $(lub_median "${two[@]}") | $(lub_median "${up[@]}"); ${up[*]} | $(lub_median "${its[@]:-}") |"
 done
 echo
 echo "p-s/s: flowing discs x steps / seconds of the stepping loop; CG its: scheme 2's mean a step (0 for scheme 1)."

@@ -48,3 +48,13 @@ lub_continue() {
 # lub_cg_iterations LOG: scheme 2's mean CG iterations a step; lub_cg_max LOG: the most
 lub_cg_iterations() { sed -n 's/.*lubrication solver: \([0-9.]*\) CG iterations.*/\1/p' "$1"; }
 lub_cg_max() { sed -n 's/.*CG iterations per step (mean), \([0-9]*\) at most.*/\1/p' "$1"; }
+
+# lub_median X...: the median of numbers
+lub_median() { printf '%s\n' "$@" | sort -g | awk '{a[NR]=$1} END{print (NR%2)?a[(NR+1)/2]:(a[NR/2]+a[NR/2+1])/2}'; }
+
+# lub_header BIN TITLE DETAILS: a benchmark table's first lines (when, where, which build, the scene)
+lub_header() {
+    echo "# $2, $(date -u +%Y-%m-%dT%H:%MZ), $(nproc) cores, load average $(cut -d' ' -f1-3 /proc/loadavg)"
+    echo "revision $("$1" --version | awk '{print $4}' | tr -d ')'), N $N, L_x $LX, k_n/P $KN, St $ST, $3"
+    echo
+}
