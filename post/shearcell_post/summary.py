@@ -45,10 +45,10 @@ def summarize(run_dir, block_strain=1.0, p_tol=steady.P_TOL, alpha=steady.ALPHA,
         # oscillatory mu', mu'' and J' take sigma/P and gdot/P as 0 at these samples
         "n_samples_P_nonpositive": int(np.count_nonzero(run.data["P"][win.rows] <= 0)),
     }
-    if osc and s["n_samples_P_nonpositive"]:
-        notes.append(f"{s['n_samples_P_nonpositive']} sample(s) with bulk P <= 0: "
-                     "sigma/P and gdot/P taken as 0 there")
     if osc:
+        if s["n_samples_P_nonpositive"]:
+            notes.append(f"{s['n_samples_P_nonpositive']} sample(s) with bulk P <= 0: "
+                         "sigma/P and gdot/P taken as 0 there")
         vals, errs = averages.oscillatory_averages(run, win)
         keys = OSC_KEYS
     else:
